@@ -1,0 +1,49 @@
+"""The ``ciberrato-gym`` command line: one sub-command per job, each a module's ``main``.
+
+Sub-commands are resolved lazily, so ``ciberrato-gym replay`` does not import the server.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+# name -> (module, function, one-line help)
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "rollout": ("ciberrato_gym.rollout", "main", "run an episode on a maze and print what happened"),
+    "replay": ("ciberrato_gym.replay", "main", "replay a reference trace; --check compares it"),
+    "bench": ("ciberrato_gym.bench", "main", "measure env steps/s and reset time"),
+    "reference": ("ciberrato_gym.scoring.cli", "reference_main", "write mapping.out / planning.out for a lab"),
+    "score": ("ciberrato_gym.scoring.cli", "score_main", "score an agent's .map or .path file officially"),
+    "generate": ("ciberrato_gym.mazegen", "main", "generate a random 14x7 wall maze (lab + grid)"),
+    "serve": ("ciberrato_gym.server.cli", "main", "a drop-in CiberRato simulator over UDP"),
+}
+
+
+def _usage() -> str:
+    lines = ["usage: ciberrato-gym COMMAND [ARGS...]", "", "commands:"]
+    lines += [f"  {name:10s} {text}" for name, (_, _, text) in COMMANDS.items()]
+    lines.append("\n'ciberrato-gym COMMAND --help' describes a command's arguments.")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if not args or args[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    name, rest = args[0], args[1:]
+    if name not in COMMANDS:
+        print(f"ciberrato-gym: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
+        return 2
+    module, func, _ = COMMANDS[name]
+    try:
+        entry = getattr(importlib.import_module(module), func)
+    except (ImportError, AttributeError) as err:
+        print(f"ciberrato-gym: command {name!r} is not available ({err})", file=sys.stderr)
+        return 2
+    return int(entry(rest) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

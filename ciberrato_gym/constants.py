@@ -1,0 +1,75 @@
+"""Every number of the CiberRato specification, in one place, named as the spec names it.
+
+Sections refer to ``spec/ciberrato-model.md``. Lengths are in robot diameters (units),
+angles in radians unless the name says ``_DEG``, time in cycles unless it says ``_MS``.
+"""
+
+from __future__ import annotations
+
+import math
+
+# --- §1 geometry -------------------------------------------------------------------------
+ROBOT_RADIUS = 0.5
+WHEEL_BASE = 2 * ROBOT_RADIUS  # D in the pose update (§3.3)
+CELL_SIZE = 2.0  # PATHCUBESIZE
+WALL_HALF_WIDTH = 0.1  # walls are 0.2 thick, centred on cell borders (§7.2)
+WALL_DEFAULT_HEIGHT = 4.0  # cbwall default; also the outer border's height
+BORDER_HEIGHT = WALL_DEFAULT_HEIGHT
+DEFAULT_LAB_NAME = "NO NAMED LAB"
+DEFAULT_LAB_WIDTH = 16.0
+DEFAULT_LAB_HEIGHT = 16.0
+ROW_LAST_COLUMN = 39  # the hard-coded end of a horizontal run (§7.2; assumes 14 columns)
+TARGET_DEFAULT_RADIUS = 2.0
+BEACON_DEFAULT_HEIGHT = 0.0
+
+# --- §3 motors and pose ------------------------------------------------------------------
+MAX_POWER = 0.15  # motor inputs are clipped to ±MAX_POWER
+NUM_IR_SENSORS = 4
+IR_DEFAULT_ANGLES_DEG = (0.0, 60.0, -60.0, 180.0)  # centre, left, right, back
+
+# --- §5 sensors ----------------------------------------------------------------------------
+IR_APERTURE = math.pi / 6  # cone half-angle, 30°
+IR_SATURATION_DISTANCE = 0.01  # d <= this reads IR_SATURATION_VALUE
+IR_SATURATION_VALUE = 100.0
+IR_QUANTUM = 0.1
+GPS_QUANTUM = 0.1
+GPS_OFFSET_RANGE = 1000.0  # offsets ~ U[0, GPS_OFFSET_RANGE) per simulator run
+# What a fresh glibc process draws for the offsets (rand() with the default seed): the value
+# the real simulator reports in practice. Used only when a caller asks for it explicitly.
+GLIBC_DEFAULT_GPS_OFFSET = (1000.0 * 1804289383 / 2147483647, 1000.0 * 846930886 / 2147483647)
+BEACON_MAX_DISTANCE = 1e10
+LINE_SENSOR_ELEMENTS = 7
+LINE_SENSOR_AHEAD = 0.438
+LINE_SENSOR_SPACING = 0.08
+LINE_SENSOR_HALF_SPAN = 0.24  # element i sits at (AHEAD, HALF_SPAN - SPACING * i)
+MESSAGE_RANGE = 8.0  # Say messages reach robots within this distance
+MESSAGE_MAX_LENGTH = 100
+
+# --- §6 built-in parameter defaults (SIMPARAM) ---------------------------------------------
+DEFAULT_SIM_TIME = 1800
+DEFAULT_CYCLE_TIME_MS = 50
+DEFAULT_KEY_TIME = 1350
+DEFAULT_COMPASS_NOISE = 2.0
+DEFAULT_BEACON_NOISE = 2.0
+DEFAULT_OBSTACLE_NOISE = 0.1
+DEFAULT_MOTORS_NOISE = 1.5
+DEFAULT_GPS_LIN_NOISE = 0.5
+DEFAULT_GPS_DIR_NOISE = 5.0
+DEFAULT_LINE_SENSOR_TRUE_PROB = 0.98
+DEFAULT_BEACON_APERTURE = math.pi
+DEFAULT_RETURN_TIME_PENALTY = 25.0
+DEFAULT_ARRIVAL_TIME_PENALTY = 100.0
+DEFAULT_COLLISION_WALL_PENALTY = 2.0
+DEFAULT_COLLISION_ROBOT_PENALTY = 2.0
+DEFAULT_TARGET_REWARD = 100.0
+DEFAULT_HOME_REWARD = 100.0
+
+# --- §9 protocol -----------------------------------------------------------------------------
+DEFAULT_PORT = 6000
+MAX_REGISTRATION_BYTES = 1023
+MAX_ACTION_BYTES = 1023
+MAX_VIEWER_COMMAND_BYTES = 63
+
+# --- §8 map files ----------------------------------------------------------------------------
+MAP_COLUMNS = 55  # 4 * 14 - 1
+MAP_LINES = 27  # 4 * 7 - 1

@@ -1,0 +1,243 @@
+"""``CiberRatoEnv``: one robot in a CiberRato lab, exposed as a Gymnasium environment."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import deque
+from collections.abc import Mapping, Sequence
+from typing import Any, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
+from ..formats import Grid, Lab, SimParams, parse_grid, parse_lab, parse_params
+from ..physics import Action, SimState, Simulator
+from ..physics.robot import RobotState
+from ..resources import preset
+
+PathOrLab = Union[str, os.PathLike, Lab, None]
+PathOrGrid = Union[str, os.PathLike, Grid, None]
+PathOrParams = Union[str, os.PathLike, SimParams, None]
+
+LED_CHANNELS = ("end", "returning", "visiting")
+IR_LOW, IR_HIGH = -10.0, 110.0  # 1/d + noise: saturation 100, small negatives possible (§5.2)
+GPS_LOW, GPS_HIGH = -100.0, 1200.0  # positions plus an offset in [0, 1000)
+TRAIL_LENGTH = 2000
+
+
+DEFAULT_PRESET = ("rmi-2425", "C4")
+
+
+def load_lab(lab: PathOrLab) -> Lab:
+    """A Lab from a path or object; ``None`` is the shipped RMI 2024/25 C4 lab."""
+    if isinstance(lab, Lab):
+        return lab
+    return parse_lab(lab if lab is not None else preset(*DEFAULT_PRESET)[0])
+
+
+def load_grid(grid: PathOrGrid) -> Grid:
+    """A Grid from a path or object; ``None`` is the shipped RMI 2024/25 C4 grid."""
+    if isinstance(grid, Grid):
+        return grid
+    return parse_grid(grid if grid is not None else preset(*DEFAULT_PRESET)[1])
+
+
+def load_params(params: PathOrParams) -> SimParams:
+    if isinstance(params, SimParams):
+        return params
+    return parse_params(params if params is not None else preset(*DEFAULT_PRESET)[2])
+
+
+class CiberRatoEnv(gym.Env):
+    """A faithful CiberRato simulation of one robot; one ``step`` is one 50 ms cycle.
+
+    ## Action space
+    ``Box(-1, 1, (2 + len(leds),), float32)``: left and right motor power, scaled by
+    ``MAX_POWER`` = 0.15 (so 1.0 is the simulator's full power 0.15 units/cycle), then one
+    channel per requested LED (``leds=("end",)`` etc.): a value > 0 switches it on. As in the
+    simulator, motor inputs are clipped and filtered, so a command takes effect gradually.
+    NaN or infinite actions raise ``ValueError``.
+
+    ## Observation space
+    A ``Dict`` with one key per sensor the parameters switch on (spec §5):
+    ``ir`` (float32, one value per IR sensor, 1/distance rounded to 0.1), ``compass``
+    (degrees, shape (1,)), ``beacons`` (degrees in the robot frame, one per beacon, 0 when
+    not visible) with ``beacon_visible`` (MultiBinary), ``ground`` (Discrete: 0 = no target,
+    k + 1 = target k), ``collision`` (Discrete(2), the bumper), ``gps`` (x, y including the
+    per-run offset, only when GPS is on) and ``line`` (MultiBinary(7), only in labs with lines).
+
+    ## Rewards
+    The base env has no task: the reward is 0. The challenge tasks (``CiberRato-C1-v0`` …)
+    define rewards from the official scoring.
+
+    ## Starting state
+    The grid's slot 1 pose; motors at rest; the observation is the Measures of cycle 0.
+
+    ## Episode end
+    ``terminated`` when the robot has sent Finish (EndLed), ``truncated`` at ``SimTime``.
+
+    ## Arguments
+    ``lab``, ``grid``, ``params``: paths or parsed objects (default: the shipped RMI 2024/25
+    C4 files). ``ir_angles``: IR mounting angles in degrees. ``noise``: overrides such as
+    ``{"motors_noise": 0}``; ``noise_free=True`` zeroes every noise term. ``gps``: force the
+    GPS on or off. ``gps_offset``: fix the GPS offset (default: drawn per episode, as the
+    simulator does per run). ``leds``: extra LED action channels. ``render_mode``:
+    ``"rgb_array"`` (headless) or ``"human"`` (pygame). ``info`` carries the true pose, the
+    time and the collision count; ``env.unwrapped.config`` gives all settings back.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        lab: PathOrLab = None,
+        grid: PathOrGrid = None,
+        params: PathOrParams = None,
+        ir_angles: Sequence[float] = IR_DEFAULT_ANGLES_DEG,
+        noise: Mapping[str, float] | None = None,
+        noise_free: bool = False,
+        gps: bool | None = None,
+        gps_offset: tuple[float, float] | None = None,
+        leds: Sequence[str] = (),
+        render_mode: str | None = None,
+    ) -> None:
+        self.lab, self.grid = load_lab(lab), load_grid(grid)
+        p = load_params(params)
+        if noise_free:
+            p = p.without_noise()
+        if noise:
+            p = p.replace(**dict(noise))
+        if gps is not None:
+            p = p.replace(gps=bool(gps))
+        self.params = p
+        unknown = [name for name in leds if name not in LED_CHANNELS]
+        if unknown:
+            raise ValueError(f"unknown LED channel(s) {unknown}; choose from {LED_CHANNELS}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.ir_angles = tuple(float(a) for a in ir_angles)
+        self.leds = tuple(leds)
+        self.render_mode = render_mode
+        self.metadata = dict(self.metadata, render_fps=1000.0 / p.cycle_time)
+        self.config: dict[str, Any] = {
+            "lab": self.lab.name, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
+            "gps_offset": gps_offset, "render_mode": render_mode,
+        }  # fmt: skip
+        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset)
+        self.action_space = spaces.Box(-1.0, 1.0, (2 + len(self.leds),), np.float32)
+        self.observation_space = self._observation_space()
+        self._renderer = None
+        self._window = None
+        self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_LENGTH)
+        self.ghost: tuple[float, float, float] | None = None
+        self.robot = None
+
+    def _observation_space(self) -> spaces.Dict:
+        p, n_b = self.params, len(self.lab.beacons)
+        obs: dict[str, spaces.Space] = {
+            "ir": spaces.Box(IR_LOW, IR_HIGH, (len(self.ir_angles),), np.float32),
+            "ground": spaces.Discrete(len(self.lab.targets) + 1),
+            "collision": spaces.Discrete(2),
+        }
+        if p.compass_sensor:
+            obs["compass"] = spaces.Box(-180.0, 180.0, (1,), np.float32)
+        if p.beacon_sensor and n_b:
+            obs["beacons"] = spaces.Box(-180.0, 180.0, (n_b,), np.float32)
+            obs["beacon_visible"] = spaces.MultiBinary(n_b)
+        if p.gps:
+            obs["gps"] = spaces.Box(GPS_LOW, GPS_HIGH, (2,), np.float32)
+        if self.sim.line_sensor:
+            obs["line"] = spaces.MultiBinary(7)
+        return spaces.Dict(obs)
+
+    # --- gymnasium API -------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
+        self.sim.reset(int(self.np_random.integers(2**63)))
+        self.robot = self.sim.add_robot("agent", 1, self.ir_angles)
+        self.sim.start()
+        self.trail.clear()
+        self.trail.append((self.robot.x, self.robot.y))
+        self.ghost = None
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.robot is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or infinity: {a.tolist()}")
+        act = Action(left=float(a[0]) * MAX_POWER, right=float(a[1]) * MAX_POWER)
+        for name, value in zip(self.leds, a[2:]):
+            setattr(act, f"{name}_led", bool(value > 0))
+        self.sim.queue_action(1, act)
+        self.sim.step()
+        robot = self.robot
+        self.trail.append((robot.x, robot.y))
+        terminated = robot.state is RobotState.FINISHED and robot.end_led
+        truncated = self.sim.state is SimState.FINISHED and not terminated
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), 0.0, terminated, truncated, self._info()
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        r, p = self.robot, self.params
+        obs = {
+            "ir": np.array(r.ir, dtype=np.float32),
+            "ground": r.ground + 1,
+            "collision": int(r.collision_reading),
+        }
+        if p.compass_sensor:
+            obs["compass"] = np.array([r.compass], dtype=np.float32)
+        if "beacons" in self.observation_space.spaces:
+            obs["beacons"] = np.array([0.0 if b is None else b for b in r.beacons], dtype=np.float32)
+            obs["beacon_visible"] = np.array([b is not None for b in r.beacons], dtype=np.int8)
+        if p.gps:
+            obs["gps"] = np.array(r.gps, dtype=np.float32)
+        if self.sim.line_sensor:
+            obs["line"] = np.array([c == "1" for c in r.line], dtype=np.int8)
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        r = self.robot
+        return {
+            "time": self.sim.time,
+            "pose": (r.x, r.y, math.degrees(r.theta)),
+            "collisions": r.collisions,
+            "collision": r.collided,
+            "gps_offset": self.sim.gps_offset,
+        }
+
+    # --- rendering -----------------------------------------------------------------------------
+
+    def set_ghost(self, x: float, y: float, theta_deg: float) -> None:
+        """An agent's estimated pose, drawn as a hollow robot in the next frame."""
+        self.ghost = (x, y, math.radians(theta_deg))
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn('render() called without a render_mode; use render_mode="rgb_array"')
+            return None
+        from .rendering import Renderer, Window
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.sim)
+        frame = self._renderer.render(self.trail, self.ghost)
+        if self.render_mode == "human":
+            if self._window is None:
+                self._window = Window(self._renderer.size, self.metadata["render_fps"])
+            self._window.show(frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None

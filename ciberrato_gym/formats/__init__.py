@@ -1,0 +1,11 @@
+"""The official CiberRato file formats: Lab, Grid and Parameters XML (spec §6–7)."""
+
+from .errors import FormatError
+from .grid import Grid, Position, grid_to_xml, parse_grid
+from .lab import Beacon, Lab, Row, Target, Wall, decode_row, lab_to_xml, parse_lab
+from .params import SimParams, params_to_xml, parse_params
+
+__all__ = [
+    "Beacon", "FormatError", "Grid", "Lab", "Position", "Row", "SimParams", "Target", "Wall",
+    "decode_row", "grid_to_xml", "lab_to_xml", "params_to_xml", "parse_grid", "parse_lab", "parse_params",
+]  # fmt: skip

@@ -1,0 +1,45 @@
+"""The Grid XML file (spec §7.3): start slots, one per robot Id (1-based)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .errors import FormatError
+from .xmlio import XmlSource, fmt_g, get_float, read_root
+
+
+@dataclass(frozen=True)
+class Position:
+    """A start slot: centre (x, y) and heading ``dir_deg`` in degrees."""
+
+    x: float
+    y: float
+    dir_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Start slots; slot k (1-based) is robot Id k. Their number caps the number of robots."""
+
+    positions: tuple[Position, ...]
+
+
+def parse_grid(source: XmlSource, name: str | None = None) -> Grid:
+    """Read a Grid file. Character data (the official files' stray ``\\n"``) is ignored."""
+    root, label = read_root(source, "Grid", name)
+    positions = tuple(
+        Position(get_float(el, "X", None, label), get_float(el, "Y", None, label), get_float(el, "Dir", 0.0, label))
+        for el in root
+        if el.tag == "Position"
+    )
+    if not positions:
+        raise FormatError(label, "the grid has no start slot", "Grid", "Position")
+    return Grid(positions)
+
+
+def grid_to_xml(grid: Grid) -> str:
+    """Grid XML in the simulator's own layout (as sent to viewers and logged)."""
+    body = "".join(
+        f'\t<Position X="{fmt_g(p.x)}" Y="{fmt_g(p.y)}" Dir="{fmt_g(p.dir_deg)}"/>\n' for p in grid.positions
+    )
+    return f"<Grid>\n{body}</Grid>\n"

@@ -1,0 +1,282 @@
+"""The Lab XML file (spec §7.1–7.2): beacons, targets, free walls and Row-pattern mazes.
+
+``parse_lab`` decodes Row patterns into exactly the wall rectangles the real simulator builds
+(merged horizontal runs, ``|`` in any row, ``/`` and ``\\`` diagonals, painted lines);
+``lab_to_xml`` writes a lab back, either compact (Rows, as the official files are) or expanded
+(explicit ``<Wall>`` polygons, as the simulator sends to viewers and writes to logs).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from ..constants import (
+    BEACON_DEFAULT_HEIGHT,
+    CELL_SIZE,
+    DEFAULT_LAB_HEIGHT,
+    DEFAULT_LAB_NAME,
+    DEFAULT_LAB_WIDTH,
+    ROW_LAST_COLUMN,
+    TARGET_DEFAULT_RADIUS,
+    WALL_DEFAULT_HEIGHT,
+    WALL_HALF_WIDTH,
+)
+from .errors import FormatError
+from .xmlio import XmlSource, fmt_g, get_float, get_int, read_root
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Beacon:
+    """A beacon: seen by the beacon sensors over walls lower than ``height``."""
+
+    x: float
+    y: float
+    height: float = BEACON_DEFAULT_HEIGHT
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target disc: read by the ground sensor and used by the scorers."""
+
+    x: float
+    y: float
+    radius: float = TARGET_DEFAULT_RADIUS
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A wall polygon, corners counter-clockwise. ``height <= 0`` is a painted line."""
+
+    corners: tuple[Point, ...]
+    height: float = WALL_DEFAULT_HEIGHT
+
+    @property
+    def is_line(self) -> bool:
+        """Lines are ignored by collisions, IR and paths; only the line sensor sees them."""
+        return self.height <= 0.0
+
+
+@dataclass(frozen=True)
+class Row:
+    """One ``<Row Pos Pattern [Height]>`` of the compact maze encoding."""
+
+    pos: int
+    pattern: str
+    height: float = WALL_DEFAULT_HEIGHT
+
+
+@dataclass(frozen=True)
+class Lab:
+    """An arena: size, beacons, targets and walls (Rows and free walls in document order)."""
+
+    name: str = DEFAULT_LAB_NAME
+    width: float = DEFAULT_LAB_WIDTH
+    height: float = DEFAULT_LAB_HEIGHT
+    beacons: tuple[Beacon, ...] = ()
+    targets: tuple[Target, ...] = ()
+    layout: tuple[Row | Wall, ...] = field(default=())
+
+    @property
+    def rows(self) -> tuple[Row, ...]:
+        return tuple(item for item in self.layout if isinstance(item, Row))
+
+    @property
+    def free_walls(self) -> tuple[Wall, ...]:
+        return tuple(item for item in self.layout if isinstance(item, Wall))
+
+    @cached_property
+    def walls(self) -> tuple[Wall, ...]:
+        """Every wall polygon except the border, in the order the simulator builds them."""
+        walls: list[Wall] = []
+        for item in self.layout:
+            walls.extend(decode_row(item) if isinstance(item, Row) else (item,))
+        return tuple(walls)
+
+    @property
+    def columns(self) -> int:
+        return int(self.width // CELL_SIZE)
+
+    @property
+    def cell_rows(self) -> int:
+        return int(self.height // CELL_SIZE)
+
+    @property
+    def border(self) -> tuple[Point, ...]:
+        """The zero-thickness outer border polygon (wall #0 in the simulator)."""
+        w, h = self.width, self.height
+        return ((0.0, 0.0), (0.0, h), (w, h), (w, 0.0))
+
+
+# ----------------------------------------------------------------------------------------------
+# Row decoding (spec §7.2)
+# ----------------------------------------------------------------------------------------------
+
+
+def _rect(x0: float, y0: float, x1: float, y1: float, height: float) -> Wall:
+    return Wall(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), height)
+
+
+def _diagonal(start: Point, end: Point, height: float) -> Wall:
+    """A 45° strip of the wall width between two points, corners counter-clockwise."""
+    dx, dy = end[0] - start[0], end[1] - start[1]
+    norm = math.hypot(dx, dy)
+    ox, oy = -dy / norm * WALL_HALF_WIDTH, dx / norm * WALL_HALF_WIDTH
+    corners = (
+        (start[0] - ox, start[1] - oy),
+        (end[0] - ox, end[1] - oy),
+        (end[0] + ox, end[1] + oy),
+        (start[0] + ox, start[1] + oy),
+    )
+    return Wall(corners, height)
+
+
+def _horizontal_runs(pattern: str) -> list[tuple[int, int]]:
+    """(first cell, last cell) of each merged run of ``-`` at the cell columns (c % 3 == 0)."""
+    runs: list[tuple[int, int]] = []
+    start: int | None = None
+    for c in range(0, len(pattern), 3):
+        ch = pattern[c]
+        if start is None:
+            if ch == "-":
+                start = c
+                if c == ROW_LAST_COLUMN:
+                    runs.append((start // 3, c // 3))
+                    start = None
+        elif ch == " ":
+            runs.append((start // 3, (c - 3) // 3))
+            start = None
+        elif c == ROW_LAST_COLUMN and ch == "-":
+            runs.append((start // 3, c // 3))
+            start = None
+    return runs  # a run still open at the end of a shorter string is dropped, as in the original
+
+
+def decode_row(row: Row) -> list[Wall]:
+    """The wall polygons one Row pattern makes, in the simulator's order."""
+    r, h = row.pos, row.height
+    walls: list[Wall] = []
+    for c, ch in enumerate(row.pattern):
+        if ch == "|":
+            x = CELL_SIZE * (c + 1) / 3
+            walls.append(_rect(x - WALL_HALF_WIDTH, r, x + WALL_HALF_WIDTH, r + CELL_SIZE, h))
+        elif ch == "/":
+            x = CELL_SIZE * c / 3
+            walls.append(_diagonal((x, r), (x + CELL_SIZE, r + CELL_SIZE), h))
+        elif ch == "\\":
+            x = CELL_SIZE * c / 3
+            walls.append(_diagonal((x, r + CELL_SIZE), (x + CELL_SIZE, r), h))
+    odd = r % 2 == 1
+    y = r + 1.0  # odd rows: the border between cell rows; even rows: a painted mid-cell line
+    for first, last in _horizontal_runs(row.pattern):
+        x0, x1 = CELL_SIZE * first, CELL_SIZE * (last + 1)
+        height = h if odd else 0.0
+        walls.append(_rect(x0, y - WALL_HALF_WIDTH, x1, y + WALL_HALF_WIDTH, height))
+    return walls
+
+
+# ----------------------------------------------------------------------------------------------
+# Free walls
+# ----------------------------------------------------------------------------------------------
+
+
+def order_counter_clockwise(corners: list[Point], label: str) -> tuple[Point, ...]:
+    """Corners counter-clockwise; a polygon whose turning angles do not sum to ±2π is refused."""
+    n = len(corners)
+    turning = 0.0
+    for i in range(n):
+        (ax, ay), (bx, by), (cx, cy) = corners[i - 1], corners[i], corners[(i + 1) % n]
+        a1 = math.atan2(by - ay, bx - ax)
+        a2 = math.atan2(cy - by, cx - bx)
+        turning += math.remainder(a2 - a1, 2 * math.pi)
+    if abs(abs(turning) - 2 * math.pi) > 1e-6:
+        raise FormatError(label, "corners do not form a simple polygon (Verify lab file)", "Wall", "Corner")
+    return tuple(corners if turning > 0 else corners[::-1])
+
+
+# ----------------------------------------------------------------------------------------------
+# Parsing and writing
+# ----------------------------------------------------------------------------------------------
+
+
+def parse_lab(source: XmlSource, name: str | None = None) -> Lab:
+    """Read a Lab XML file (path or XML text). Raises :class:`FormatError` naming the fault."""
+    root, label = read_root(source, "Lab", name)
+    width = get_float(root, "Width", DEFAULT_LAB_WIDTH, label)
+    height = get_float(root, "Height", DEFAULT_LAB_HEIGHT, label)
+    if width <= 0 or height <= 0:
+        raise FormatError(label, "the arena must have a positive size", "Lab", "Width/Height")
+    beacons: list[Beacon] = []
+    targets: list[Target] = []
+    layout: list[Row | Wall] = []
+    for el in root:
+        if el.tag == "Beacon":
+            beacons.append(
+                Beacon(
+                    get_float(el, "X", None, label),
+                    get_float(el, "Y", None, label),
+                    get_float(el, "Height", BEACON_DEFAULT_HEIGHT, label),
+                )
+            )
+        elif el.tag == "Target":
+            radius = get_float(el, "Radius", TARGET_DEFAULT_RADIUS, label)
+            if radius < 0:
+                raise FormatError(label, "radius must not be negative", "Target", "Radius")
+            targets.append(Target(get_float(el, "X", None, label), get_float(el, "Y", None, label), radius))
+        elif el.tag == "Row":
+            layout.append(_parse_row(el, height, label))
+        elif el.tag == "Wall":
+            layout.append(_parse_wall(el, label))
+    return Lab(root.get("Name", DEFAULT_LAB_NAME), width, height, tuple(beacons), tuple(targets), tuple(layout))
+
+
+def _parse_row(el: ET.Element, lab_height: float, label: str) -> Row:
+    pos = get_int(el, "Pos", None, label)
+    if not 0 <= pos <= lab_height - CELL_SIZE:
+        raise FormatError(label, f"Pos {pos} is outside the arena (0..{lab_height - CELL_SIZE:g})", "Row", "Pos")
+    pattern = el.get("Pattern")
+    if pattern is None:
+        raise FormatError(label, "required attribute is missing", "Row", "Pattern")
+    return Row(pos, pattern, get_float(el, "Height", WALL_DEFAULT_HEIGHT, label))
+
+
+def _parse_wall(el: ET.Element, label: str) -> Wall:
+    corners = [(get_float(c, "X", None, label), get_float(c, "Y", None, label)) for c in el.iter("Corner")]
+    if len(corners) < 3:
+        raise FormatError(label, f"a wall needs at least 3 corners, got {len(corners)}", "Wall", "Corner")
+    return Wall(order_counter_clockwise(corners, label), get_float(el, "Height", WALL_DEFAULT_HEIGHT, label))
+
+
+def _wall_xml(wall: Wall) -> list[str]:
+    lines = [f'\t<Wall Height="{fmt_g(wall.height)}">']
+    lines += [f'\t\t<Corner X="{fmt_g(x)}" Y="{fmt_g(y)}"/>' for x, y in wall.corners]
+    lines.append("\t</Wall>")
+    return lines
+
+
+def lab_to_xml(lab: Lab, expand: bool = False) -> str:
+    """Lab XML text.
+
+    ``expand=False`` keeps Row patterns (the official files' style, readable and diffable);
+    ``expand=True`` writes every wall as a polygon in the simulator's own ``toXml`` layout
+    (beacons, then targets, then walls; no border), as sent to viewers and logged.
+    """
+    head = f'<Lab Name="{_escape(lab.name)}" Height="{fmt_g(lab.height)}" Width="{fmt_g(lab.width)}">'
+    lines = [head]
+    lines += [f'\t<Beacon X="{fmt_g(b.x)}" Y="{fmt_g(b.y)}" Height="{fmt_g(b.height)}"/>' for b in lab.beacons]
+    lines += [f'\t<Target X="{fmt_g(t.x)}" Y="{fmt_g(t.y)}" Radius="{fmt_g(t.radius)}"/>' for t in lab.targets]
+    for item in lab.walls if expand else lab.layout:
+        if isinstance(item, Row):
+            lines.append(f'\t<Row Pos="{item.pos}" Height="{fmt_g(item.height)}" Pattern="{_escape(item.pattern)}"/>')
+        else:
+            lines += _wall_xml(item)
+    lines.append("</Lab>")
+    return "\n".join(lines) + "\n"
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;")

@@ -1,0 +1,181 @@
+"""The Parameters XML file (spec §6): simulation length, noises, sensor switches, penalties.
+
+``SimParams`` holds the spec's parameters with the built-in defaults; ``parse_params`` applies
+a config file over them with the original parser's quirks (``CollisionLatency`` is never read,
+GPS is neither requestable nor delayed); ``params_to_xml`` writes them in the simulator's
+layout, as in its registration Reply and its log.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from .. import constants as C
+from .errors import FormatError
+from .xmlio import XmlSource, fmt_g, get_bool, get_float, get_int, read_root
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Simulator parameters, named as the spec names them (``MotorsNoise`` → ``motors_noise``)."""
+
+    sim_time: int = C.DEFAULT_SIM_TIME
+    cycle_time: int = C.DEFAULT_CYCLE_TIME_MS
+    key_time: int = C.DEFAULT_KEY_TIME
+    compass_noise: float = C.DEFAULT_COMPASS_NOISE
+    beacon_noise: float = C.DEFAULT_BEACON_NOISE
+    obstacle_noise: float = C.DEFAULT_OBSTACLE_NOISE
+    motors_noise: float = C.DEFAULT_MOTORS_NOISE
+    gps: bool = False
+    gps_lin_noise: float = C.DEFAULT_GPS_LIN_NOISE
+    gps_dir_noise: float = C.DEFAULT_GPS_DIR_NOISE
+    beacon_sensor: bool = False
+    compass_sensor: bool = True
+    score_sensor: bool = False
+    show_actions: bool = False
+    line_sensor_true_prob: float = C.DEFAULT_LINE_SENSOR_TRUE_PROB
+    n_requests_per_cycle: int = 0
+    obstacle_requestable: bool = False
+    beacon_requestable: bool = False
+    ground_requestable: bool = False
+    compass_requestable: bool = False
+    collision_requestable: bool = False
+    obstacle_latency: int = 0
+    beacon_latency: int = 0
+    ground_latency: int = 0
+    compass_latency: int = 0
+    collision_latency: int = 0
+    beacon_aperture: float = C.DEFAULT_BEACON_APERTURE
+    return_time_penalty: float = C.DEFAULT_RETURN_TIME_PENALTY
+    arrival_time_penalty: float = C.DEFAULT_ARRIVAL_TIME_PENALTY
+    collision_wall_penalty: float = C.DEFAULT_COLLISION_WALL_PENALTY
+    collision_robot_penalty: float = C.DEFAULT_COLLISION_ROBOT_PENALTY
+    target_reward: float = C.DEFAULT_TARGET_REWARD
+    home_reward: float = C.DEFAULT_HOME_REWARD
+    lab: str | None = None
+    grid: str | None = None
+
+    def replace(self, **changes: object) -> SimParams:
+        """A copy with some fields changed (e.g. ``params.replace(motors_noise=0)``)."""
+        return dataclasses.replace(self, **changes)
+
+    def without_noise(self) -> SimParams:
+        """Every noise term 0 (motors, IR, compass, beacon, GPS) and a perfect line sensor."""
+        return self.replace(
+            compass_noise=0.0,
+            beacon_noise=0.0,
+            obstacle_noise=0.0,
+            motors_noise=0.0,
+            gps_lin_noise=0.0,
+            gps_dir_noise=0.0,
+            line_sensor_true_prob=1.0,
+        )
+
+
+# (XML attribute the parser reads, field). CollisionLatency is looked up in lower case by the
+# original parser, so the official files' ``CollisionLatency`` never takes effect (§6.1).
+_READ = (
+    ("SimTime", "sim_time"),
+    ("CycleTime", "cycle_time"),
+    ("KeyTime", "key_time"),
+    ("CompassNoise", "compass_noise"),
+    ("BeaconNoise", "beacon_noise"),
+    ("ObstacleNoise", "obstacle_noise"),
+    ("MotorsNoise", "motors_noise"),
+    ("GPS", "gps"),
+    ("GPSLinNoise", "gps_lin_noise"),
+    ("GPSDirNoise", "gps_dir_noise"),
+    ("BeaconSensor", "beacon_sensor"),
+    ("CompassSensor", "compass_sensor"),
+    ("ScoreSensor", "score_sensor"),
+    ("LineSensorTrueProb", "line_sensor_true_prob"),
+    ("NRequestsPerCycle", "n_requests_per_cycle"),
+    ("ObstacleRequestable", "obstacle_requestable"),
+    ("BeaconRequestable", "beacon_requestable"),
+    ("GroundRequestable", "ground_requestable"),
+    ("CompassRequestable", "compass_requestable"),
+    ("CollisionRequestable", "collision_requestable"),
+    ("ObstacleLatency", "obstacle_latency"),
+    ("BeaconLatency", "beacon_latency"),
+    ("GroundLatency", "ground_latency"),
+    ("CompassLatency", "compass_latency"),
+    ("collisionLatency", "collision_latency"),
+    ("BeaconAperture", "beacon_aperture"),
+    ("ReturnTimePenalty", "return_time_penalty"),
+    ("ArrivalTimePenalty", "arrival_time_penalty"),
+    ("CollisionWallPenalty", "collision_wall_penalty"),
+    ("CollisionRobotPenalty", "collision_robot_penalty"),
+    ("TargetReward", "target_reward"),
+    ("HomeReward", "home_reward"),
+)
+_NON_NEGATIVE = {
+    "sim_time", "cycle_time", "compass_noise", "beacon_noise", "obstacle_noise", "motors_noise",
+    "gps_lin_noise", "gps_dir_noise", "n_requests_per_cycle", "obstacle_latency", "beacon_latency",
+    "ground_latency", "compass_latency", "collision_latency", "beacon_aperture",
+}  # fmt: skip
+_FIELD_TYPES = {f.name: f.type for f in dataclasses.fields(SimParams)}
+
+
+def parse_params(source: XmlSource, name: str | None = None, base: SimParams | None = None) -> SimParams:
+    """Apply a ``<Parameters …/>`` file over ``base`` (the built-in defaults by default)."""
+    root, label = read_root(source, "Parameters", name)
+    current = base or SimParams()
+    changes: dict[str, object] = {}
+    for attr, fname in _READ:
+        if attr not in root.attrib:
+            continue
+        kind = _FIELD_TYPES[fname]
+        default = getattr(current, fname)
+        if kind == "bool":
+            value: object = get_bool(root, attr, default)
+        elif kind == "int":
+            value = get_int(root, attr, default, label)
+        else:
+            value = get_float(root, attr, default, label)
+        if fname in _NON_NEGATIVE and value < 0:  # type: ignore[operator]
+            raise FormatError(label, f"must not be negative, got {root.get(attr)!r}", "Parameters", attr)
+        changes[fname] = value
+    prob = changes.get("line_sensor_true_prob", current.line_sensor_true_prob)
+    if not 0.0 <= prob <= 1.0:  # type: ignore[operator]
+        raise FormatError(label, "a probability must lie in [0, 1]", "Parameters", "LineSensorTrueProb")
+    for attr, fname in (("Lab", "lab"), ("Grid", "grid")):
+        if attr in root.attrib:
+            changes[fname] = root.get(attr)
+    return current.replace(**changes)
+
+
+def _on(flag: bool) -> str:
+    return "On" if flag else "Off"
+
+
+def params_to_xml(p: SimParams, n_beacons: int) -> str:
+    """The simulator's written Parameters element (Reply, log), byte for byte (§6.1)."""
+    lines = [
+        f'<Parameters SimTime="{p.sim_time}" CycleTime="{p.cycle_time}"',
+        f'\t\tCompassNoise="{fmt_g(p.compass_noise)}" BeaconNoise="{fmt_g(p.beacon_noise)}" '
+        f'ObstacleNoise="{fmt_g(p.obstacle_noise)}"',
+        f'\t\tMotorsNoise="{fmt_g(p.motors_noise)}" KeyTime="{p.key_time}"',
+        f'\t\tGPS="{_on(p.gps)}" GPSLinNoise="{fmt_g(p.gps_lin_noise)}" GPSDirNoise="{fmt_g(p.gps_dir_noise)}" ',
+        f'\t\tBeaconSensor="{_on(p.beacon_sensor)}" ',
+        f'\t\tCompassSensor="{_on(p.compass_sensor)}" ',
+        f'\t\tScoreSensor="{_on(p.score_sensor)}" ShowActions="{p.show_actions}" NBeacons="{n_beacons}" ',
+        f'\t\tNRequestsPerCycle="{p.n_requests_per_cycle}" ',
+        f'\t\tObstacleRequestable="{_on(p.obstacle_requestable)}" BeaconRequestable="{_on(p.beacon_requestable)}" ',
+        f'\t\tGroundRequestable="{_on(p.ground_requestable)}" CompassRequestable="{_on(p.compass_requestable)}"',
+        f'\t\tCollisionRequestable="{_on(p.collision_requestable)}"',
+        f'\t\tObstacleLatency="{p.obstacle_latency}" BeaconLatency="{p.beacon_latency}" ',
+        f'\t\tGroundLatency="{p.ground_latency}" CompassLatency="{p.compass_latency}"',
+        f'\t\tCollisionLatency="{p.collision_latency}"',
+        f'\t\tBeaconAperture="{p.beacon_aperture:f}"',
+        f'\t\tReturnTimePenalty="{fmt_g(p.return_time_penalty)}" ArrivalTimePenalty="{fmt_g(p.arrival_time_penalty)}" ',
+        f'\t\tCollisionWallPenalty="{fmt_g(p.collision_wall_penalty)}" '
+        f'CollisionRobotPenalty="{fmt_g(p.collision_robot_penalty)}" ',
+        f'\t\tTargetReward="{fmt_g(p.target_reward)}" HomeReward="{fmt_g(p.home_reward)}"',
+    ]
+    if p.lab is not None:
+        lines.append(f'\t\tLab="{p.lab}"')
+    if p.grid is not None:
+        lines.append(f'\t\tGrid="{p.grid}"')
+    lines.append("/>")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,17 @@
+<Lab Name="RMI-2425 C2 Lab" Height="14" Width="28">
+	<Beacon X="3" Y="11" Height="5"/>
+	<Target X="3" Y="11" Radius="1"/>
+	<Row Pos="12" Height="4" Pattern="           |              |              "/>
+	<Row Pos="11" Height="4" Pattern="--+--+  +--+  +--+--+--+  +  +--+  +--+  "/>
+	<Row Pos="10" Height="4" Pattern="   HH         |        |  |              "/>
+	<Row Pos="9" Height="4" Pattern="  +--+  +  +  +  +--+--+  +--+  +--+--+  "/>
+	<Row Pos="8" Height="4" Pattern="     |           |     |     |     |     "/>
+	<Row Pos="7" Height="4" Pattern="--+  +  +--+  +--+  +  +--+  +  +  +--+  "/>
+	<Row Pos="6" Height="4" Pattern="  |  |        |     |  |  |        |     "/>
+	<Row Pos="5" Height="4" Pattern="--+  +--+--+--+  +  +  +--+--+  +  +--+  "/>
+	<Row Pos="4" Height="4" Pattern="     |              |  |        |        "/>
+	<Row Pos="3" Height="4" Pattern="  +--+  +--+--+--+  +  +  +--+--+  +--+  "/>
+	<Row Pos="2" Height="4" Pattern="  |  |  |           |     |      TT      "/>
+	<Row Pos="1" Height="4" Pattern="  +--+  +  +--+--+  +--+--+  +--+--+--+  "/>
+	<Row Pos="0" Height="4" Pattern="                                         "/>
+</Lab>

@@ -1,0 +1,247 @@
+"""One robot: pose, motors, LEDs, collision state and its sensors' reported values.
+
+The robot owns its per-cycle computations (candidate pose, sensor update) but not the order
+of a cycle, which belongs to :class:`~ciberrato_gym.physics.simulator.Simulator`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import Enum
+
+from ..constants import IR_DEFAULT_ANGLES_DEG, NUM_IR_SENSORS, WHEEL_BASE
+from ..formats.params import SimParams
+from . import sensors as S
+from .motor import Motor
+from .world import World
+
+SENSOR_NAMES_FIXED = ("Collision", "Ground", "Compass", "GPS", "LineSensor")
+
+
+class RobotState(str, Enum):
+    """The robot states as the XML spells them (§2.4)."""
+
+    STOPPED = "Stopped"
+    RUNNING = "Running"
+    WAITING = "Waiting"
+    RETURNING = "Returning"
+    FINISHED = "Finished"
+    REMOVED = "Removed"
+
+
+@dataclass
+class Action:
+    """The fields of one ``<Actions>`` datagram; ``None`` leaves the current value (§9.3)."""
+
+    left: float | None = None
+    right: float | None = None
+    end_led: bool | None = None
+    returning_led: bool | None = None
+    visiting_led: bool | None = None
+    requests: tuple[str, ...] = ()
+    say: str | None = None
+
+
+@dataclass
+class ScoreInfo:
+    """The live score fields (Measures ``<Score>``, viewer state, log ``<Scores>``)."""
+
+    score: int = 0
+    arrival_time: int = 0
+    returning_time: int = 0
+    collisions: int = 0
+    collision: bool = False
+    visited_mask: str = ""
+
+
+@dataclass
+class Measures:
+    """What one ``<Measures Time>`` datagram carries; ``None`` marks a sensor not sent."""
+
+    time: int
+    collision: bool | None
+    compass: int | None
+    ground: int | None
+    ir: tuple[float | None, ...]
+    beacons: tuple[int | None, ...] | None  # None: beacon sensor off; item None: NotVisible
+    beacon_sent: tuple[bool, ...] | None
+    gps: tuple[float, float] | None
+    line: str
+    end_led: bool
+    returning_led: bool
+    visiting_led: bool
+    start: bool
+    stop: bool
+    messages: tuple[tuple[int, str], ...] = ()
+    score: ScoreInfo | None = None
+
+
+def noise_draws(n_ir: int, n_beacons: int) -> int:
+    """Standard-normal draws one robot takes per cycle: 2 motors, IR, compass, beacons, GPS×3."""
+    return 2 + n_ir + 1 + n_beacons + 3
+
+
+@dataclass
+class Robot:
+    """A robot in a :class:`World`, with everything the simulator tracks about it."""
+
+    id: int
+    name: str
+    world: World
+    params: SimParams
+    x: float
+    y: float
+    theta: float
+    ir_angles: tuple[float, ...] = field(default_factory=lambda: tuple(math.radians(a) for a in IR_DEFAULT_ANGLES_DEG))
+    state: RobotState = RobotState.STOPPED
+
+    def __post_init__(self) -> None:
+        p = self.params
+        self.left = Motor(p.motors_noise)
+        self.right = Motor(p.motors_noise)
+        self.nx, self.ny, self.ntheta, self.lin = self.x, self.y, self.theta, 0.0
+        self.end_led = self.returning_led = self.visiting_led = False
+        self.collided = False  # this cycle's move collided (the bumper)
+        self.was_colliding = False  # previous cycle's, for the rising-edge counter
+        self.collisions = 0
+        self.score = ScoreInfo(visited_mask="0" * len(self.world.lab.targets))
+        self.requests: set[str] = set()
+        self.say: str | None = None
+        self.messages: tuple[tuple[int, str], ...] = ()
+        n_b = len(self.world.lab.beacons)
+        self.ir = [0.0] * len(self.ir_angles)
+        self.ir_distance = [0.0] * len(self.ir_angles)
+        self.compass = 0
+        self.beacons: list[int | None] = [None] * n_b
+        self.ground = -1
+        self.collision_reading = False
+        self.gps = (0.0, 0.0)
+        self.line = "0" * 7
+        self._targets = [(t.x, t.y, t.radius) for t in self.world.lab.targets]
+        self._beacon_filters = [self.world.blocking_filter(b.height) for b in self.world.lab.beacons]
+        self._line_inside = self.world.inside_any_polygon(self.x, self.y)
+        self._delays = self._make_delays(n_b)
+
+    def _make_delays(self, n_beacons: int) -> dict[str, object] | None:
+        p = self.params
+        if not (p.obstacle_latency or p.beacon_latency or p.compass_latency or p.ground_latency or p.collision_latency):
+            return None
+        return {
+            "ir": [S.Delay(p.obstacle_latency, 0.0) for _ in self.ir_angles],
+            "beacon": [S.Delay(p.beacon_latency, None) for _ in range(n_beacons)],
+            "compass": S.Delay(p.compass_latency, 0),
+            "ground": S.Delay(p.ground_latency, -1),
+            "collision": S.Delay(p.collision_latency, False),
+        }
+
+    # --- actions -------------------------------------------------------------------------------
+
+    @property
+    def blocked(self) -> bool:
+        """Finished or stopped robots do not commit their poses (§2.4)."""
+        return self.state is not RobotState.RUNNING and self.state is not RobotState.RETURNING
+
+    def apply(self, action: Action, max_requests: int) -> list[str]:
+        """Merge one datagram's fields; returns the sensor requests that were dropped."""
+        if action.left is not None:
+            self.left.set_input(action.left)
+        if action.right is not None:
+            self.right.set_input(action.right)
+        if action.end_led is not None:
+            self.end_led = action.end_led
+        if action.returning_led is not None:
+            self.returning_led = action.returning_led
+        if action.visiting_led is not None:
+            self.visiting_led = action.visiting_led
+        if action.say is not None:
+            self.say = action.say
+        dropped = []
+        for name in action.requests:
+            if len(self.requests) < max_requests or name in self.requests:
+                self.requests.add(name)
+            else:
+                dropped.append(name)
+        return dropped
+
+    # --- one cycle -------------------------------------------------------------------------------
+
+    def compute_next_position(self, z_left: float, z_right: float) -> None:
+        """Motors, then the candidate pose: translate with the old heading, then rotate (§3.3)."""
+        out_l = self.left.update(z_left)
+        out_r = self.right.update(z_right)
+        self.lin = lin = (out_l + out_r) / 2.0
+        self.nx = self.x + lin * math.cos(self.theta)
+        self.ny = self.y + lin * math.sin(self.theta)
+        self.ntheta = S.wrap_once(self.theta + (out_r - out_l) / WHEEL_BASE)
+
+    def commit(self) -> None:
+        """Commit the candidate pose, or only its rotation after a collision (§4)."""
+        if self.blocked:
+            return
+        if not self.collided:
+            self.x, self.y = self.nx, self.ny
+        self.theta = self.ntheta
+
+    def update_sensors(self, z: Sequence[float], u: Sequence[float], gps_offset: tuple[float, float],
+                       others: Sequence[tuple[float, float]], compute_line: bool) -> None:  # fmt: skip
+        """Recompute every sensor from the committed pose (§5). ``z``: this cycle's normals."""
+        p = self.params
+        x, y, theta = self.x, self.y, self.theta
+        n_ir = len(self.ir_angles)
+        dists = S.ir_distances(self.world, x, y, theta, self.ir_angles, others)
+        self.ir_distance = dists
+        ir = [S.ir_value(d, p.obstacle_noise * z[2 + k]) for k, d in enumerate(dists)]
+        rad = math.pi / 180.0
+        compass = S.compass_value(theta, p.compass_noise * rad * z[2 + n_ir])
+        beacons: list[int | None] = []
+        base = 3 + n_ir
+        for b, (beacon, flt) in enumerate(zip(self.world.lab.beacons, self._beacon_filters)):
+            if flt is not None and self.world.segment_blocked((x, y), (beacon.x, beacon.y), flt):
+                beacons.append(None)
+                continue
+            rel = S.wrap_once(S.beacon_bearing(x, y, beacon.x, beacon.y) - theta)
+            beacons.append(S.beacon_value(rel, p.beacon_noise * rad * z[base + b], p.beacon_aperture))
+        g = base + len(beacons)
+        if p.gps:
+            self.gps = (
+                S.gps_value(x, p.gps_lin_noise * z[g], gps_offset[0]),
+                S.gps_value(y, p.gps_lin_noise * z[g + 1], gps_offset[1]),
+            )
+        ground = S.ground_value(x, y, self._targets)
+        if compute_line:
+            self.line = S.line_string(self._line_truth(), u, p.line_sensor_true_prob)
+        collision = self.collided
+        if self._delays is not None:
+            d = self._delays
+            ir = [q.push(v) for q, v in zip(d["ir"], ir)]  # type: ignore[attr-defined]
+            beacons = [q.push(v) for q, v in zip(d["beacon"], beacons)]  # type: ignore[attr-defined]
+            compass = d["compass"].push(compass)  # type: ignore[attr-defined]
+            ground = d["ground"].push(ground)  # type: ignore[attr-defined]
+            collision = d["collision"].push(collision)  # type: ignore[attr-defined]
+        self.ir, self.compass, self.beacons = ir, compass, beacons
+        self.ground, self.collision_reading = ground, collision
+
+    def _line_truth(self) -> list[bool]:
+        """Element states, cheaply: far from every polygon edge they all share the centre's side."""
+        world = self.world
+        if world.outline_distance(self.x, self.y, S.LINE_REACH) == math.inf:
+            # No edge within reach: the centre cannot have crossed one since the last check
+            # (a move is at most 0.15 long), so the cached inside-state still holds.
+            return [self._line_inside] * len(S.LINE_OFFSETS)
+        self._line_inside = world.inside_any_polygon(self.x, self.y)
+        return S.line_elements(world, self.x, self.y, self.theta)
+
+    def update_collision_count(self) -> bool:
+        """Count a collision episode on its rising edge; True if one started this cycle."""
+        started = self.collided and not self.was_colliding
+        if started:
+            self.collisions += 1
+        self.was_colliding = self.collided
+        return started
+
+
+def default_ir_angles() -> tuple[float, ...]:
+    """The default IR mounting angles in radians (0°, +60°, −60°, 180°)."""
+    return tuple(math.radians(a) for a in IR_DEFAULT_ANGLES_DEG[:NUM_IR_SENSORS])

@@ -1,0 +1,183 @@
+"""Sensor models of spec §5: ideal values, noise, quantization, latency and requests.
+
+Pure functions of the committed pose and the world, so the same code serves the Gymnasium
+env, the UDP server and the trace replay. Noise comes in as standard-normal / uniform draws
+already taken by the caller (a fixed number per cycle, see ``robot.NoiseBlock``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from typing import Generic, TypeVar
+
+import numpy as np
+
+from ..constants import (
+    GPS_QUANTUM,
+    IR_APERTURE,
+    IR_QUANTUM,
+    IR_SATURATION_DISTANCE,
+    IR_SATURATION_VALUE,
+    LINE_SENSOR_AHEAD,
+    LINE_SENSOR_ELEMENTS,
+    LINE_SENSOR_HALF_SPAN,
+    LINE_SENSOR_SPACING,
+    ROBOT_RADIUS,
+)
+from .world import World
+
+_COS_APERTURE = math.cos(IR_APERTURE)
+_TWO_PI = 2 * math.pi
+_DEG = 180.0 / math.pi
+T = TypeVar("T")
+
+
+def wrap_once(angle: float) -> float:
+    """The simulator's single ±2π correction into (−π, π] (not a full modulo)."""
+    if angle > math.pi:
+        return angle - _TWO_PI
+    if angle < -math.pi:
+        return angle + _TWO_PI
+    return angle
+
+
+def round_half_up(value: float, quantum: float) -> float:
+    """round_q(v) = ⌊v/q + 0.5⌋·q, the simulator's rounding of IR and GPS values."""
+    return math.floor(value / quantum + 0.5) * quantum
+
+
+def round_degrees(angle: float) -> int:
+    """An angle in radians to whole degrees, C ``round`` (halves away from zero)."""
+    deg = angle * _DEG
+    return int(math.floor(deg + 0.5)) if deg >= 0 else -int(math.floor(-deg + 0.5))
+
+
+# --- obstacle (IR) sensors, §5.2 ---------------------------------------------------------------
+
+
+def ir_distances(
+    world: World,
+    x: float,
+    y: float,
+    theta: float,
+    angles: Sequence[float],
+    others: Sequence[tuple[float, float]] = (),
+) -> list[float]:
+    """The cone distance d of each IR sensor: min of 3 rays, cone vertices and other robots."""
+    n = len(angles)
+    sx = [0.0] * n
+    sy = [0.0] * n
+    cphi = [0.0] * n
+    sphi = [0.0] * n
+    dists = [0.0] * n
+    ray = world.ray_distance
+    for k, alpha in enumerate(angles):
+        phi = theta + alpha
+        c, s = math.cos(phi), math.sin(phi)
+        px, py = x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s
+        sx[k], sy[k], cphi[k], sphi[k] = px, py, c, s
+        dists[k] = min(ray(px, py, phi), ray(px, py, phi + IR_APERTURE), ray(px, py, phi - IR_APERTURE))
+    # Polygon vertices whose bearing from the sensor lies inside the ±30° cone (no occlusion
+    # test, as in the original): cos(bearing − φ) ≥ cos 30° ⇔ dot ≥ |v|·cos 30°.
+    dx = world._vx[None, :] - np.array(sx)[:, None]
+    dy = world._vy[None, :] - np.array(sy)[:, None]
+    dist = np.hypot(dx, dy)
+    dot = dx * np.array(cphi)[:, None] + dy * np.array(sphi)[:, None]
+    vertex = np.where(dot >= dist * _COS_APERTURE, dist, np.inf).min(axis=1).tolist()
+    for k in range(n):
+        d = min(dists[k], vertex[k])
+        for ox, oy in others:
+            d = min(d, _robot_in_cone(sx[k], sy[k], cphi[k], sphi[k], ox, oy))
+        dists[k] = d
+    return dists
+
+
+def _robot_in_cone(px: float, py: float, c: float, s: float, ox: float, oy: float) -> float:
+    """Distance from a sensor to another robot's disc as seen by the cone (§5.2 item 4)."""
+    dx, dy = ox - px, oy - py
+    dist = math.hypot(dx, dy)
+    if dist <= ROBOT_RADIUS:
+        return 0.0
+    psi = abs(math.atan2(c * dy - s * dx, c * dx + s * dy))
+    if psi <= IR_APERTURE:
+        return dist - ROBOT_RADIUS
+    excess = psi - IR_APERTURE
+    if excess >= math.asin(ROBOT_RADIUS / dist):
+        return math.inf
+    lateral = dist * math.sin(excess)
+    return dist * math.cos(excess) - math.sqrt(ROBOT_RADIUS**2 - lateral * lateral)
+
+
+def ir_value(distance: float, noise: float) -> float:
+    """Reported IR value: round_0.1(1/d + noise), 100 at saturation; no clamping (§5.2)."""
+    ideal = 1.0 / distance if distance > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE
+    return round(round_half_up(ideal + noise, IR_QUANTUM), 1)
+
+
+# --- compass, GPS, beacons, ground, line --------------------------------------------------------
+
+
+def compass_value(theta: float, noise_rad: float) -> int:
+    """Compass in whole degrees, counter-clockwise from +x (§5.3)."""
+    return round_degrees(wrap_once(theta + noise_rad))
+
+
+def gps_value(coord: float, noise: float, offset: float) -> float:
+    """One GPS coordinate: round_0.1(true + noise + offset) (§5.4)."""
+    return round(round_half_up(coord + noise + offset, GPS_QUANTUM), 1)
+
+
+def beacon_bearing(x: float, y: float, bx: float, by: float) -> float:
+    """Bearing to a beacon with the original's special case for equal x (±90°, §5.5)."""
+    if bx == x:
+        return math.pi / 2 if by > y else -math.pi / 2
+    return math.atan2(by - y, bx - x)
+
+
+def beacon_value(relative: float, noise_rad: float, aperture: float) -> int | None:
+    """Beacon reading in whole degrees in the robot frame, ``None`` for NotVisible."""
+    v = wrap_once(relative + noise_rad)
+    return round_degrees(v) if abs(v) <= aperture else None
+
+
+def ground_value(x: float, y: float, targets: Sequence[tuple[float, float, float]]) -> int:
+    """Index of the last target whose disc contains the robot with margin R (§5.6), else −1."""
+    found = -1
+    for i, (tx, ty, radius) in enumerate(targets):
+        if math.hypot(x - tx, y - ty) <= radius - ROBOT_RADIUS:
+            found = i
+    return found
+
+
+LINE_OFFSETS = tuple(
+    (LINE_SENSOR_AHEAD, LINE_SENSOR_HALF_SPAN - LINE_SENSOR_SPACING * i) for i in range(LINE_SENSOR_ELEMENTS)
+)
+LINE_REACH = max(math.hypot(a, b) for a, b in LINE_OFFSETS)  # farthest element from the centre
+
+
+def line_elements(world: World, x: float, y: float, theta: float) -> list[bool]:
+    """True state of the 7 line-sensor elements: inside any polygon but the border (§5.7)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return [world.inside_any_polygon(x + ax * c - ay * s, y + ax * s + ay * c) for ax, ay in LINE_OFFSETS]
+
+
+def line_string(truth: Sequence[bool], uniforms: Sequence[float], true_prob: float) -> str:
+    """Each element reports the truth with probability ``true_prob`` (§5.7)."""
+    return "".join("1" if (t if u < true_prob else not t) else "0" for t, u in zip(truth, uniforms))
+
+
+# --- latency ---------------------------------------------------------------------------------
+
+
+class Delay(Generic[T]):
+    """The latency FIFO of §5.1: a value reported L updates after it was measured."""
+
+    def __init__(self, latency: int, default: T) -> None:
+        self.queue: deque[T] = deque([default] * (latency + 1), maxlen=latency + 1)
+
+    def push(self, value: T) -> T:
+        """Push this cycle's measure and return the one to report now."""
+        self.queue.append(value)
+        return self.queue[0]

@@ -1,0 +1,279 @@
+"""The simulator core: one cycle in the order of spec §2.2, for one or many robots.
+
+It knows nothing of Gymnasium, sockets or files: the env, the UDP server and the trace replay
+are thin faces over this class, so they cannot disagree. All randomness comes from one seeded
+``numpy.random.Generator`` with a fixed number of draws per robot per cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from enum import Enum
+from typing import Protocol
+
+import numpy as np
+
+from ..constants import GPS_OFFSET_RANGE, LINE_SENSOR_ELEMENTS, MESSAGE_MAX_LENGTH, MESSAGE_RANGE, ROBOT_RADIUS
+from ..formats.grid import Grid
+from ..formats.lab import Lab
+from ..formats.params import SimParams
+from .robot import Action, Measures, Robot, RobotState, default_ir_angles, noise_draws
+from .world import World
+
+_BLOCK = 256  # cycles of noise drawn at once: one Generator call per 256 cycles, not per cycle
+
+
+class SimState(str, Enum):
+    """Simulator states (§2.3)."""
+
+    INIT = "Init"
+    STOPPED = "Stopped"
+    RUNNING = "Running"
+    FINISHED = "Finished"
+
+
+class RegistrationError(ValueError):
+    """A robot could not take the requested grid slot (taken, out of range, run locked)."""
+
+
+class Scorer(Protocol):
+    """A scoring mode (§8): live score and robot state machine, plugged into the core."""
+
+    def on_start(self, sim: Simulator, robot: Robot) -> None: ...
+
+    def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None: ...
+
+
+class _Noise:
+    """Per-robot standard-normal and uniform draws, taken from the simulator's Generator in
+    blocks so that the number of draws per cycle is fixed and cheap."""
+
+    def __init__(self, rng: np.random.Generator, n_normal: int) -> None:
+        self.rng, self.n_normal, self.i = rng, n_normal, _BLOCK
+
+    def next(self) -> tuple[list[float], list[float]]:
+        if self.i == _BLOCK:
+            self.z = self.rng.standard_normal((_BLOCK, self.n_normal)).tolist()
+            self.u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS)).tolist()
+            self.i = 0
+        i = self.i
+        self.i += 1
+        return self.z[i], self.u[i]
+
+
+class Simulator:
+    """A CiberRato world with robots, stepped one cycle at a time."""
+
+    def __init__(
+        self,
+        lab: Lab,
+        grid: Grid,
+        params: SimParams,
+        *,
+        seed: int | None = None,
+        gps_offset: tuple[float, float] | None = None,
+        line_sensor: bool | None = None,
+        robot_collisions: bool = True,
+        scorer: Scorer | None = None,
+        world: World | None = None,
+    ) -> None:
+        self.lab, self.grid, self.params = lab, grid, params
+        self.world = world if world is not None and world.lab is lab else World(lab)
+        self.scorer = scorer
+        self.robot_collisions = robot_collisions
+        # The line sensor is evaluated only where the lab has painted lines (or on request):
+        # in wall labs its elements can never reach inside a wall, since they all lie within
+        # 0.4995 of a centre that stays 0.5 from every edge, so it always reads 0000000.
+        self.line_sensor = self.world.has_lines if line_sensor is None else line_sensor
+        self._fixed_gps_offset = gps_offset
+        self.reset(seed)
+
+    # --- lifecycle -------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> None:
+        """Remove every robot, rewind the clock, redraw the GPS offsets (as the original's Reset)."""
+        self.rng = np.random.default_rng(seed)
+        self.time = 0
+        self.state = SimState.INIT
+        self.robots: dict[int, Robot] = {}
+        self._pending: dict[int, list[Action]] = {}
+        self._noise: dict[int, _Noise] = {}
+        if self._fixed_gps_offset is not None:
+            self.gps_offset = (float(self._fixed_gps_offset[0]), float(self._fixed_gps_offset[1]))
+        else:
+            ox, oy = self.rng.uniform(0.0, GPS_OFFSET_RANGE, 2).tolist()
+            self.gps_offset = (ox, oy)
+
+    def add_robot(self, name: str, robot_id: int = 0, ir_angles_deg: Sequence[float] | None = None) -> Robot:
+        """Register a robot in grid slot ``robot_id`` (1-based; 0 = first free slot, §9.2)."""
+        if self.state not in (SimState.INIT, SimState.STOPPED):
+            raise RegistrationError("registrations are locked while the run is in progress")
+        slots = len(self.grid.positions)
+        if robot_id == 0:
+            free = [k for k in range(1, slots + 1) if k not in self.robots]
+            if not free:
+                raise RegistrationError(f"all {slots} grid slots are taken")
+            robot_id = free[0]
+        if not 1 <= robot_id <= slots:
+            raise RegistrationError(f"robot Id {robot_id} is outside the grid's 1..{slots}")
+        if robot_id in self.robots:
+            raise RegistrationError(f"grid slot {robot_id} is taken")
+        angles = default_ir_angles()
+        if ir_angles_deg is not None:
+            angles = tuple(math.radians(float(a)) for a in ir_angles_deg)
+        pos = self.grid.positions[robot_id - 1]
+        robot = Robot(robot_id, name, self.world, self.params, pos.x, pos.y, math.radians(pos.dir_deg), angles)
+        self.robots[robot_id] = robot
+        self._pending[robot_id] = []
+        self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)))
+        if self.state is SimState.INIT:
+            self.state = SimState.STOPPED
+        self._sense(robot)
+        return robot
+
+    def remove_robot(self, robot_id: int) -> None:
+        robot = self.robots.get(robot_id)
+        if robot is not None:
+            robot.state = RobotState.REMOVED
+
+    def start(self) -> None:
+        """Start (accepted only from STOPPED); robots begin running with the next cycle."""
+        if self.state is SimState.STOPPED:
+            self.state = SimState.RUNNING
+            for robot in self.active_robots():
+                if robot.state is RobotState.STOPPED:
+                    robot.state = RobotState.RUNNING
+                    if self.scorer is not None:
+                        self.scorer.on_start(self, robot)
+
+    def stop(self) -> None:
+        """Pause a running simulation."""
+        if self.state is SimState.RUNNING:
+            self.state = SimState.STOPPED
+            for robot in self.active_robots():
+                if robot.state is RobotState.RUNNING:
+                    robot.state = RobotState.STOPPED
+
+    def active_robots(self) -> Iterable[Robot]:
+        return (r for r in self.robots.values() if r.state is not RobotState.REMOVED)
+
+    @property
+    def finished(self) -> bool:
+        return self.state is SimState.FINISHED
+
+    # --- one cycle --------------------------------------------------------------------------------
+
+    def queue_action(self, robot_id: int, action: Action) -> None:
+        """An action datagram for the next cycle; later ones override earlier ones per field."""
+        if robot_id in self._pending:
+            self._pending[robot_id].append(action)
+
+    def step(self) -> None:
+        """One simulation cycle (§2.2 steps 1 and 5–8; network I/O belongs to the caller)."""
+        robots = list(self.active_robots())
+        for robot in robots:
+            robot.requests.clear()
+            robot.say = None
+            for action in self._pending[robot.id]:
+                robot.apply(action, self.params.n_requests_per_cycle)
+            self._pending[robot.id].clear()
+        draws = {r.id: self._noise[r.id].next() for r in robots}
+        if self.state is SimState.RUNNING:
+            self.time += 1
+            for robot in robots:
+                z = draws[robot.id][0]
+                robot.compute_next_position(z[0], z[1])
+            self._check_collisions(robots)
+            for robot in robots:
+                robot.commit()
+        for robot in robots:
+            self._sense(robot, draws[robot.id])
+        self._deliver_messages(robots)
+        if self.state is SimState.RUNNING:
+            for robot in robots:
+                started = robot.update_collision_count()
+                if self.scorer is not None:
+                    self.scorer.update(self, robot, started)
+                robot.score.collisions = robot.collisions
+                robot.score.collision = robot.collided
+        self._update_state(robots)
+
+    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]] | None = None) -> None:
+        if draws is None:  # the registration-time reading: noise-free but complete
+            draws = ([0.0] * self._noise[robot.id].n_normal, [0.0] * LINE_SENSOR_ELEMENTS)
+        others = [(o.x, o.y) for o in self.active_robots() if o is not robot] if len(self.robots) > 1 else ()
+        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor)
+
+    def _check_collisions(self, robots: list[Robot]) -> None:
+        edge_distance = self.world.edge_distance
+        for robot in robots:
+            robot.collided = edge_distance(robot.nx, robot.ny, ROBOT_RADIUS) < ROBOT_RADIUS
+        if not self.robot_collisions or len(robots) < 2:
+            return
+        for i, a in enumerate(robots):
+            for b in robots[i + 1 :]:
+                if math.hypot(a.nx - b.nx, a.ny - b.ny) < 2 * ROBOT_RADIUS:
+                    a.collided |= _moving_towards(a, b)
+                    b.collided |= _moving_towards(b, a)
+
+    def _deliver_messages(self, robots: list[Robot]) -> None:
+        senders = [r for r in robots if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH]
+        for robot in robots:
+            robot.messages = tuple(
+                (s.id, s.say) for s in senders if math.hypot(s.x - robot.x, s.y - robot.y) <= MESSAGE_RANGE
+            )  # type: ignore[misc]
+
+    def _update_state(self, robots: list[Robot]) -> None:
+        if self.state is SimState.RUNNING and self.params.sim_time > 0 and self.time >= self.params.sim_time:
+            self.state = SimState.FINISHED
+        for robot in robots:
+            if robot.end_led and robot.state in (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING):
+                robot.state = RobotState.FINISHED
+            elif self.state is SimState.FINISHED and robot.state is not RobotState.FINISHED:
+                robot.state = RobotState.STOPPED
+
+    # --- what a robot is told --------------------------------------------------------------------
+
+    def measures(self, robot_id: int) -> Measures:
+        """The Measures a robot receives after this cycle, honouring requestable sensors."""
+        robot = self.robots[robot_id]
+        p = self.params
+        req = robot.requests
+
+        def sent(requestable: bool, name: str) -> bool:
+            return not requestable or name in req
+
+        ir = tuple(v if sent(p.obstacle_requestable, f"IRSensor{k}") else None for k, v in enumerate(robot.ir))
+        beacons = beacon_sent = None
+        if p.beacon_sensor:
+            beacon_sent = tuple(sent(p.beacon_requestable, f"Beacon{b}") for b in range(len(robot.beacons)))
+            beacons = tuple(robot.beacons)
+        return Measures(
+            time=self.time,
+            collision=robot.collision_reading if sent(p.collision_requestable, "Collision") else None,
+            compass=robot.compass if p.compass_sensor and sent(p.compass_requestable, "Compass") else None,
+            ground=robot.ground if sent(p.ground_requestable, "Ground") else None,
+            ir=ir,
+            beacons=beacons,
+            beacon_sent=beacon_sent,
+            gps=robot.gps if p.gps else None,
+            line=robot.line,
+            end_led=robot.end_led,
+            returning_led=robot.returning_led,
+            visiting_led=robot.visiting_led,
+            start=self.state is SimState.RUNNING,
+            stop=self.state is SimState.STOPPED,
+            messages=robot.messages,
+            score=robot.score if p.score_sensor else None,
+        )
+
+
+def _moving_towards(robot: Robot, other: Robot) -> bool:
+    """At fault in a robot–robot collision: heading within 90° of the bearing (lin > 0), or
+    beyond 90° (lin < 0); a robot with lin = 0 is never at fault (§4)."""
+    if robot.lin == 0.0:
+        return False
+    bearing = math.atan2(other.y - robot.y, other.x - robot.x)
+    ahead = math.cos(bearing - robot.theta) > 0.0
+    return ahead if robot.lin > 0 else not ahead

@@ -1,0 +1,120 @@
+"""The arena as geometry: a pymunk Space of wall edges and the queries the sensors need.
+
+Every wall polygon and the zero-thickness border become static pymunk ``Segment`` shapes of
+radius 0, so pymunk's spatial index answers exactly the questions of spec §4–5: the distance
+from a point to the nearest wall *edge* (collisions, no inside test), the first edge along a ray
+(IR sensors, beacon line of sight filtered by wall height through collision categories) and the
+polygon vertices (IR cones). Painted lines (height ≤ 0) are kept apart: only the line sensor
+and the line scorers look at them. pymunk is used as a geometry engine only; nothing here is
+stepped as a rigid body (CiberRato is kinematic).
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_left
+
+import numpy as np
+import pymunk
+
+from ..constants import BORDER_HEIGHT
+from ..formats.lab import Lab, Point, Wall
+
+_ALL = pymunk.ShapeFilter.ALL_MASKS()
+_MAX_CATEGORIES = 31  # pymunk has 32 category bits; one height class per bit
+
+
+def _edges(corners: tuple[Point, ...]) -> list[tuple[Point, Point]]:
+    return [(corners[i], corners[(i + 1) % len(corners)]) for i in range(len(corners))]
+
+
+class World:
+    """Geometry queries over one lab. Immutable once built; shared by every robot."""
+
+    def __init__(self, lab: Lab) -> None:
+        self.lab = lab
+        self.solid_walls: tuple[Wall, ...] = tuple(w for w in lab.walls if not w.is_line)
+        # One collision category per distinct height, so a beacon of height h is blocked by
+        # a filter that selects exactly the walls with height >= h (spec §5.5).
+        self._heights = sorted({w.height for w in self.solid_walls} | {BORDER_HEIGHT})
+        if len(self._heights) > _MAX_CATEGORIES:
+            raise ValueError(f"{lab.name}: more than {_MAX_CATEGORIES} distinct wall heights")
+        self.space = pymunk.Space()
+        self._add_polygon(self.space, lab.border, BORDER_HEIGHT)
+        for wall in self.solid_walls:
+            self._add_polygon(self.space, wall.corners, wall.height)
+        corners = [c for w in self.solid_walls for c in w.corners] + list(lab.border)
+        self.vertices = np.array(corners, dtype=float).reshape(-1, 2)
+        self._vx = self.vertices[:, 0].copy()
+        self._vy = self.vertices[:, 1].copy()
+        # Every polygon but the border (lines included), for the line sensor's inside test.
+        self.polygons: tuple[Wall, ...] = lab.walls
+        self.outline_space = pymunk.Space()
+        for wall in self.polygons:
+            self._add_polygon(self.outline_space, wall.corners, wall.height)
+        self.ray_length = math.hypot(lab.width, lab.height) + 1.0
+        self.has_lines = any(w.is_line for w in lab.walls)
+
+    def _category(self, height: float) -> int:
+        return 1 << bisect_left(self._heights, height)
+
+    def _add_polygon(self, space: pymunk.Space, corners: tuple[Point, ...], height: float) -> None:
+        body = space.static_body
+        flt = pymunk.ShapeFilter(categories=self._category(height) if height > 0 else 1)
+        for a, b in _edges(corners):
+            seg = pymunk.Segment(body, a, b, 0.0)
+            seg.filter = flt
+            space.add(seg)
+
+    def blocking_filter(self, height: float) -> pymunk.ShapeFilter | None:
+        """A filter selecting walls with height >= ``height``; ``None`` if no wall is that high."""
+        mask = 0
+        for i, h in enumerate(self._heights):
+            if h >= height:
+                mask |= 1 << i
+        return pymunk.ShapeFilter(mask=mask) if mask else None
+
+    # --- queries ----------------------------------------------------------------------------
+
+    def edge_distance(self, x: float, y: float, max_distance: float) -> float:
+        """Distance from (x, y) to the nearest solid wall edge, ``inf`` beyond ``max_distance``."""
+        info = self.space.point_query_nearest((x, y), max_distance, pymunk.ShapeFilter())
+        return math.inf if info is None else info.distance
+
+    def ray_distance(self, x: float, y: float, angle: float, flt: pymunk.ShapeFilter | None = None) -> float:
+        """Distance along the ray from (x, y) at ``angle`` to the first solid wall edge."""
+        length = self.ray_length
+        end = (x + length * math.cos(angle), y + length * math.sin(angle))
+        info = self.space.segment_query_first((x, y), end, 0.0, flt or pymunk.ShapeFilter())
+        return math.inf if info is None else info.alpha * length
+
+    def segment_blocked(self, a: Point, b: Point, flt: pymunk.ShapeFilter | None = None) -> bool:
+        """Whether the segment a→b crosses a solid wall edge (selected by ``flt``)."""
+        return self.space.segment_query_first(a, b, 0.0, flt or pymunk.ShapeFilter()) is not None
+
+    def reachable(self, a: Point, b: Point) -> bool:
+        """The simulator's ``reachable``: no wall edge between two points (cell centres)."""
+        return not self.segment_blocked(a, b)
+
+    def outline_distance(self, x: float, y: float, max_distance: float) -> float:
+        """Distance to the nearest edge of any polygon but the border (lines included)."""
+        info = self.outline_space.point_query_nearest((x, y), max_distance, pymunk.ShapeFilter())
+        return math.inf if info is None else info.distance
+
+    def inside_any_polygon(self, x: float, y: float) -> bool:
+        """Even-odd point-in-polygon over every wall but the border (the line sensor's test)."""
+        return any(point_in_polygon(x, y, wall.corners) for wall in self.polygons)
+
+
+def point_in_polygon(x: float, y: float, corners: tuple[Point, ...]) -> bool:
+    """Even-odd rule (crossing number)."""
+    inside = False
+    n = len(corners)
+    j = n - 1
+    for i in range(n):
+        xi, yi = corners[i]
+        xj, yj = corners[j]
+        if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi) + xi:
+            inside = not inside
+        j = i
+    return inside

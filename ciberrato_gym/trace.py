@@ -1,0 +1,151 @@
+"""The ``ciberrato-trace/1`` format (reference-traces/README.md): read, write, compare.
+
+A trace is a header plus one record per cycle: the true pose, the Measures sensed there, the
+command sent in reply, the pose after the move that applied it, and the collision counter.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .constants import GPS_QUANTUM, IR_QUANTUM
+from .formats.errors import FormatError
+
+TRACE_FORMAT = "ciberrato-trace/1"
+POSE_TOLERANCE = 1e-3  # units
+DIR_TOLERANCE_DEG = 0.01
+BOUNDARY_TOLERANCE = 1e-3  # an unquantized value this close to a rounding boundary may differ by one quantum
+
+
+@dataclass
+class Trace:
+    header: dict[str, Any]
+    records: list[dict[str, Any]]
+
+
+def read_trace(path: str | Path) -> Trace:
+    """Read and validate a trace file; errors name the file and line."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as err:
+        raise FormatError(str(path), f"cannot be read ({err.strerror})") from None
+    rows = []
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError as err:
+            raise FormatError(f"{path}:{n}", f"not JSON ({err.msg})") from None
+    if not rows or rows[0].get("format") != TRACE_FORMAT:
+        raise FormatError(str(path), f"line 1 must be a header with format {TRACE_FORMAT!r}", attribute="format")
+    header, records = rows[0], rows[1:]
+    for key in ("lab", "grid"):
+        if key not in header:
+            raise FormatError(str(path), "missing from the header", attribute=key)
+    for n, rec in enumerate(records, 2):
+        for key in ("time", "pose", "cmd"):
+            if key not in rec:
+                raise FormatError(f"{path}:{n}", "missing from the record", attribute=key)
+    return Trace(header, records)
+
+
+def write_trace(path: str | Path, trace: Trace) -> None:
+    with open(path, "w") as fh:
+        for row in [trace.header, *trace.records]:
+            fh.write(json.dumps(row) + "\n")
+
+
+def sig6(value: float) -> float:
+    """Round to 6 significant digits, the precision the simulator prints poses with."""
+    return float(f"{value:.6g}")
+
+
+# --- comparison --------------------------------------------------------------------------------
+
+
+def near_boundary(value: float, quantum: float) -> bool:
+    """Whether an unquantized value lies within BOUNDARY_TOLERANCE of a round-half-up boundary."""
+    steps = value / quantum + 0.5
+    return abs(steps - round(steps)) * quantum <= BOUNDARY_TOLERANCE
+
+
+@dataclass
+class Comparison:
+    """Mismatch counts per field between a reference trace and a replayed one."""
+
+    compared: int = 0
+    mismatches: dict[str, int] = field(default_factory=dict)
+    first: dict[str, str] = field(default_factory=dict)
+
+    def add(self, name: str, ok: bool, detail: str) -> None:
+        self.mismatches.setdefault(name, 0)
+        if not ok:
+            self.mismatches[name] += 1
+            self.first.setdefault(name, detail)
+
+    @property
+    def total(self) -> int:
+        return sum(self.mismatches.values())
+
+
+def _quantized_ok(ref: float | None, ours: float | None, raw: float | None, quantum: float) -> bool:
+    if ref is None or ours is None:
+        return ref is ours
+    if abs(ref - ours) < quantum * 1e-3:
+        return True
+    return raw is not None and abs(abs(ref - ours) - quantum) < quantum * 1e-3 and near_boundary(raw, quantum)
+
+
+def _angle_diff_deg(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def compare_records(ref: Iterable[dict[str, Any]], ours: Iterable[dict[str, Any]]) -> Comparison:
+    """Field-by-field comparison with the tolerances of reference-traces/README.md.
+
+    ``ours`` records may carry a ``raw`` dict of unquantized values (``ir``, ``compass``,
+    ``beacons``, ``gps``), which grants the one-quantum allowance at rounding boundaries.
+    """
+    cmp = Comparison()
+    for r, o in zip(ref, ours):
+        cmp.compared += 1
+        t = r["time"]
+        for key in ("pose", "next_pose"):
+            if key in r:
+                (rx, ry, rd), (ox, oy, od) = r[key], o[key]
+                ok = abs(rx - ox) <= POSE_TOLERANCE and abs(ry - oy) <= POSE_TOLERANCE
+                ok = ok and _angle_diff_deg(rd, od) <= DIR_TOLERANCE_DEG
+                cmp.add(key, ok, f"t={t}: reference {r[key]}, replay {o[key]}")
+        if "collisions" in r:
+            cmp.add("collisions", r["collisions"] == o["collisions"], f"t={t}: {r['collisions']} vs {o['collisions']}")
+        rm, om, raw = r.get("measures", {}), o.get("measures", {}), o.get("raw", {})
+        for key in ("collision", "ground"):
+            if key in rm:
+                cmp.add(key, rm[key] == om.get(key), f"t={t}: {rm[key]} vs {om.get(key)}")
+        if "compass" in rm:
+            ok = _quantized_ok(rm["compass"], om.get("compass"), raw.get("compass"), 1.0)
+            cmp.add("compass", ok, f"t={t}: {rm['compass']} vs {om.get('compass')}")
+        for key, quantum in (("ir", IR_QUANTUM), ("beacons", 1.0), ("gps", GPS_QUANTUM)):
+            if key not in rm or rm[key] is None:
+                continue
+            values = om.get(key) or [None] * len(rm[key])
+            raws = raw.get(key) or [None] * len(rm[key])
+            for k, (a, b, c) in enumerate(zip(rm[key], values, raws)):
+                cmp.add(f"{key}[{k}]", _quantized_ok(a, b, c, quantum), f"t={t}: {a} vs {b} (raw {c})")
+    return cmp
+
+
+def angle_boundary_raw(deg: float) -> float:
+    """Unquantized degrees in the form ``_quantized_ok`` expects (wrapped to (−180, 180])."""
+    return deg - 360.0 if deg > 180.0 else deg + 360.0 if deg <= -180.0 else deg
+
+
+def finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
