@@ -6,7 +6,7 @@ import math
 import os
 from collections import deque
 from collections.abc import Mapping, Sequence
-from typing import Any, Union
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -18,9 +18,9 @@ from ..physics import Action, SimState, Simulator
 from ..physics.robot import RobotState
 from ..resources import preset
 
-PathOrLab = Union[str, os.PathLike, Lab, None]
-PathOrGrid = Union[str, os.PathLike, Grid, None]
-PathOrParams = Union[str, os.PathLike, SimParams, None]
+PathOrLab = str | os.PathLike | Lab | None
+PathOrGrid = str | os.PathLike | Grid | None
+PathOrParams = str | os.PathLike | SimParams | None
 
 LED_CHANNELS = ("end", "returning", "visiting")
 IR_LOW, IR_HIGH = -10.0, 110.0  # 1/d + noise: saturation 100, small negatives possible (§5.2)

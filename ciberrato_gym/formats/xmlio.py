@@ -10,11 +10,10 @@ import math
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Union
 
 from .errors import FormatError
 
-XmlSource = Union[str, os.PathLike, bytes]
+XmlSource = str | os.PathLike | bytes
 
 
 def read_root(source: XmlSource, expected: str, name: str | None = None) -> tuple[ET.Element, str]:
