@@ -25,7 +25,7 @@ PathOrParams = str | os.PathLike | SimParams | None
 LED_CHANNELS = ("end", "returning", "visiting")
 IR_LOW, IR_HIGH = -10.0, 110.0  # 1/d + noise: saturation 100, small negatives possible (§5.2)
 GPS_LOW, GPS_HIGH = -100.0, 1200.0  # positions plus an offset in [0, 1000)
-TRAIL_LENGTH = 2000
+TRAIL_LENGTH = 6000  # more than SimTime: the whole run stays visible
 
 
 DEFAULT_PRESET = ("rmi-2425", "C4")
@@ -169,12 +169,12 @@ class CiberRatoEnv(gym.Env):
     def step(self, action):
         if self.robot is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or infinity: {a.tolist()}")
-        act = Action(left=float(a[0]) * MAX_POWER, right=float(a[1]) * MAX_POWER)
+        a = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
+        if len(a) != self.action_space.shape[0]:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {np.shape(action)}")
+        if not all(map(math.isfinite, a)):
+            raise ValueError(f"action contains NaN or infinity: {a}")
+        act = Action(left=a[0] * MAX_POWER, right=a[1] * MAX_POWER)
         for name, value in zip(self.leds, a[2:]):
             setattr(act, f"{name}_led", bool(value > 0))
         self.sim.queue_action(1, act)

@@ -67,29 +67,27 @@ def ir_distances(
 ) -> list[float]:
     """The cone distance d of each IR sensor: min of 3 rays, cone vertices and other robots."""
     n = len(angles)
-    sx = [0.0] * n
-    sy = [0.0] * n
-    cphi = [0.0] * n
-    sphi = [0.0] * n
+    geometry = np.empty((4, n))  # rows: sensor x, sensor y, cos φ, sin φ
     dists = [0.0] * n
-    ray = world.ray_distance
+    cone_rays = world.cone_ray_distance
     for k, alpha in enumerate(angles):
         phi = theta + alpha
         c, s = math.cos(phi), math.sin(phi)
         px, py = x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s
-        sx[k], sy[k], cphi[k], sphi[k] = px, py, c, s
-        dists[k] = min(ray(px, py, phi), ray(px, py, phi + IR_APERTURE), ray(px, py, phi - IR_APERTURE))
+        geometry[:, k] = (px, py, c, s)
+        dists[k] = cone_rays(px, py, phi, IR_APERTURE)
     # Polygon vertices whose bearing from the sensor lies inside the ±30° cone (no occlusion
     # test, as in the original): cos(bearing − φ) ≥ cos 30° ⇔ dot ≥ |v|·cos 30°.
-    dx = world._vx[None, :] - np.array(sx)[:, None]
-    dy = world._vy[None, :] - np.array(sy)[:, None]
-    dist = np.hypot(dx, dy)
-    dot = dx * np.array(cphi)[:, None] + dy * np.array(sphi)[:, None]
-    vertex = np.where(dot >= dist * _COS_APERTURE, dist, np.inf).min(axis=1).tolist()
+    rel = world.vertex_rows[None, :, :] - geometry[:2, :].T[:, :, None]  # n × 2 × vertices
+    dist = np.sqrt((rel * rel).sum(axis=1))
+    dot = np.einsum("kj,kjv->kv", geometry[2:, :].T, rel)
+    dist[dot < dist * _COS_APERTURE] = np.inf
+    vertex = dist.min(axis=1).tolist()
     for k in range(n):
         d = min(dists[k], vertex[k])
-        for ox, oy in others:
-            d = min(d, _robot_in_cone(sx[k], sy[k], cphi[k], sphi[k], ox, oy))
+        if others:
+            px, py, c, s = geometry[:, k].tolist()
+            d = min([d] + [_robot_in_cone(px, py, c, s, ox, oy) for ox, oy in others])
         dists[k] = d
     return dists
 

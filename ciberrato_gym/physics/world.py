@@ -28,6 +28,47 @@ def _edges(corners: tuple[Point, ...]) -> list[tuple[Point, Point]]:
     return [(corners[i], corners[(i + 1) % len(corners)]) for i in range(len(corners))]
 
 
+class _RawQueries:
+    """pymunk's own query calls without the Python wrapper objects they build per call.
+
+    ``Space.segment_query_first`` and ``point_query_nearest`` allocate a result struct, a shape
+    lookup and two ``Vec2d`` per call; the sensors make ~20 such queries a cycle and only need
+    the hit fraction or the distance, so this calls the same Chipmunk functions directly with
+    one preallocated result struct. Falls back to the public API if pymunk's internals move.
+    """
+
+    def __init__(self, space: pymunk.Space) -> None:
+        self.space = space
+        try:
+            from pymunk._chipmunk import ffi, lib
+
+            self._lib, self._null, self._ptr = lib, ffi.NULL, space._space
+            self._seg_info = ffi.new("cpSegmentQueryInfo *")
+            self._pt_info = ffi.new("cpPointQueryInfo *")
+            self.raw = True
+        except (ImportError, AttributeError):  # pragma: no cover - other pymunk layouts
+            self.raw = False
+
+    def first_hit(self, a: Point, b: Point, flt: pymunk.ShapeFilter) -> float | None:
+        """Fraction along a→b of the first edge hit, or ``None``."""
+        if self.raw:
+            hit = self._lib.cpSpaceSegmentQueryFirst(self._ptr, a, b, 0.0, flt, self._seg_info)
+            return None if hit == self._null else self._seg_info.alpha
+        info = self.space.segment_query_first(a, b, 0.0, flt)
+        return None if info is None else info.alpha
+
+    def nearest(self, p: Point, max_distance: float, flt: pymunk.ShapeFilter) -> float:
+        """Distance to the nearest edge within ``max_distance``, else ``inf``."""
+        if self.raw:
+            hit = self._lib.cpSpacePointQueryNearest(self._ptr, p, max_distance, flt, self._pt_info)
+            return math.inf if hit == self._null else self._pt_info.distance
+        info = self.space.point_query_nearest(p, max_distance, flt)
+        return math.inf if info is None else info.distance
+
+
+_NO_FILTER = pymunk.ShapeFilter()
+
+
 class World:
     """Geometry queries over one lab. Immutable once built; shared by every robot."""
 
@@ -44,15 +85,17 @@ class World:
         for wall in self.solid_walls:
             self._add_polygon(self.space, wall.corners, wall.height)
         corners = [c for w in self.solid_walls for c in w.corners] + list(lab.border)
-        self.vertices = np.array(corners, dtype=float).reshape(-1, 2)
-        self._vx = self.vertices[:, 0].copy()
-        self._vy = self.vertices[:, 1].copy()
+        # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
+        self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
+        self.vertex_rows = np.ascontiguousarray(self.vertices.T)  # 2×n, for broadcasting
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
         self.outline_space = pymunk.Space()
         for wall in self.polygons:
             self._add_polygon(self.outline_space, wall.corners, wall.height)
         self.ray_length = math.hypot(lab.width, lab.height) + 1.0
+        self._solid = _RawQueries(self.space)
+        self._outline = _RawQueries(self.outline_space)
         self.has_lines = any(w.is_line for w in lab.walls)
 
     def _category(self, height: float) -> int:
@@ -78,19 +121,29 @@ class World:
 
     def edge_distance(self, x: float, y: float, max_distance: float) -> float:
         """Distance from (x, y) to the nearest solid wall edge, ``inf`` beyond ``max_distance``."""
-        info = self.space.point_query_nearest((x, y), max_distance, pymunk.ShapeFilter())
-        return math.inf if info is None else info.distance
+        return self._solid.nearest((x, y), max_distance, _NO_FILTER)
 
     def ray_distance(self, x: float, y: float, angle: float, flt: pymunk.ShapeFilter | None = None) -> float:
         """Distance along the ray from (x, y) at ``angle`` to the first solid wall edge."""
         length = self.ray_length
         end = (x + length * math.cos(angle), y + length * math.sin(angle))
-        info = self.space.segment_query_first((x, y), end, 0.0, flt or pymunk.ShapeFilter())
-        return math.inf if info is None else info.alpha * length
+        alpha = self._solid.first_hit((x, y), end, flt or _NO_FILTER)
+        return math.inf if alpha is None else alpha * length
+
+    def cone_ray_distance(self, x: float, y: float, angle: float, half_aperture: float) -> float:
+        """Nearest edge hit along the three rays at ``angle`` and ``angle ± half_aperture``."""
+        length = self.ray_length
+        first_hit = self._solid.first_hit
+        best = math.inf
+        for phi in (angle, angle + half_aperture, angle - half_aperture):
+            alpha = first_hit((x, y), (x + length * math.cos(phi), y + length * math.sin(phi)), _NO_FILTER)
+            if alpha is not None and alpha * length < best:
+                best = alpha * length
+        return best
 
     def segment_blocked(self, a: Point, b: Point, flt: pymunk.ShapeFilter | None = None) -> bool:
         """Whether the segment a→b crosses a solid wall edge (selected by ``flt``)."""
-        return self.space.segment_query_first(a, b, 0.0, flt or pymunk.ShapeFilter()) is not None
+        return self._solid.first_hit(a, b, flt or _NO_FILTER) is not None
 
     def reachable(self, a: Point, b: Point) -> bool:
         """The simulator's ``reachable``: no wall edge between two points (cell centres)."""
@@ -98,8 +151,7 @@ class World:
 
     def outline_distance(self, x: float, y: float, max_distance: float) -> float:
         """Distance to the nearest edge of any polygon but the border (lines included)."""
-        info = self.outline_space.point_query_nearest((x, y), max_distance, pymunk.ShapeFilter())
-        return math.inf if info is None else info.distance
+        return self._outline.nearest((x, y), max_distance, _NO_FILTER)
 
     def inside_any_polygon(self, x: float, y: float) -> bool:
         """Even-odd point-in-polygon over every wall but the border (the line sensor's test)."""

@@ -1,0 +1,96 @@
+"""``python -m ciberrato_gym.bench``: env steps/s and reset time, the numbers in the README.
+
+Measures the ``CiberRato-v0`` env on the shipped RMI 2024/25 C4 lab with the official C4 noise
+and the full C4 observation (4 IR, compass, 4 beacons, ground, collision), one process, actions
+drawn uniformly in advance so the policy costs nothing. ``--profile`` adds where the time goes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import platform
+import pstats
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import ciberrato_gym  # noqa: F401  (registers the envs)
+
+
+def measure_steps(env: gym.Env, steps: int, seed: int) -> float:
+    """Steps per second over ``steps`` random actions, resetting at episode ends."""
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (steps, *env.action_space.shape)).astype(np.float32)
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def measure_reset(env: gym.Env, resets: int) -> float:
+    """Mean wall time of ``reset()`` in milliseconds."""
+    start = time.perf_counter()
+    for k in range(resets):
+        env.reset(seed=k)
+    return (time.perf_counter() - start) / resets * 1e3
+
+
+def measure_make(env_id: str, repeats: int = 5) -> float:
+    """Mean wall time of ``gym.make`` (parsing the XML and building the pymunk world), ms."""
+    start = time.perf_counter()
+    for _ in range(repeats):
+        gym.make(env_id).close()
+    return (time.perf_counter() - start) / repeats * 1e3
+
+
+def profile_steps(env: gym.Env, steps: int) -> str:
+    profiler = cProfile.Profile()
+    profiler.enable()
+    measure_steps(env, steps, 1)
+    profiler.disable()
+    out = io.StringIO()
+    pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(12)
+    return out.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="ciberrato-gym bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", default="ciberrato_gym:CiberRato-v0")
+    ap.add_argument("--steps", type=int, default=50_000)
+    ap.add_argument("--resets", type=int, default=500)
+    ap.add_argument("--repeats", type=int, default=3, help="report the best of this many step runs")
+    ap.add_argument("--profile", action="store_true", help="print the top functions by own time")
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    args = ap.parse_args(argv)
+    env = gym.make(args.env).unwrapped  # no wrappers: measure the simulator, not the checkers
+    rates = [measure_steps(env, args.steps, seed) for seed in range(args.repeats)]
+    result = {
+        "env": args.env,
+        "observation": sorted(env.observation_space.spaces),
+        "steps_per_s": round(max(rates)),
+        "steps_per_s_runs": [round(r) for r in rates],
+        "reset_ms": round(measure_reset(env, args.resets), 4),
+        "make_ms": round(measure_make(args.env), 2),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"env            {result['env']}  (observation keys: {', '.join(result['observation'])})")
+        print(f"steps/s        {result['steps_per_s']:,}  (best of {args.repeats} × {args.steps:,}; runs {rates})")
+        print(f"reset          {result['reset_ms']:.3f} ms")
+        print(f"gym.make       {result['make_ms']:.1f} ms")
+    if args.profile:
+        print(profile_steps(env, min(args.steps, 20_000)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
