@@ -13,9 +13,19 @@ from gymnasium.envs.registration import register, registry
 __version__ = "0.1.0"
 
 
+ENV_IDS = {
+    "CiberRato-v0": "ciberrato_gym.envs:CiberRatoEnv",
+    "CiberRato-C1-v0": "ciberrato_gym.envs.tasks:C1ControlEnv",
+    "CiberRato-C2-v0": "ciberrato_gym.envs.tasks:C2MappingEnv",
+    "CiberRato-C3-v0": "ciberrato_gym.envs.tasks:C3PlanningEnv",
+    "CiberRato-C4-v0": "ciberrato_gym.envs.tasks:C4Env",
+}
+
+
 def _register() -> None:
-    if "CiberRato-v0" not in registry:
-        register(id="CiberRato-v0", entry_point="ciberrato_gym.envs:CiberRatoEnv")
+    for env_id, entry_point in ENV_IDS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point)
 
 
 _register()

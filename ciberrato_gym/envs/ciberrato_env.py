@@ -126,7 +126,7 @@ class CiberRatoEnv(gym.Env):
             "lab": self.lab.name, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
             "gps_offset": gps_offset, "render_mode": render_mode,
         }  # fmt: skip
-        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset)
+        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset, scorer=self._make_scorer())
         self.action_space = spaces.Box(-1.0, 1.0, (2 + len(self.leds),), np.float32)
         self.observation_space = self._observation_space()
         self._renderer = None
@@ -183,9 +183,21 @@ class CiberRatoEnv(gym.Env):
         self.trail.append((robot.x, robot.y))
         terminated = robot.state is RobotState.FINISHED and robot.end_led
         truncated = self.sim.state is SimState.FINISHED and not terminated
+        info = self._info()
+        reward = self._reward(terminated or truncated, info)
         if self.render_mode == "human":
             self.render()
-        return self._obs(), 0.0, terminated, truncated, self._info()
+        return self._obs(), reward, terminated, truncated, info
+
+    # --- task hooks (overridden by the challenge tasks) ----------------------------------------
+
+    def _make_scorer(self):
+        """The live scorer plugged into the simulator (§8); the base env has none."""
+        return None
+
+    def _reward(self, done: bool, info: dict[str, Any]) -> float:
+        """This cycle's reward; may add the official scores to ``info`` when ``done``."""
+        return 0.0
 
     def _obs(self) -> dict[str, np.ndarray]:
         r, p = self.robot, self.params
