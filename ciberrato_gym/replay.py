@@ -143,6 +143,11 @@ def motor_ratios(records: list[dict[str, Any]], min_output: float = 0.03) -> np.
     return arr[np.isfinite(arr)]
 
 
+def _compass_errors(records: list[dict[str, Any]]) -> np.ndarray:
+    """Compass reading minus true heading, wrapped to [−180, 180) degrees."""
+    return np.array([(r["measures"]["compass"] - r["pose"][2] + 180.0) % 360.0 - 180.0 for r in records])
+
+
 def noise_statistics(ref: list[dict[str, Any]], ours: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """KS tests between reference and replay: IR and compass at rest, motor noise ratios."""
     from scipy.stats import ks_2samp
@@ -156,14 +161,10 @@ def noise_statistics(ref: list[dict[str, Any]], ours: list[dict[str, Any]]) -> d
         test = ks_2samp(a, b)
         stats[f"ir[{k}] at rest"] = {"n": n, "ref_mean": a.mean(), "ref_std": a.std(), "our_mean": b.mean(),
                                      "our_std": b.std(), "ks_p": float(test.pvalue)}  # fmt: skip
-    for name, rows in (("ref", r_rest[:n]), ("our", o_rest[:n])):
-        err = np.array([(m["measures"]["compass"] - m["pose"][2] + 180) % 360 - 180 for m in rows])
-        stats.setdefault("compass error at rest", {})[f"{name}_std"] = float(err.std())
-        stats["compass error at rest"][f"{name}_mean"] = float(err.mean())
-    ca = np.array([(m["measures"]["compass"] - m["pose"][2] + 180) % 360 - 180 for m in r_rest[:n]])
-    cb = np.array([(m["measures"]["compass"] - m["pose"][2] + 180) % 360 - 180 for m in o_rest[:n]])
-    stats["compass error at rest"]["ks_p"] = float(ks_2samp(ca, cb).pvalue)
-    stats["compass error at rest"]["n"] = n
+    ca, cb = _compass_errors(r_rest[:n]), _compass_errors(o_rest[:n])
+    stats["compass error at rest"] = {"n": n, "ref_mean": float(ca.mean()), "ref_std": float(ca.std()),
+                                      "our_mean": float(cb.mean()), "our_std": float(cb.std()),
+                                      "ks_p": float(ks_2samp(ca, cb).pvalue)}  # fmt: skip
     ra, rb = motor_ratios(ref), motor_ratios(ours)
     stats["motor ratio"] = {"n": min(len(ra), len(rb)), "ref_std": float(ra.std()), "our_std": float(rb.std()),
                             "ref_mean": float(ra.mean()), "our_mean": float(rb.mean()),
