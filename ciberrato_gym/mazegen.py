@@ -1,0 +1,236 @@
+"""Random 14×7 wall mazes in the official Row format, and the shipped benchmark set of them.
+
+A maze is a spanning tree of the cells (seeded depth-first search from the start cell, so every
+cell is reachable), then a fraction ``loops`` of the remaining inner walls is removed to make
+loops. Targets and beacons sit at distinct cell centres; target 0 = beacon 0 is the start cell
+(3, 11), with the 2024/25 C4 heights (beacon 0 height 5, so always visible over the 4-high
+walls; the others 2) and target Radius 1.0. Everything is drawn from
+``numpy.random.default_rng(seed)``: the same seed gives the same file bytes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .constants import CELL_SIZE, WALL_DEFAULT_HEIGHT
+from .formats.errors import FormatError
+from .formats.grid import Grid, Position, grid_to_xml
+from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
+from .resources import labs_dir
+from .scoring.cells import DIRECTIONS, cell_centre
+
+MAZE_COLUMNS = 14
+MAZE_ROWS = 7
+MAZE_START_CELL = (1, 5)  # centre (3, 11), the rmi/pc start (§1)
+MAZE_WIDTH = MAZE_COLUMNS * CELL_SIZE
+MAZE_HEIGHT = MAZE_ROWS * CELL_SIZE
+START_BEACON_HEIGHT = 5.0  # beacon 0 in the 2024/25 C4 lab
+BEACON_HEIGHT = 2.0  # the other beacons there
+TARGET_RADIUS = 1.0  # every rmi lab
+MAX_BEACONS = 10  # planning.out marks targets with one digit
+
+# The shipped benchmark set (ciberrato_gym/mazes/generated, see mazes/README.md).
+BENCHMARK_SPLITS: dict[str, range] = {"train": range(1000, 1040), "test": range(2000, 2010)}
+BENCHMARK_BEACONS = 4
+BENCHMARK_LOOPS = 0.15  # about the fraction of tree walls the official 2024/25 C4 lab opens
+
+Cell = tuple[int, int]
+Passage = tuple[Cell, Cell]  # (cell, its east or north neighbour)
+
+
+def _inner_passages() -> list[Passage]:
+    """Every pair of 4-neighbouring cells, in a fixed order (east pairs, then north pairs)."""
+    east = [((i, j), (i + 1, j)) for j in range(MAZE_ROWS) for i in range(MAZE_COLUMNS - 1)]
+    north = [((i, j), (i, j + 1)) for j in range(MAZE_ROWS - 1) for i in range(MAZE_COLUMNS)]
+    return east + north
+
+
+def _neighbours(cell: Cell) -> list[Cell]:
+    around = [(cell[0] + dx, cell[1] + dy) for dx, dy in DIRECTIONS]
+    return [(i, j) for i, j in around if 0 <= i < MAZE_COLUMNS and 0 <= j < MAZE_ROWS]
+
+
+def _spanning_tree(rng: np.random.Generator) -> set[Passage]:
+    """Open passages of a random depth-first-search tree over all cells, from the start."""
+    opened: set[Passage] = set()
+    seen = {MAZE_START_CELL}
+    stack = [MAZE_START_CELL]
+    while stack:
+        cell = stack[-1]
+        fresh = [n for n in _neighbours(cell) if n not in seen]
+        if not fresh:
+            stack.pop()
+            continue
+        nxt = fresh[int(rng.integers(len(fresh)))]
+        opened.add((min(cell, nxt), max(cell, nxt)))
+        seen.add(nxt)
+        stack.append(nxt)
+    return opened
+
+
+def _carve(rng: np.random.Generator, loops: float) -> set[Passage]:
+    opened = _spanning_tree(rng)
+    closed = [p for p in _inner_passages() if p not in opened]
+    count = round(loops * len(closed))
+    for k in sorted(rng.choice(len(closed), size=count, replace=False).tolist()):
+        opened.add(closed[k])
+    return opened
+
+
+def _rows(opened: set[Passage]) -> list[Row]:
+    """Row patterns, top (Pos 12) first as in the official files; '+' decorates odd rows."""
+    rows = []
+    for pos in reversed(range(2 * MAZE_ROWS - 1)):
+        j = pos // 2
+        slots = []
+        for i in range(MAZE_COLUMNS):
+            last = i == MAZE_COLUMNS - 1
+            if pos % 2 == 0:  # a cell row: '|' between cell i and i+1
+                slots.append("  " + ("" if last else " " if ((i, j), (i + 1, j)) in opened else "|"))
+            else:  # between cell rows j and j+1: '--' under a wall
+                slots.append(("  " if ((i, j), (i, j + 1)) in opened else "--") + ("" if last else "+"))
+        rows.append(Row(pos, "".join(slots), WALL_DEFAULT_HEIGHT))
+    return rows
+
+
+def _target_cells(rng: np.random.Generator, beacons: int) -> list[Cell]:
+    others = [(i, j) for i in range(MAZE_COLUMNS) for j in range(MAZE_ROWS) if (i, j) != MAZE_START_CELL]
+    picks = rng.choice(len(others), size=beacons - 1, replace=False).tolist()
+    return [MAZE_START_CELL] + [others[k] for k in picks]
+
+
+def generate_lab(seed: int, beacons: int = 4, loops: float = 0.0) -> tuple[Lab, Grid]:
+    """A random maze lab (``beacons`` targets, a fraction ``loops`` of tree walls opened) and its grid."""
+    if not 1 <= beacons <= MAX_BEACONS:
+        raise ValueError(f"beacons must be 1..{MAX_BEACONS} (planning.out marks targets by one digit), got {beacons}")
+    if not 0.0 <= loops <= 1.0:
+        raise ValueError(f"loops is a fraction of walls to remove, 0..1, got {loops}")
+    rng = np.random.default_rng(seed)
+    opened = _carve(rng, loops)
+    centres = [cell_centre(c) for c in _target_cells(rng, beacons)]
+    heights = [START_BEACON_HEIGHT] + [BEACON_HEIGHT] * (beacons - 1)
+    lab = Lab(
+        name=f"ciberrato-gym maze seed {seed} ({beacons} beacons, loops {loops:g})",
+        width=MAZE_WIDTH,
+        height=MAZE_HEIGHT,
+        beacons=tuple(Beacon(x, y, h) for (x, y), h in zip(centres, heights)),
+        targets=tuple(Target(x, y, TARGET_RADIUS) for x, y in centres),
+        layout=tuple(_rows(opened)),
+    )
+    start_x, start_y = centres[0]
+    return lab, Grid((Position(start_x, start_y, 0.0),))
+
+
+# --- the shipped set ---------------------------------------------------------------------------------
+
+
+def generated_dir() -> Path:
+    return labs_dir() / "generated"
+
+
+def benchmark_file(seed: int, kind: str, folder: Path | None = None) -> Path:
+    """``gen-<seed>-lab.xml`` / ``gen-<seed>-grid.xml`` in the generated folder."""
+    return (folder or generated_dir()) / f"gen-{seed}-{kind}.xml"
+
+
+def benchmark_set(split: str) -> list[Path]:
+    """Lab paths of the shipped ``"train"`` (seeds 1000–1039) or ``"test"`` (2000–2009) mazes."""
+    if split not in BENCHMARK_SPLITS:
+        raise ValueError(f"unknown split {split!r}; expected one of {', '.join(BENCHMARK_SPLITS)}")
+    return [benchmark_file(seed, "lab") for seed in BENCHMARK_SPLITS[split]]
+
+
+def write_maze(seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float) -> None:
+    lab, grid = generate_lab(seed, beacons, loops)
+    lab_path.write_text(lab_to_xml(lab), encoding="utf-8")
+    grid_path.write_text(grid_to_xml(grid), encoding="utf-8")
+
+
+def write_benchmark_set(folder: Path) -> list[Path]:
+    """(Re)write every benchmark maze into ``folder``; returns the lab paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for seeds in BENCHMARK_SPLITS.values():
+        for seed in seeds:
+            lab_path = benchmark_file(seed, "lab", folder)
+            write_maze(seed, lab_path, benchmark_file(seed, "grid", folder), BENCHMARK_BEACONS, BENCHMARK_LOOPS)
+            written.append(lab_path)
+    return written
+
+
+# --- the official and seed mazes by name ---------------------------------------------------------------
+
+_OFFICIAL = {"rmi-2425": ("C1", "C2", "C3", "C4"), "rmi-2122": ("C1", "C4")}
+_SEED_MAZES = 4
+
+
+def named_mazes() -> dict[str, Path]:
+    """Shipped official labs by name.
+
+    ``rmi-2425-C1`` … ``rmi-2425-C4``, ``rmi-2122-C1``, ``rmi-2122-C4`` and the four seed C4
+    mazes ``seed-1`` … ``seed-4``; :func:`grid_for` gives each one's grid.
+    """
+    root = labs_dir()
+    names = {f"{year}-{c}": root / year / f"{c}-lab.xml" for year, cs in _OFFICIAL.items() for c in cs}
+    names.update({f"seed-{k}": root / "seed-c4" / f"C4_maze_{k}.xml" for k in range(1, _SEED_MAZES + 1)})
+    return names
+
+
+def grid_for(lab_path: Path) -> Path:
+    """The grid file that goes with a shipped lab (the seed mazes use the 2024/25 C4 grid)."""
+    lab_path = Path(lab_path)
+    if lab_path.parent.name == "seed-c4":
+        return labs_dir() / "rmi-2425" / "C4-grid.xml"
+    if not lab_path.name.endswith("-lab.xml"):
+        raise ValueError(f"{lab_path}: not a '<name>-lab.xml' file, no matching grid known")
+    return lab_path.with_name(lab_path.name[: -len("-lab.xml")] + "-grid.xml")
+
+
+# --- command line --------------------------------------------------------------------------------------
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ciberrato-gym generate", description=__doc__.split("\n")[0])
+    parser.add_argument("--seed", type=int, help="random seed (same seed, same files)")
+    parser.add_argument("--beacons", type=int, default=4, help=f"targets and beacons, 1..{MAX_BEACONS} (default 4)")
+    parser.add_argument("--loops", type=float, default=0.0, help="fraction of tree walls removed, 0..1 (default 0)")
+    parser.add_argument("-o", "--output", type=Path, help="lab XML file to write")
+    parser.add_argument("--grid-out", type=Path, help="grid XML file (default: next to -o, '-lab' -> '-grid')")
+    parser.add_argument("--benchmark", type=Path, metavar="DIR", help="write the whole benchmark set into DIR instead")
+    return parser
+
+
+def default_grid_path(lab_path: Path) -> Path:
+    name = lab_path.name
+    stem = name[: -len("-lab.xml")] if name.endswith("-lab.xml") else lab_path.stem
+    return lab_path.with_name(f"{stem}-grid.xml")
+
+
+def main(argv: list[str]) -> int:
+    """``ciberrato-gym generate --seed N --beacons K [--loops P] -o lab.xml [--grid-out grid.xml]``."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.benchmark is not None:
+        print(f"wrote {len(write_benchmark_set(args.benchmark))} mazes to {args.benchmark}")
+        return 0
+    if args.seed is None or args.output is None:
+        parser.error("--seed and -o are required (or --benchmark DIR)")
+    grid_path = args.grid_out or default_grid_path(args.output)
+    try:
+        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops)
+    except ValueError as err:
+        parser.error(str(err))
+    except OSError as err:
+        where = FormatError(str(err.filename or args.output), f"cannot be written ({err.strerror})")
+        print(f"ciberrato-gym: {where}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.output} and {grid_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

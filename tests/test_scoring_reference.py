@@ -1,0 +1,171 @@
+"""mapping.out / planning.out against the real simulator's files (spec §8.2–8.3) and hand-built labs.
+
+The real files come from ../shared through conftest's ``shared_dir`` fixture (skips only if it is absent).
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ciberrato_gym.formats import Lab, Row, Target, parse_grid, parse_lab
+from ciberrato_gym.scoring.cli import reference_main
+from ciberrato_gym.scoring.control import c1_loop
+from ciberrato_gym.scoring.reference import best_tour, mapping_out, planning_out, reference_map, shortest_closed_tour
+
+MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
+START = (3.0, 11.0)
+BLANK = " " * 55
+
+
+def _reference_table(shared_dir: Path) -> list[tuple[str, str, str]]:
+    """(output file, lab, grid) rows of reference-outputs/README.md's table."""
+    text = (shared_dir / "reference-outputs" / "README.md").read_text()
+    rows = re.findall(r"^\|\s*(\S+\.out)\s*\|\s*labs/(\S+)\s*\|\s*labs/(\S+)\s*\|", text, re.MULTILINE)
+    assert rows, "the README table was not found"
+    return rows
+
+
+def test_every_reference_file_is_byte_identical(shared_dir: Path) -> None:
+    rows = _reference_table(shared_dir)
+    listed = {name for name, _, _ in rows}
+    on_disk = {p.name for p in (shared_dir / "reference-outputs").glob("*.out")}
+    assert listed == on_disk  # no reference output escapes the comparison
+    for name, lab_file, grid_file in rows:
+        lab = parse_lab(shared_dir / "labs" / lab_file)
+        slot1 = parse_grid(shared_dir / "labs" / grid_file).positions[0]
+        write = planning_out if "planning" in name else mapping_out
+        expected = (shared_dir / "reference-outputs" / name).read_bytes()
+        assert write(lab, (slot1.x, slot1.y)).encode() == expected, name
+
+
+def test_cli_writes_the_reference_bytes(shared_dir: Path, tmp_path: Path) -> None:
+    for name, lab_file, grid_file in _reference_table(shared_dir):
+        out = tmp_path / name
+        scoring = "3" if "planning" in name else "2"
+        argv = ["--lab", str(shared_dir / "labs" / lab_file), "--grid", str(shared_dir / "labs" / grid_file)]
+        assert reference_main([*argv, "--scoring", scoring, "-o", str(out)]) == 0
+        assert out.read_bytes() == (shared_dir / "reference-outputs" / name).read_bytes(), name
+
+
+def test_cli_names_a_missing_lab(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "nope-lab.xml"
+    grid = MAZES / "rmi-2425" / "C4-grid.xml"
+    assert reference_main(["--lab", str(missing), "--grid", str(grid), "--scoring", "3"]) == 2
+    assert str(missing) in capsys.readouterr().err
+
+
+def test_spec_tour_of_the_2425_c4_lab() -> None:
+    # §8.3: "For the rmi-2425 C4 lab the tour is 0 1 3 2 0 with length 96."
+    lab = parse_lab(MAZES / "rmi-2425" / "C4-lab.xml")
+    assert best_tour(lab, START) == ([0, 1, 3, 2, 0], 96.0)
+    assert planning_out(lab, START).splitlines()[27:] == [" 0 1 3 2 0", "96.000000"]
+
+
+# --- hand-built labs --------------------------------------------------------------------------------------
+
+
+def _lab(rows: dict[int, str] | None = None, targets: tuple[tuple[float, float], ...] = ()) -> Lab:
+    layout = tuple(Row(pos, pattern) for pos, pattern in (rows or {}).items())
+    return Lab("hand", 28.0, 14.0, (), tuple(Target(x, y, 1.0) for x, y in targets), layout)
+
+
+def _put(line: str, chars: dict[int, str]) -> str:
+    out = list(line)
+    for lx, char in chars.items():
+        out[lx] = char
+    return "".join(out)
+
+
+def _open_arena() -> list[str]:
+    """The expected map of a 14×7 arena without inner walls, start cell (1, 5), derived by hand.
+
+    Cells sit at lx = 25 + 2i, ly = 3 + 2j (file line 26 − ly): cell lines are |XXX…X| from
+    lx 24 to 52, the lines between them X at odd lx, the border lines - at odd lx.
+    """
+    border = " " * 25 + " ".join("-" * 14) + "   "
+    cells = " " * 24 + "|" + "X" * 27 + "|" + "  "
+    gaps = " " * 25 + " ".join("X" * 14) + "   "
+    lines = [BLANK] * 10 + [border]
+    for j in reversed(range(7)):
+        lines.append(cells)
+        if j:
+            lines.append(gaps)
+    return lines + [border, BLANK, BLANK]
+
+
+def test_open_arena_map() -> None:
+    expected = _open_arena()
+    expected[13] = _put(expected[13], {27: "I"})
+    assert reference_map(_lab(), START) == expected
+    assert mapping_out(_lab(), START) == "".join(line + "\n" for line in expected)
+
+
+def test_enclosed_cells_stay_blank_and_their_inner_wall_is_erased() -> None:
+    # Cells (5, 3) and (6, 3) walled in, with a wall between them too.
+    cell_row = [" "] * 41
+    for c in (14, 17, 20):  # '|' after cells 4, 5 and 6
+        cell_row[c] = "|"
+    under = " " * 15 + "--+--" + " " * 21  # '-' under cells 5 and 6
+    lab = _lab({6: "".join(cell_row), 5: under, 7: under})
+    expected = _open_arena()
+    expected[13] = _put(expected[13], {27: "I"})
+    # cell row j = 3 is file line 17; cells 5, 6 at lx 35, 37; walls at lx 34, 36 (erased), 38
+    expected[17] = _put(expected[17], {34: "|", 35: " ", 36: " ", 37: " ", 38: "|"})
+    for line in (16, 18):  # the separators above and below them
+        expected[line] = _put(expected[line], {35: "-", 37: "-"})
+    assert reference_map(lab, START) == expected
+
+
+def test_planning_digits_and_a_start_elsewhere() -> None:
+    # Targets at cells (1, 5) (the start), (13, 0) and (0, 6): the tour is 0 → 1 → 2 → 0.
+    lab = _lab(targets=((3, 11), (27, 1), (1, 13)))
+    lines = planning_out(lab, START).splitlines()
+    assert lines[13][27] == "0" and lines[23][51] == "1" and lines[11][25] == "2"
+    # Manhattan distances: 0-1: 12+5 = 17, 1-2: 13+6 = 19, 2-0: 1+1 = 2 steps; 38 steps of 2.
+    assert lines[27:] == [" 0 1 2 0", "76.000000"]
+    moved = reference_map(lab, (27.0, 1.0))  # starting in cell (13, 0): that cell is the centre
+    assert moved[13][27] == "I" and moved[13][28] == "|" and moved[14][27] == "-"
+
+
+def test_tour_edge_cases() -> None:
+    assert best_tour(_lab(), START) == ([], 0.0)
+    assert planning_out(_lab(), START).splitlines()[27:] == ["", "0.000000"]
+    assert best_tour(_lab(targets=((3, 11),)), START) == ([0, 0], 0.0)
+    # A target walled into cell (13, 6) is left out of the tour; its digit is still drawn.
+    walled = {12: " " * 38 + "|  ", 11: " " * 39 + "--"}
+    lab = _lab(walled, targets=((3, 11), (27, 13), (7, 11)))
+    assert best_tour(lab, START) == ([0, 2, 0], 8.0)
+    lines = planning_out(lab, START).splitlines()
+    assert lines[11][51] == "1" and lines[11][49] == "X" and lines[11][50] == "|"
+
+
+def test_ties_take_the_lexicographically_first_tour() -> None:
+    # Symmetric targets left and right of the start's column: 0 1 2 0 and 0 2 1 0 tie.
+    lab = _lab(targets=((3, 11), (1, 11), (5, 11)))
+    assert best_tour(lab, START) == ([0, 1, 2, 0], 8.0)
+
+
+def test_c1_loops_of_the_shared_labs(shared_dir: Path) -> None:
+    # §8.1: "the 2122 C1 loop has 40 cells and the 2425 C1 loop has 52 cells".
+    assert len(c1_loop(parse_lab(shared_dir / "labs" / "rmi-2425" / "C1-lab.xml"), START, "2425")) == 52
+    assert len(c1_loop(parse_lab(shared_dir / "labs" / "rmi-2122" / "C1-lab.xml"), START, "2122")) == 40
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 4), st.integers(0, 4)), min_size=1, max_size=7))
+def test_exact_tour_equals_the_first_brute_force_minimum(points: list[tuple[int, int]]) -> None:
+    # Manhattan distances on a tiny grid: many ties, so the tie-break is exercised too.
+    dist = [[abs(a[0] - b[0]) + abs(a[1] - b[1]) for b in points] for a in points]
+    best: tuple[list[int], int] | None = None
+    for perm in itertools.permutations(range(1, len(points))):  # lexicographic order
+        tour = [0, *perm, 0]
+        length = sum(dist[a][b] for a, b in zip(tour, tour[1:]))
+        if best is None or length < best[1]:
+            best = (tour, length)
+    assert shortest_closed_tour(dist) == best
