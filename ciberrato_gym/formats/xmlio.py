@@ -21,7 +21,7 @@ def read_root(source: XmlSource, expected: str, name: str | None = None) -> tupl
 
     Returns the root and the name used in error messages.
     """
-    text, label = _load(source, name)
+    text, label = load_source(source, name)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as err:
@@ -31,7 +31,8 @@ def read_root(source: XmlSource, expected: str, name: str | None = None) -> tupl
     return root, label
 
 
-def _load(source: XmlSource, name: str | None) -> tuple[bytes, str]:
+def load_source(source: XmlSource, name: str | None = None) -> tuple[bytes, str]:
+    """The bytes of a path or XML text, and the name to use in error messages."""
     if isinstance(source, bytes):
         return source, name or "<bytes>"
     if isinstance(source, str) and source.lstrip().startswith("<"):

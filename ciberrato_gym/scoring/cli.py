@@ -15,7 +15,7 @@ from pathlib import Path
 from ..formats.errors import FormatError
 from ..formats.grid import parse_grid
 from ..formats.lab import parse_lab
-from ..formats.xmlio import _load as load_bytes
+from ..formats.xmlio import load_source as load_bytes
 from .mapscore import score_map
 from .pathscore import score_path
 from .reference import mapping_out, planning_out
