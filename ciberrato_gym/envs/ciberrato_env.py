@@ -126,7 +126,12 @@ class CiberRatoEnv(gym.Env):
             "lab": self.lab.name, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
             "gps_offset": gps_offset, "render_mode": render_mode,
         }  # fmt: skip
-        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset, scorer=self._make_scorer())
+        # The line observation exists only in labs with painted lines; elsewhere it would be
+        # pure noise, so the env does not pay for computing it.
+        has_lines = any(w.is_line for w in self.lab.walls)
+        self.sim = Simulator(
+            self.lab, self.grid, p, gps_offset=gps_offset, scorer=self._make_scorer(), line_sensor=has_lines
+        )
         self.action_space = spaces.Box(-1.0, 1.0, (2 + len(self.leds),), np.float32)
         self.observation_space = self._observation_space()
         self._renderer = None

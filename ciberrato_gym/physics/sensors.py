@@ -15,9 +15,7 @@ from typing import Generic, TypeVar
 import numpy as np
 
 from ..constants import (
-    GPS_QUANTUM,
     IR_APERTURE,
-    IR_QUANTUM,
     IR_SATURATION_DISTANCE,
     IR_SATURATION_VALUE,
     LINE_SENSOR_AHEAD,
@@ -43,9 +41,9 @@ def wrap_once(angle: float) -> float:
     return angle
 
 
-def round_half_up(value: float, quantum: float) -> float:
-    """round_q(v) = ⌊v/q + 0.5⌋·q, the simulator's rounding of IR and GPS values."""
-    return math.floor(value / quantum + 0.5) * quantum
+def round_tenth(value: float) -> float:
+    """round_0.1(v) = ⌊10v + 0.5⌋/10, the simulator's rounding of IR and GPS values."""
+    return math.floor(10.0 * value + 0.5) / 10.0
 
 
 def round_degrees(angle: float) -> int:
@@ -111,7 +109,7 @@ def _robot_in_cone(px: float, py: float, c: float, s: float, ox: float, oy: floa
 def ir_value(distance: float, noise: float) -> float:
     """Reported IR value: round_0.1(1/d + noise), 100 at saturation; no clamping (§5.2)."""
     ideal = 1.0 / distance if distance > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE
-    return round(round_half_up(ideal + noise, IR_QUANTUM), 1)
+    return round_tenth(ideal + noise)
 
 
 # --- compass, GPS, beacons, ground, line --------------------------------------------------------
@@ -124,7 +122,7 @@ def compass_value(theta: float, noise_rad: float) -> int:
 
 def gps_value(coord: float, noise: float, offset: float) -> float:
     """One GPS coordinate: round_0.1(true + noise + offset) (§5.4)."""
-    return round(round_half_up(coord + noise + offset, GPS_QUANTUM), 1)
+    return round_tenth(coord + noise + offset)
 
 
 def beacon_bearing(x: float, y: float, bx: float, by: float) -> float:

@@ -73,7 +73,7 @@ class Simulator:
         *,
         seed: int | None = None,
         gps_offset: tuple[float, float] | None = None,
-        line_sensor: bool | None = None,
+        line_sensor: bool = True,
         robot_collisions: bool = True,
         scorer: Scorer | None = None,
         world: World | None = None,
@@ -82,10 +82,9 @@ class Simulator:
         self.world = world if world is not None and world.lab is lab else World(lab)
         self.scorer = scorer
         self.robot_collisions = robot_collisions
-        # The line sensor is evaluated only where the lab has painted lines (or on request):
-        # in wall labs its elements can never reach inside a wall, since they all lie within
-        # 0.4995 of a centre that stays 0.5 from every edge, so it always reads 0000000.
-        self.line_sensor = self.world.has_lines if line_sensor is None else line_sensor
+        # The line sensor is evaluated (and noise-flipped, §5.7) in every lab, as in [I]; a
+        # caller that never reads it (the env in a lab without lines) may switch it off.
+        self.line_sensor = line_sensor
         self._fixed_gps_offset = gps_offset
         self.reset(seed)
 
@@ -129,7 +128,7 @@ class Simulator:
         self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)))
         if self.state is SimState.INIT:
             self.state = SimState.STOPPED
-        self._sense(robot)
+        self._sense(robot, self._noise[robot_id].next())
         return robot
 
     def remove_robot(self, robot_id: int) -> None:
@@ -199,9 +198,9 @@ class Simulator:
                 robot.score.collision = robot.collided
         self._update_state(robots)
 
-    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]] | None = None) -> None:
-        if draws is None:  # the registration-time reading: noise-free but complete
-            draws = ([0.0] * self._noise[robot.id].n_normal, [0.0] * LINE_SENSOR_ELEMENTS)
+    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]]) -> None:
+        """Update one robot's sensors with this cycle's noise draws (also at registration, so
+        the Time 0 Measures are as noisy as every later one)."""
         others = [(o.x, o.y) for o in self.active_robots() if o is not robot] if len(self.robots) > 1 else ()
         robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor)
 

@@ -1,0 +1,3 @@
+<Grid>
+	<Position X="3" Dir="0"/>
+</Grid>

@@ -1,0 +1,1 @@
+<Parameters SimTime="long" CycleTime="50"/>

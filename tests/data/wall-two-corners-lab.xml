@@ -1,0 +1,6 @@
+<Lab Name="bad wall" Width="28" Height="14">
+	<Wall Height="4">
+		<Corner X="1" Y="1"/>
+		<Corner X="2" Y="1"/>
+	</Wall>
+</Lab>
