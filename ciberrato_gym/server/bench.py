@@ -1,0 +1,95 @@
+"""``python -m ciberrato_gym.server.bench``: sync-mode cycles/s with a Python agent over UDP loopback.
+
+The server runs in this process (a thread); the agent, a small reactive wanderer that parses
+every Measures with ElementTree as pClient does, runs in a child process so the two do not
+share one interpreter lock. For comparison it also times the bare in-process ``step()``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import subprocess
+import sys
+import threading
+import time
+import xml.etree.ElementTree as ET
+
+from ..formats import parse_grid, parse_lab, parse_params
+from ..physics import Simulator
+from ..resources import preset
+from .server import Server, ServerConfig
+
+
+def agent(port: int, timeout: float = 5.0) -> None:
+    """Register, then answer every Measures until SimTime; print ``cycles seconds gaps``."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.settimeout(timeout)
+    sock.sendto(b'<Robot Name="bench" Id="0"/>', ("127.0.0.1", port))
+    reply, addr = sock.recvfrom(4096)
+    sim_time = int(ET.fromstring(reply.rstrip(b"\0")).find("Parameters").get("SimTime"))
+    began, first, last, skipped = 0.0, 0, -1, 0
+    while True:
+        root = ET.fromstring(sock.recv(4096).rstrip(b"\0"))
+        t = int(root.get("Time"))
+        if not began:
+            began, first = time.perf_counter(), t
+        skipped += last >= 0 and t != last + 1 and t != last
+        last = t
+        if t >= sim_time:
+            break
+        ir = {el.get("Id"): float(el.get("Value")) for el in root.iter("IRSensor")}
+        left, right = (0.15, -0.05) if ir.get("0", 0.0) > 1.5 or ir.get("1", 0.0) > 2.5 else (0.15, 0.15)
+        sock.sendto(f'<Actions LeftMotor="{left}" RightMotor="{right}"/>'.encode(), addr)
+    print(t - first, time.perf_counter() - began, skipped, flush=True)
+
+
+def bench_server(cycles: int, log: str | None) -> float:
+    """Cycles/s of a full sync run of ``cycles`` cycles on the RMI 2024/25 C4 preset."""
+    lab, grid, param = preset("rmi-2425", "C4")
+    params = parse_params(param).replace(sim_time=cycles)
+    cfg = ServerConfig(parse_lab(lab), parse_grid(grid), params, port=0, sync=True, autostart=True,
+                       exit_on_finish=True, grace_s=0.0, log_path=log, quiet=True, max_seconds=600)  # fmt: skip
+    server = Server(cfg)
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    cmd = [sys.executable, "-m", "ciberrato_gym.server.bench", "--agent", str(server.port)]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True).stdout.split()
+    server.shutdown()
+    thread.join(10)
+    done, seconds, skipped = int(out[0]), float(out[1]), int(out[2])
+    if skipped:
+        print(f"warning: the agent saw {skipped} gaps in Time (the server did not wait for it)", file=sys.stderr)
+    return done / seconds
+
+
+def bench_step(cycles: int) -> float:
+    """Seconds per bare ``Simulator.step()`` (one robot, C4 preset, no network)."""
+    lab, grid, param = preset("rmi-2425", "C4")
+    sim = Simulator(parse_lab(lab), parse_grid(grid), parse_params(param).replace(sim_time=cycles), seed=0)
+    sim.add_robot("bench")
+    sim.start()
+    began = time.perf_counter()
+    while not sim.finished:
+        sim.step()
+    return (time.perf_counter() - began) / cycles
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.server.bench", description=__doc__)
+    ap.add_argument("--cycles", type=int, default=5000, help="SimTime of the run (5000)")
+    ap.add_argument("--log", help="also write a log file (measures the logging cost)")
+    ap.add_argument("--agent", type=int, metavar="PORT", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.agent is not None:
+        agent(args.agent)
+        return 0
+    rate = bench_server(args.cycles, args.log)
+    step = bench_step(args.cycles)
+    print(f"sync mode over UDP loopback: {rate:,.0f} cycles/s ({args.cycles} cycles, 1 Python agent)")
+    print(f"in-process Simulator.step(): {step * 1e3:.3f} ms/cycle ({1 / step:,.0f} cycles/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,505 @@
+"""The UDP simulator loop: one :class:`Simulator` cycle per tick in the order of spec §2.2.
+
+Per cycle: read every pending datagram, hand actions to the core, note the log entry's first
+half, check in registrations, run viewer commands, ``step()``, apply Start/Stop (they take
+effect at the end of the cycle, as in the original), send Measures and viewer states, write
+the log. Between cycles it waits for the next ``CycleTime`` tick (realtime) or, in sync mode,
+until every running robot has answered its last Measures (with a timeout).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import selectors
+import socket
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from ..constants import DEFAULT_PORT
+from ..formats.grid import Grid, grid_to_xml
+from ..formats.lab import Lab, lab_to_xml
+from ..formats.params import SimParams, params_to_xml
+from ..physics.robot import Action, Measures, Robot, RobotState
+from ..physics.simulator import RegistrationError, Scorer, SimState, Simulator
+from . import protocol as P
+from .log import LogWriter, action_line, record_body, record_head
+
+RECV_BYTES = 4096  # larger than every input limit, so oversized datagrams are seen and refused
+PENDING_CAP = 64  # parsed datagrams kept per client between two cycles (oldest dropped)
+DRAIN_CAP = 256  # datagrams read from one socket per wake-up
+MAX_VIEWERS = 8
+PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
+ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
+
+
+@dataclass
+class ServerConfig:
+    """Everything ``ciberrato-gym serve`` can be told (see ``docs/server.md``)."""
+
+    lab: Lab
+    grid: Grid
+    params: SimParams
+    host: str = "127.0.0.1"
+    port: int = DEFAULT_PORT
+    scoring: int = 0
+    log_path: str | None = None
+    sync: bool = False
+    sync_timeout_ms: float | None = None  # None: 2 x CycleTime
+    silent_after_s: float = 2.0  # sync mode stops waiting for a robot silent this long
+    sync_settle_ms: float = 0.0  # sync mode reads this long after the last answer before stepping
+    autostart: bool = False
+    autostart_robots: int = 1
+    exit_on_finish: bool = False
+    grace_s: float = 1.0
+    max_seconds: float | None = None
+    seed: int | None = None
+    gps_offset: tuple[float, float] | None = None  # None: drawn per run, as the original
+    workdir: Path = field(default_factory=Path.cwd)
+    quiet: bool = False
+
+
+class Complaints:
+    """Rate-limited warnings on stderr: at most ``burst`` per ``interval`` seconds."""
+
+    def __init__(
+        self, stream: TextIO | None = None, burst: int = 10, interval: float = 5.0, quiet: bool = False
+    ) -> None:
+        self.stream, self.burst, self.interval, self.quiet = stream or sys.stderr, burst, interval, quiet
+        self.total = 0
+        self._window_start, self._in_window, self._suppressed = time.monotonic(), 0, 0
+
+    def __call__(self, message: str) -> None:
+        self.total += 1
+        now = time.monotonic()
+        if now - self._window_start >= self.interval:
+            if self._suppressed:
+                self._print(f"({self._suppressed} similar messages suppressed)")
+            self._window_start, self._in_window, self._suppressed = now, 0, 0
+        if self._in_window < self.burst:
+            self._in_window += 1
+            self._print(message)
+        else:
+            self._suppressed += 1
+
+    def _print(self, text: str) -> None:
+        if not self.quiet:
+            print(f"ciberrato-gym serve: {text}", file=self.stream, flush=True)
+
+
+class _Link:
+    """One client's private socket (§9.1): Reply and all later traffic use it."""
+
+    def __init__(self, host: str, addr: tuple[str, int], parse: Callable[[bytes], Any]) -> None:
+        self.addr = addr
+        self.parse = parse
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind((host, 0))
+        self.sock.connect(addr)  # only this client's datagrams are read from it
+        self.sock.setblocking(False)
+        self.inbox: deque[Any] = deque(maxlen=PENDING_CAP)
+        self.fresh = False  # a valid datagram arrived since the last Measures
+        self.last_heard = time.monotonic()
+        self.dropped = 0
+
+    def send(self, text: str) -> None:
+        with contextlib.suppress(OSError):  # vanished client (ICMP unreachable) or full buffer: go on
+            self.sock.send(P.encode(text))
+
+    def drain(self, complain: Callable[[str], None]) -> None:
+        for _ in range(DRAIN_CAP):
+            try:
+                data = self.sock.recv(RECV_BYTES)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            try:
+                item = self.parse(data)
+            except P.ProtocolError as err:
+                complain(f"ignored datagram from {self.addr[0]}:{self.addr[1]}: {err}")
+                continue
+            if len(self.inbox) == self.inbox.maxlen:
+                self.dropped += 1
+            self.inbox.append(item)
+            self.fresh = True
+            self.last_heard = time.monotonic()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def make_scorer(mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None]) -> Scorer | None:
+    """The core scorer for ``--scoring`` (only mode 1 has one; 2/3 write reference files)."""
+    if mode != 1:
+        return None
+    try:
+        from ..scoring.control import ControlScorer
+    except ImportError as err:
+        complain(f"--scoring 1 needs ciberrato_gym.scoring ({err}); running without a scorer")
+        return None
+    return ControlScorer(lab, params.collision_wall_penalty, _loop_order(params))
+
+
+def _loop_order(params: SimParams) -> str:
+    """The C1 loop turn order of the lab's year (§8.1): 2425 unless the lab path says 2122."""
+    return "2122" if params.lab and "2122" in params.lab else "2425"
+
+
+class Server:
+    """A CiberRato simulator over UDP; ``run()`` until finished, ``shutdown()`` from another thread."""
+
+    def __init__(self, config: ServerConfig, stderr: TextIO | None = None) -> None:
+        self.config = config
+        self.complain = Complaints(stderr, quiet=config.quiet)
+        scorer = make_scorer(config.scoring, config.lab, config.params, self.complain)
+        # line_sensor=True: the original computes (and flips, §5.7) the line sensor in every lab
+        self.sim = Simulator(
+            config.lab,
+            config.grid,
+            config.params,
+            seed=config.seed,
+            gps_offset=config.gps_offset,
+            scorer=scorer,
+            line_sensor=True,
+        )
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.sock.bind((config.host, config.port))
+        self.sock.setblocking(False)
+        self.sel = selectors.DefaultSelector()
+        self.sel.register(self.sock, selectors.EVENT_READ, None)
+        self.robots: dict[int, _Link] = {}
+        self.viewers: list[_Link] = []
+        self.registrations: deque[tuple[P.Registration, tuple[str, int]]] = deque(maxlen=PENDING_CAP)
+        self.log: LogWriter | None = None
+        self._log_done = False
+        self._last_measures: dict[int, Measures] = {}
+        self._stop = threading.Event()
+        self._start_pending = self._stop_pending = self._autostarted = False
+        self._resets = 0
+        self._finished_at: float | None = None
+        self._next_tick = time.monotonic()
+        self.cycles = 0  # steps performed since start-up
+        self._closed = False
+
+    @property
+    def port(self) -> int:
+        """The public registration port (useful with ``port=0``)."""
+        return self.sock.getsockname()[1]
+
+    # --- run ---------------------------------------------------------------------------------
+
+    def run(self) -> int:
+        """Serve until shut down, the run finished (with ``exit_on_finish``) or ``max_seconds``."""
+        began = time.monotonic()
+        self._next_tick = began
+        try:
+            while not self._stop.is_set():
+                self.cycle()
+                if self._should_exit(began):
+                    break
+                self._wait()
+        finally:
+            self.close()
+        return 0
+
+    def shutdown(self) -> None:
+        self._stop.set()
+
+    def close(self) -> None:
+        """End the log and close every socket (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+        for link in [*self.robots.values(), *self.viewers]:
+            self._forget(link)
+        self.robots.clear()
+        self.viewers.clear()
+        self.sel.unregister(self.sock)
+        self.sock.close()
+        self.sel.close()
+
+    def _should_exit(self, began: float) -> bool:
+        now = time.monotonic()
+        limit = self.config.max_seconds
+        if limit is not None and now - began >= limit:
+            return True
+        if not (self.config.exit_on_finish and self.sim.state is SimState.FINISHED):
+            self._finished_at = None
+            return False
+        if self._finished_at is None:
+            self._finished_at = now
+        return now - self._finished_at >= self.config.grace_s
+
+    def _wait(self) -> None:
+        now = time.monotonic()
+        if self.config.sync and self.sim.state is SimState.RUNNING:
+            timeout = self.config.sync_timeout_ms
+            deadline = now + (2.0 * self.sim.params.cycle_time if timeout is None else timeout) / 1000.0
+            while not self._all_answered() and not self._stop.is_set() and (now := time.monotonic()) < deadline:
+                self._pump(deadline - now)
+            settle_end = time.monotonic() + self.config.sync_settle_ms / 1000.0
+            while (now := time.monotonic()) < settle_end:  # room for a second datagram per answer
+                self._pump(settle_end - now)
+            self._next_tick = time.monotonic()
+            return
+        period = self.sim.params.cycle_time / 1000.0
+        self._next_tick = max(self._next_tick + period, now)  # late: skip the missed ticks, do not burst
+        while not self._stop.is_set() and (now := time.monotonic()) < self._next_tick:
+            self._pump(self._next_tick - now)
+
+    def _all_answered(self) -> bool:
+        now = time.monotonic()
+        silent = self.config.silent_after_s
+        for rid, link in self.robots.items():
+            robot = self.sim.robots.get(rid)
+            if robot is None or robot.state not in ANSWERING_STATES or link.fresh:
+                continue
+            if now - link.last_heard < silent:
+                return False
+        return True
+
+    def _pump(self, timeout: float) -> None:
+        """Read whatever is ready (waiting at most ``timeout`` s) into the clients' inboxes."""
+        for key, _ in self.sel.select(max(timeout, 0.0)):
+            if key.data is None:
+                self._read_registrations()
+            else:
+                key.data.drain(self.complain)
+
+    def _read_registrations(self) -> None:
+        for _ in range(DRAIN_CAP):
+            try:
+                data, addr = self.sock.recvfrom(RECV_BYTES)
+            except OSError:
+                return
+            try:
+                self.registrations.append((P.parse_registration(data), addr))
+            except P.ProtocolError as err:
+                self.complain(f"ignored registration from {addr[0]}:{addr[1]}: {err}")
+
+    # --- one cycle ---------------------------------------------------------------------------
+
+    def cycle(self) -> None:
+        """One simulator cycle with its network I/O (§2.2)."""
+        self._pump(0.0)
+        arrived = self._queue_actions()
+        heads = self._log_heads() if self.log is not None and self.sim.state is SimState.RUNNING else None
+        was_running = self.sim.state is SimState.RUNNING
+        self._check_in()
+        self._view_commands()
+        self.sim.step()
+        self.cycles += 1
+        self._apply_buttons()
+        self._send_measures()
+        self._send_views()
+        self._write_log(heads, arrived, was_running)
+
+    def _queue_actions(self) -> dict[int, set[str]]:
+        """Hand every robot's datagrams to the core; returns, per robot that sent any, the LEDs set."""
+        arrived: dict[int, set[str]] = {}
+        for rid, link in self.robots.items():
+            if not link.inbox:
+                continue
+            leds = arrived.setdefault(rid, set())
+            while link.inbox:
+                action: Action = link.inbox.popleft()
+                leds.update(name for attr, name in P.LED_FIELDS if getattr(action, attr) is not None)
+                self.sim.queue_action(rid, action)
+            if link.dropped:
+                self.complain(f"robot {rid} flooded the server: {link.dropped} datagrams dropped")
+                link.dropped = 0
+        return arrived
+
+    def _check_in(self) -> None:
+        while self.registrations:
+            reg, addr = self.registrations.popleft()
+            if reg.kind == "robot":
+                self._register_robot(reg, addr)
+            elif reg.kind == "view" and len(self.viewers) < MAX_VIEWERS:
+                link = self._link(addr, P.parse_viewer_command)
+                self.viewers.append(link)
+                link.send(P.format_reply(self.sim.params, len(self.sim.lab.beacons)))
+                self._open_log()
+            else:
+                why = f"at most {MAX_VIEWERS} viewers" if reg.kind == "view" else "not supported"
+                self.complain(f"refused a {reg.kind} registration from {addr[0]}:{addr[1]} ({why})")
+                self._refuse(addr)
+        cfg = self.config
+        if cfg.autostart and not self._autostarted and len(self.robots) >= cfg.autostart_robots:
+            self._autostarted = self._start_pending = True
+
+    def _register_robot(self, reg: P.Registration, addr: tuple[str, int]) -> None:
+        try:
+            robot = self.sim.add_robot(reg.name, reg.robot_id, reg.ir_angles_deg)
+        except (RegistrationError, ValueError) as err:
+            self.complain(f"refused robot {reg.name!r} Id {reg.robot_id}: {err}")
+            self._refuse(addr)
+            return
+        link = self._link(addr, P.parse_actions)
+        self.robots[robot.id] = link
+        reply = P.format_reply(self.sim.params, len(self.sim.lab.beacons))
+        if len(reply) >= PCLIENT_REPLY_BYTES:
+            self.complain(f"the Reply is {len(reply)} bytes: pClient reads only {PCLIENT_REPLY_BYTES} (long Lab path?)")
+        link.send(reply)
+        self._open_log()
+
+    def _refuse(self, addr: tuple[str, int]) -> None:
+        with contextlib.suppress(OSError):
+            self.sock.sendto(P.encode(P.REPLY_REFUSED), addr)
+
+    def _link(self, addr: tuple[str, int], parse: Callable[[bytes], Any]) -> _Link:
+        link = _Link(self.config.host, addr, parse)
+        self.sel.register(link.sock, selectors.EVENT_READ, link)
+        return link
+
+    def _forget(self, link: _Link) -> None:
+        self.sel.unregister(link.sock)
+        link.close()
+
+    def _view_commands(self) -> None:
+        for link in list(self.viewers):
+            while link.inbox:
+                cmd: P.ViewerCommand = link.inbox.popleft()
+                self._view_command(link, cmd)
+
+    def _view_command(self, link: _Link, cmd: P.ViewerCommand) -> None:
+        if cmd.kind == "Start":
+            self._start_pending = True
+        elif cmd.kind == "Stop":
+            self._stop_pending = True
+        elif cmd.kind == "LabReq":
+            link.send(lab_to_xml(self.sim.lab, expand=True))
+        elif cmd.kind == "GridReq":
+            link.send(grid_to_xml(self.sim.grid))
+        elif cmd.kind == "Remove":
+            self.sim.remove_robot(cmd.robot_id)
+        elif cmd.kind == "Reset":
+            self._reset()
+
+    def _reset(self) -> None:
+        """Remove all robots (their clients stop receiving Measures), redraw GPS, tell viewers."""
+        self._resets += 1
+        seed = None if self.config.seed is None else self.config.seed + self._resets
+        self.sim.reset(seed)
+        for link in self.robots.values():
+            self._forget(link)
+        self.robots.clear()
+        self._last_measures.clear()
+        if self.log is not None:  # the original opens a file dialog here; we end the log instead
+            self.log.close()
+            self.log = None
+        self._start_pending = self._stop_pending = self._autostarted = False
+        for viewer in self.viewers:
+            viewer.send(P.RESTART)
+
+    def _apply_buttons(self) -> None:
+        if self._stop_pending:
+            self.sim.stop()
+        if self._start_pending and self.sim.state is SimState.STOPPED:
+            first = self.sim.time == 0
+            self.sim.start()
+            if first and self.sim.state is SimState.RUNNING:
+                self._write_reference_files()
+        self._start_pending = self._stop_pending = False
+
+    def _write_reference_files(self) -> None:
+        """mapping.out (``--scoring 2``) or planning.out (3), as the robot first runs (§7.4)."""
+        mode = self.config.scoring
+        if mode not in (2, 3) or not self.robots:
+            return
+        try:
+            from ..scoring import reference
+        except ImportError as err:
+            self.complain(f"--scoring {mode} needs ciberrato_gym.scoring ({err}); no reference file written")
+            return
+        slot = self.sim.grid.positions[min(self.robots) - 1]
+        name, make = ("mapping.out", reference.mapping_out) if mode == 2 else ("planning.out", reference.planning_out)
+        try:
+            (self.config.workdir / name).write_text(make(self.sim.lab, (slot.x, slot.y)))
+        except OSError as err:
+            self.complain(f"cannot write {name}: {err}")
+
+    def _send_measures(self) -> None:
+        for rid, link in list(self.robots.items()):
+            robot = self.sim.robots.get(rid)
+            if robot is None or robot.state is RobotState.REMOVED:
+                self._forget(link)
+                del self.robots[rid]
+                continue
+            m = self.sim.measures(rid)
+            self._last_measures[rid] = m
+            link.fresh = False
+            link.send(P.format_measures(m))
+
+    def _send_views(self) -> None:
+        if not self.viewers:
+            return
+        states = [P.format_viewer_robot(r, self.sim.time) for r in self.sim.active_robots()]
+        for viewer in self.viewers:
+            for text in states:
+                viewer.send(text)
+
+    # --- the log -----------------------------------------------------------------------------
+
+    def _open_log(self) -> None:
+        path = self.config.log_path
+        if path is None or self.log is not None or self._log_done:
+            return
+        self._log_done = True
+        p = self.sim.params
+        header = params_to_xml(p, len(self.sim.lab.beacons)) + lab_to_xml(self.sim.lab, expand=True)
+        try:
+            self.log = LogWriter(path, header + grid_to_xml(self.sim.grid))
+        except OSError as err:
+            self.complain(f"cannot open the log {path}: {err}")
+
+    def _sorted_robots(self) -> list[Robot]:
+        return sorted(self.sim.active_robots(), key=lambda r: r.id)
+
+    def _log_heads(self) -> tuple[int, list[_Head]]:
+        """The first half of this cycle's entry: pose, scores, state, compass before the move."""
+        last = self._last_measures
+        rows = [_Head(r.id, record_head(r), last.get(r.id), r.compass, r.state) for r in self._sorted_robots()]
+        return self.sim.time, rows
+
+    def _write_log(
+        self, heads: tuple[int, list[_Head]] | None, arrived: dict[int, set[str]], was_running: bool
+    ) -> None:
+        if self.log is None:
+            return
+        if heads is not None:
+            cycle, rows = heads
+            records = []
+            for h in rows:
+                robot = self.sim.robots[h.robot_id]
+                action = action_line(robot, arrived[h.robot_id]) if h.robot_id in arrived else ""
+                records.append(h.text + action + record_body(h.measures, h.compass, robot))
+            self.log.entry(cycle, records)
+        if was_running and self.sim.state is SimState.FINISHED:  # the final entry, without Action
+            states = {h.robot_id: h.state for h in heads[1]} if heads else {}
+            records = [
+                record_head(r, states.get(r.id)) + record_body(self._last_measures.get(r.id), r.compass, r)
+                for r in self._sorted_robots()
+            ]
+            self.log.entry(self.sim.time, records)
+
+
+@dataclass(frozen=True)
+class _Head:
+    """One robot's log record as it stood before the move."""
+
+    robot_id: int
+    text: str
+    measures: Measures | None
+    compass: int
+    state: RobotState
