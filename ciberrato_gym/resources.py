@@ -12,8 +12,11 @@ def labs_dir() -> Path:
     return _ROOT
 
 
-def preset(year: str, challenge: str) -> tuple[Path, Path, Path]:
-    """(lab, grid, config) of an official challenge, e.g. ``preset("rmi-2425", "C4")``."""
+DEFAULT_YEAR, DEFAULT_CHALLENGE = "rmi-2425", "C4"  # what every command uses unless told otherwise
+
+
+def preset(year: str = DEFAULT_YEAR, challenge: str = DEFAULT_CHALLENGE) -> tuple[Path, Path, Path]:
+    """(lab, grid, config) of an official challenge; by default the RMI 2024/25 C4 files."""
     folder = _ROOT / year
     paths = tuple(folder / f"{challenge}-{kind}.xml" for kind in ("lab", "grid", "config"))
     missing = [str(p) for p in paths if not p.exists()]

@@ -28,27 +28,24 @@ GPS_LOW, GPS_HIGH = -100.0, 1200.0  # positions plus an offset in [0, 1000)
 TRAIL_LENGTH = 6000  # more than SimTime: the whole run stays visible
 
 
-DEFAULT_PRESET = ("rmi-2425", "C4")
-
-
 def load_lab(lab: PathOrLab) -> Lab:
     """A Lab from a path or object; ``None`` is the shipped RMI 2024/25 C4 lab."""
     if isinstance(lab, Lab):
         return lab
-    return parse_lab(lab if lab is not None else preset(*DEFAULT_PRESET)[0])
+    return parse_lab(lab if lab is not None else preset()[0])
 
 
 def load_grid(grid: PathOrGrid) -> Grid:
     """A Grid from a path or object; ``None`` is the shipped RMI 2024/25 C4 grid."""
     if isinstance(grid, Grid):
         return grid
-    return parse_grid(grid if grid is not None else preset(*DEFAULT_PRESET)[1])
+    return parse_grid(grid if grid is not None else preset()[1])
 
 
 def load_params(params: PathOrParams) -> SimParams:
     if isinstance(params, SimParams):
         return params
-    return parse_params(params if params is not None else preset(*DEFAULT_PRESET)[2])
+    return parse_params(params if params is not None else preset()[2])
 
 
 class CiberRatoEnv(gym.Env):

@@ -46,7 +46,7 @@ def agent(port: int, timeout: float = 5.0) -> None:
 
 def bench_server(cycles: int, log: str | None) -> float:
     """Cycles/s of a full sync run of ``cycles`` cycles on the RMI 2024/25 C4 preset."""
-    lab, grid, param = preset("rmi-2425", "C4")
+    lab, grid, param = preset()
     params = parse_params(param).replace(sim_time=cycles)
     cfg = ServerConfig(parse_lab(lab), parse_grid(grid), params, port=0, sync=True, autostart=True,
                        exit_on_finish=True, grace_s=0.0, log_path=log, quiet=True, max_seconds=600)  # fmt: skip
@@ -65,7 +65,7 @@ def bench_server(cycles: int, log: str | None) -> float:
 
 def bench_step(cycles: int) -> float:
     """Seconds per bare ``Simulator.step()`` (one robot, C4 preset, no network)."""
-    lab, grid, param = preset("rmi-2425", "C4")
+    lab, grid, param = preset()
     sim = Simulator(parse_lab(lab), parse_grid(grid), parse_params(param).replace(sim_time=cycles), seed=0)
     sim.add_robot("bench")
     sim.start()

@@ -11,8 +11,6 @@ from ..formats import FormatError, SimParams, parse_grid, parse_lab, parse_param
 from ..resources import labs_dir, preset
 from .server import Server, ServerConfig
 
-DEFAULT_PRESET = ("rmi-2425", "C4")
-
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -65,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def load_params(args: argparse.Namespace) -> tuple[SimParams, Path, Path]:
     """Parameters with the command-line overrides, and the lab and grid paths to load."""
-    lab0, grid0, config0 = preset(*DEFAULT_PRESET)
+    lab0, grid0, config0 = preset()
     params = parse_params(args.param or config0)
     lab = Path(args.lab or params.lab or lab0)
     grid = Path(args.grid or params.grid or grid0)
