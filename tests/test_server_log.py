@@ -66,6 +66,10 @@ def test_log_matches_reference_layout_and_planning_out(tmp_path: Path, shared_di
     assert [a for a in ours[header : len(ref)] if a.lstrip().startswith(exact)] == [
         b for b in ref[header:] if b.lstrip().startswith(exact)
     ]
+    arrival = re.compile(r'<Scores Score="0" ArrivalTime="(\d+)"')  # the modes-2/3 live score (§8)
+    assert [arrival.search(a).group(1) for a in ours[header : len(ref)] if "<Scores" in a] == [
+        arrival.search(b).group(1) for b in ref[header:] if "<Scores" in b
+    ]
     assert sum(line.startswith("<LogInfo ") for line in ours) == 5001  # the run went on to SimTime
     assert ours[-1] == "</Log>"
 

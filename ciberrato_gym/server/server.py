@@ -135,15 +135,19 @@ class _Link:
 
 
 def make_scorer(mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None]) -> Scorer | None:
-    """The core scorer for ``--scoring`` (only mode 1 has one; 2/3 write reference files)."""
-    if mode != 1:
+    """The core scorer for ``--scoring``: 1 the C1 control score, 2/3 the mapping/planning live
+    score (their reference files are written separately); other modes keep no live score."""
+    if mode not in (1, 2, 3):
         return None
     try:
+        from ..scoring.competitive import MappingPlanningScorer
         from ..scoring.control import ControlScorer
     except ImportError as err:
-        complain(f"--scoring 1 needs ciberrato_gym.scoring ({err}); running without a scorer")
+        complain(f"--scoring {mode} needs ciberrato_gym.scoring ({err}); running without a scorer")
         return None
-    return ControlScorer(lab, params.collision_wall_penalty, _loop_order(params))
+    if mode == 1:
+        return ControlScorer(lab, params.collision_wall_penalty, _loop_order(params))
+    return MappingPlanningScorer(params.collision_wall_penalty)
 
 
 def _loop_order(params: SimParams) -> str:
