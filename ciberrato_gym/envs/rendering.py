@@ -1,8 +1,10 @@
 """Headless rendering of a CiberRato world to an RGB array (Pillow), and a pygame window.
 
-Draws the cell grid, walls (lines dashed lighter), targets and beacons with their ids, each
-robot with heading and IR rays, the trajectory trail and an optional estimated-pose "ghost"
-that an agent supplies. y points up in the world and down in the image, as in the Viewer.
+Draws the cell grid, walls (lines lighter), targets and beacons with their ids, each robot with
+heading, id and IR rays (a dot where a sensor sees an obstacle within 3 units), the trajectory
+trail, an optional estimated-pose "ghost" that an agent supplies (with a segment from the true
+centre: the estimation error) and a time / collisions line. y points up in the world and down in
+the image, as in the Viewer. One frame takes about 2 ms.
 """
 
 from __future__ import annotations
@@ -11,30 +13,48 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from PIL import Image, ImageDraw
+from PIL import Image, ImageDraw, ImageFont
 
 from ..constants import CELL_SIZE, ROBOT_RADIUS
 from ..physics import Simulator
 
 BACKGROUND = (245, 245, 240)
-GRID = (222, 222, 215)
+GRID = (226, 226, 218)
 WALL = (60, 60, 70)
 LINE = (120, 120, 200)
 TARGET = (250, 210, 120)
+TARGET_EDGE = (215, 160, 60)
+TARGET_TEXT = (120, 75, 0)
 BEACON = (220, 90, 40)
 ROBOT = (40, 110, 200)
-GHOST = (200, 60, 160)
-TRAIL = (90, 160, 230)
+GHOST = (200, 40, 160)
+TRAIL = (110, 170, 235)
 RAY = (230, 60, 60)
+HUD = (20, 20, 20)
+HUD_BOX = (255, 255, 255)
+
+
+def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
+    """Pillow's built-in font at ``size`` pixels (FreeType), or its fixed bitmap font without FreeType."""
+    try:
+        return ImageFont.load_default(size=size)
+    except (TypeError, ValueError, OSError, ImportError):  # Pillow < 10.1 or no FreeType
+        return ImageFont.load_default()
 
 
 class Renderer:
-    """Draws a simulator's state; ``scale`` pixels per unit."""
+    """Draws a simulator's state; ``scale`` pixels per unit.
+
+    The default 24 px/unit and 8 px margin give 688 × 352 frames for the 28 × 14 arena: both
+    multiples of 16, so video encoders take them without resizing.
+    """
 
     def __init__(self, sim: Simulator, scale: int = 24, margin: int = 8) -> None:
         self.sim, self.scale, self.margin = sim, scale, margin
         lab = sim.lab
         self.size = (int(lab.width * scale) + 2 * margin, int(lab.height * scale) + 2 * margin)
+        self.font = _font(max(9, round(scale * 0.5)))
+        self.small = _font(max(8, round(scale * 0.42)))
         self._background = self._draw_static()
 
     def px(self, x: float, y: float) -> tuple[float, float]:
@@ -51,15 +71,15 @@ class Renderer:
         for k, t in enumerate(lab.targets):
             r = t.radius * self.scale
             cx, cy = self.px(t.x, t.y)
-            d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=TARGET)
-            d.text((cx + 3, cy + 3), str(k), fill=(120, 80, 0))
+            d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=TARGET, outline=TARGET_EDGE, width=1)
+            d.text((cx, cy + r * 0.45), str(k), fill=TARGET_TEXT, font=self.font, anchor="mm")
         for wall in lab.walls:
             d.polygon([self.px(x, y) for x, y in wall.corners], fill=LINE if wall.is_line else WALL)
         d.rectangle([self.px(0, lab.height), self.px(lab.width, 0)], outline=WALL, width=2)
         for k, b in enumerate(lab.beacons):
             cx, cy = self.px(b.x, b.y)
-            d.ellipse([cx - 4, cy - 4, cx + 4, cy + 4], fill=BEACON)
-            d.text((cx - 12, cy - 14), f"B{k}", fill=BEACON)
+            d.regular_polygon((cx, cy, 4), 3, fill=BEACON)
+            d.text((cx, cy - 6), f"B{k}", fill=BEACON, font=self.small, anchor="md")
         return img
 
     def render(
@@ -71,20 +91,31 @@ class Renderer:
         img = self._background.copy()
         d = ImageDraw.Draw(img)
         if len(trail) > 1:
-            d.line([self.px(x, y) for x, y in trail], fill=TRAIL, width=2)
-        for robot in self.sim.active_robots():
+            d.line([self.px(x, y) for x, y in trail], fill=TRAIL, width=max(1, self.scale // 12))
+        robots = list(self.sim.active_robots())
+        for robot in robots:
             if rays:
                 for angle, dist in zip(robot.ir_angles, robot.ir_distance):
                     phi = robot.theta + angle
                     sx, sy = robot.x + ROBOT_RADIUS * math.cos(phi), robot.y + ROBOT_RADIUS * math.sin(phi)
                     length = min(dist, 3.0)
-                    d.line([self.px(sx, sy), self.px(sx + length * math.cos(phi), sy + length * math.sin(phi))],
-                           fill=RAY, width=1)  # fmt: skip
+                    hx, hy = self.px(sx + length * math.cos(phi), sy + length * math.sin(phi))
+                    d.line([self.px(sx, sy), (hx, hy)], fill=RAY, width=1)
+                    if dist <= 3.0:  # the obstacle the sensor sees
+                        d.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], fill=RAY)
             self._disc(d, robot.x, robot.y, robot.theta, ROBOT, fill=True)
-            d.text(self.px(robot.x - 0.2, robot.y + 0.9), str(robot.id), fill=ROBOT)
+            d.text(self.px(robot.x, robot.y + ROBOT_RADIUS + 0.05), str(robot.id), fill=ROBOT, font=self.small,
+                   anchor="md")  # fmt: skip
         if ghost is not None:
+            for robot in robots[:1]:  # the estimate's error, as a segment from the true centre
+                d.line([self.px(robot.x, robot.y), self.px(ghost[0], ghost[1])], fill=GHOST, width=1)
             self._disc(d, ghost[0], ghost[1], ghost[2], GHOST, fill=False)
-        d.text((self.margin + 4, self.margin + 2), f"t={self.sim.time}", fill=(0, 0, 0))
+        hud = f"t={self.sim.time}"
+        if robots:
+            hud += "  collisions=" + ",".join(str(r.collisions) for r in robots)
+        box = d.textbbox((self.margin + 4, self.margin + 3), hud, font=self.small)
+        d.rectangle([box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1], fill=HUD_BOX)
+        d.text((self.margin + 4, self.margin + 3), hud, fill=HUD, font=self.small)
         return np.asarray(img)
 
     def _disc(self, d: ImageDraw.ImageDraw, x: float, y: float, theta: float, color: tuple, fill: bool) -> None:
@@ -92,7 +123,7 @@ class Renderer:
         cx, cy = self.px(x, y)
         box = [cx - r, cy - r, cx + r, cy + r]
         if fill:
-            d.ellipse(box, fill=color)
+            d.ellipse(box, fill=color, outline=(20, 60, 130), width=1)
         else:
             d.ellipse(box, outline=color, width=2)
         hx, hy = self.px(x + ROBOT_RADIUS * math.cos(theta), y + ROBOT_RADIUS * math.sin(theta))
