@@ -1,9 +1,10 @@
 """``ciberrato-gym rollout``: run one episode on a maze and report what happened.
 
-The default job of the README: the classical C4 agent (``baselines.classical``) on the shipped
-RMI 2024/25 C4 lab with the official noise, printing cycles, collisions and official scores,
-and optionally saving a picture of the trajectory. ``--policy wander`` is a tiny reactive
-IR policy that needs nothing but the package.
+The default job of the README: the classical C4 agent (``baselines.classical``) in the
+``CiberRato-C4-v0`` task (shipped RMI 2024/25 C4 lab, official noise), printing cycles,
+collisions and the official map and path scores of the files it hands in, and optionally
+saving a picture of the trajectory. ``--policy wander`` is a tiny reactive IR policy that
+needs nothing but the package (it hands in nothing, so it scores 0).
 """
 
 from __future__ import annotations
@@ -22,8 +23,16 @@ import ciberrato_gym  # noqa: F401  (registers the envs)
 class WanderPolicy:
     """Drive forward, turn away from the nearer side wall; a smoke-test policy, not a solver."""
 
-    def reset(self, seed: int | None = None) -> None:
+    ir_angles = (0.0, 60.0, -60.0, 180.0)
+
+    def reset(self, seed: int | None = None, n_targets: int | None = None) -> None:
         pass
+
+    def map_text(self) -> str | None:
+        return None
+
+    def path_text(self) -> str | None:
+        return None
 
     def act(self, obs: dict) -> np.ndarray:
         front, left, right = (float(v) for v in obs["ir"][:3])
@@ -57,26 +66,31 @@ def main(argv: list[str] | None = None) -> int:
         print(f"the classical baseline is not available ({err}); use --policy wander", file=sys.stderr)
         return 2
     env = gym.make(
-        "ciberrato_gym:CiberRato-v0",
+        "ciberrato_gym:CiberRato-C4-v0",
         lab=args.lab,
         grid=args.grid,
         params=args.param,
-        leds=("end",),
+        ir_angles=policy.ir_angles,
         render_mode="rgb_array" if args.png else None,
     )
+    task = env.unwrapped
     obs, info = env.reset(seed=args.seed)
-    policy.reset(args.seed)
-    start = time.perf_counter()
+    policy.reset(seed=args.seed, n_targets=info["n_beacons"])
+    begin = time.perf_counter()
     terminated = truncated = False
     while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
-    wall = time.perf_counter() - start
+        action = policy.act(obs)
+        if action[2] > 0 or info["time"] + 1 >= task.params.sim_time:
+            # The files an agent writes when it finishes (or runs out of time) are what the
+            # official graders score; hand them to the task so it scores them on this step.
+            task.submit(map_text=policy.map_text(), path_text=policy.path_text())
+        obs, _, terminated, truncated, info = env.step(action)
+    wall = time.perf_counter() - begin
+    official = info["official"]
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
-    print(f"lab {env.unwrapped.lab.name!r}, policy {args.policy}, seed {args.seed}")
+    print(f"lab {task.lab.name!r}, policy {args.policy}, seed {args.seed}")
     print(f"{status} after {info['time']} cycles, {info['collisions']} collisions, {wall:.2f} s wall")
-    report = getattr(policy, "report", None)
-    if callable(report):
-        print(report(env.unwrapped))
+    print(f"map score {official['map_score']:g} / {official['map_max']:g}, path score {official['path_score']:g} / 1")
     if args.png:
         from PIL import Image
 

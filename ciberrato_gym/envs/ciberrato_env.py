@@ -166,7 +166,8 @@ class CiberRatoEnv(gym.Env):
         self.trail.clear()
         self.trail.append((self.robot.x, self.robot.y))
         self.ghost = None
-        return self._obs(), self._info()
+        # What the registration Reply tells a real agent: the number of beacons (= targets).
+        return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
 
     def step(self, action):
         if self.robot is None:

@@ -1,0 +1,1 @@
+"""Baseline agents for the CiberRato Gymnasium envs (classical control, later learned ones)."""

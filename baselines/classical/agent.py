@@ -1,0 +1,438 @@
+"""``ClassicalAgent``: observation dict in, 3-dim action out — explores a C4 maze, returns home, finishes.
+
+Each cycle: predict the heading filter and odometry with the command sent last cycle, correct the
+heading with the compass and the position with IR recalibration, vote the map from the IR
+readings, then follow a route of cells. Moves are straight runs along cell-centre lines (P on the
+distance, small adjustments on the cross-track error, heading hold); turns through known cells
+are radius-1 arcs; other direction changes happen at a cell centre by rotating in place (PD),
+except that reversing needs no rotation at all because the IR sensors sit symmetrically at 0°,
+±90° and 180° (the agent registers those angles).
+The agent never uses the true pose; only what the real simulator sends.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from .beacons import BeaconLocator
+from .control import MAX_POWER, Gains, RotationController, StraightController
+from .exploration import next_route, shortest_route, worth_visiting
+from .heading import HeadingFilter, wrap
+from .mapping import DIRS, OPEN, WALL, Cell, Geometry, MazeMap, sensor_geometry
+from .odometry import Odometry
+from .planning import path_text, tour_path
+from .recalibration import Recalibrator
+
+IR_ANGLES_DEG = (0.0, 90.0, -90.0, 180.0)
+START: Cell = (0, 0)
+VISIT_RADIUS = 0.3  # a visit must bring the centre within the ground sensor's 0.5 of a target
+OPTIMISM = 1.2  # extra run length assumed past a new cell that may lead on (units)
+ARRIVE = 0.4  # a route cell counts as reached this far before its centre
+SETTLED_DISTANCE, SETTLED_SPEED = 0.3, 0.2
+ROLL_COS = math.cos(math.radians(45.0))  # start rolling forward when the turn is this close
+ROTATED_ERROR_DEG, ROTATED_SPEED = 15, 0.3
+# Turns through known cells: a quarter circle around the cell's inner corner, from the entry
+# border to the exit border (radius 1: 0.36 clearance to the corner posts), instead of stopping.
+ARC_RADIUS = 1.0
+ARC_POWER = 0.1  # forward power: the outer wheel runs at full power on a radius-1 arc
+ARC_EXIT_DEG = 8.0
+MAX_CORRECTION = 0.6  # larger IR corrections mean a misread wall: ignore them
+# Time model for the return-home check (cycles): per cell, per turn, plus a safety margin.
+CYCLES_PER_CELL, CYCLES_PER_TURN, RETURN_MARGIN = 16, 14, 120
+
+
+class Phase(str, Enum):
+    EXPLORE = "explore"
+    RETURN = "return"
+    DONE = "done"
+
+
+class Motion(str, Enum):
+    DRIVE = "drive"
+    SETTLE = "settle"
+    ROTATE = "rotate"
+    ARC = "arc"
+
+
+def direction(a: Cell, b: Cell) -> int:
+    return DIRS.index((b[0] - a[0], b[1] - a[1]))
+
+
+def centre(cell: Cell) -> tuple[float, float]:
+    return 2.0 * cell[0], 2.0 * cell[1]
+
+
+def turns(cells: list[Cell]) -> int:
+    return sum(1 for a, b, c in zip(cells, cells[1:], cells[2:]) if direction(a, b) != direction(b, c))
+
+
+class ClassicalAgent:
+    """The classical C4 agent; ``act(obs)`` returns [left, right, finish] in the env's action scale."""
+
+    ir_angles: tuple[float, ...] = IR_ANGLES_DEG
+
+    def __init__(
+        self,
+        gains: Gains = Gains(),  # noqa: B008 - frozen dataclass, safe as a default
+        sim_time: int = 5000,
+        n_targets: int | None = None,
+        maze_size: tuple[int, int] = (14, 7),
+    ) -> None:
+        self.gains, self.sim_time, self.maze_size = gains, sim_time, maze_size
+        self._angles = tuple(math.radians(a) for a in self.ir_angles)
+        self._n_targets_default = n_targets
+        self.reset()
+
+    # --- public API ----------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, n_targets: int | None = None) -> None:
+        """Forget everything; ``n_targets`` is NBeacons from the registration Reply if known."""
+        del seed  # the agent is deterministic
+        self.n_targets = n_targets if n_targets is not None else self._n_targets_default
+        self.time = -1
+        self.heading = HeadingFilter()
+        self.odometry = Odometry()
+        self.recalibrator = Recalibrator(len(self.ir_angles))
+        self._map = MazeMap(*self.maze_size)
+        self.rotation = RotationController(self.gains)
+        self.straight = StraightController(self.gains)
+        self.phase = Phase.EXPLORE
+        self.motion = Motion.SETTLE
+        self.cell: Cell = START
+        self.route: deque[Cell] = deque()
+        self.run_dir, self.reverse = 0, False
+        self._last = (0.0, 0.0)
+        self._plan: list[Cell] | None = None
+        self._plan_version = -1
+        self._revisited = False
+        self._checked_version = -1  # map version the route was last checked against
+        self.locator: BeaconLocator | None = None
+        self._arc_centre, self._arc_sign = (0.0, 0.0), 1.0
+
+    @property
+    def pose_estimate(self) -> tuple[float, float, float]:
+        """(x, y, degrees) relative to the start, the agent's own estimate."""
+        return self.odometry.x, self.odometry.y, math.degrees(self.heading.theta)
+
+    @property
+    def heading_estimate(self) -> float:
+        return math.degrees(self.heading.theta)
+
+    @property
+    def map(self) -> MazeMap:
+        return self._map
+
+    @property
+    def plan(self) -> list[Cell]:
+        """The best closed tour over the map explored so far (cells relative to the start)."""
+        if self._plan is None or self._plan_version != self._map.version:
+            self._plan, self._plan_version = tour_path(self._map, targets=self.targets()), self._map.version
+        return self._plan
+
+    def map_text(self) -> str:
+        return self._map.to_text(self.targets())
+
+    def path_text(self) -> str:
+        return path_text(self.plan)
+
+    def write_files(self, base: str | Path) -> None:
+        """Write ``<base>.map`` and ``<base>.path``."""
+        base = str(base)
+        Path(base + ".map").write_text(self.map_text(), encoding="utf-8")
+        Path(base + ".path").write_text(self.path_text(), encoding="utf-8")
+
+    def act(self, obs: dict[str, np.ndarray], time: int | None = None) -> np.ndarray:
+        """The action for the Measures ``obs``; ``time`` is their Time when known (UDP client).
+
+        In the env every observation is the next cycle. Against the real-time simulator a
+        Measures can be missed; the motor inputs persist there (spec §2.2), so the skipped cycles
+        are predicted with the last command.
+        """
+        cycles = 1 if time is None or self.time < 0 else max(1, time - self.time)
+        self.time = 0 if self.time < 0 else self.time + cycles
+        self._estimate(obs, cycles)
+        self._sense(obs)
+        left, right, finish = self._navigate()
+        self._last = (left, right)
+        return np.array([left / MAX_POWER, right / MAX_POWER, 1.0 if finish else -1.0], dtype=np.float32)
+
+    # --- estimation ------------------------------------------------------------------------------
+
+    def _estimate(self, obs: dict[str, np.ndarray], cycles: int = 1) -> None:
+        compass = obs.get("compass")
+        if self.time == 0:
+            if "beacon_visible" in obs:
+                self.locator = BeaconLocator(len(obs["beacon_visible"]))
+                if self.n_targets is None:
+                    self.n_targets = len(obs["beacon_visible"])
+            self.heading.reset(math.radians(float(compass[0])) if compass is not None else 0.0)
+            return
+        for k in range(cycles):
+            theta_old = self.heading.theta
+            self.heading.predict(*self._last)
+            collided = k == cycles - 1 and bool(obs.get("collision", 0))  # only this cycle's bumper is known
+            self.odometry.step(*self._last, theta_old, collided=collided)
+        if compass is not None:
+            self.heading.update(float(compass[0]))
+
+    def _sense(self, obs: dict[str, np.ndarray]) -> None:
+        x, y, theta = self.odometry.x, self.odometry.y, self.heading.theta
+        ir = obs["ir"]
+        geometries = [sensor_geometry(x, y, theta, alpha) for alpha in self._angles]
+        self._map.observe_ir(geometries, ir, self._angles)
+        self._recalibrate(ir, geometries)
+        x, y = self.odometry.x, self.odometry.y
+        cell = (round(x / 2), round(y / 2))
+        if self.locator is not None:
+            self._locate_beacons(obs, x, y, theta)
+        # Ground > 0 itself says the centre is within 0.5 of a target (a cell centre).
+        self._map.observe_ground(cell, int(obs.get("ground", 0)))
+        if math.hypot(x - 2 * cell[0], y - 2 * cell[1]) < VISIT_RADIUS:
+            self._map.visit(cell)
+
+    def _locate_beacons(self, obs: dict[str, np.ndarray], x: float, y: float, theta: float) -> None:
+        visible, bearings = obs["beacon_visible"], obs["beacons"]
+        for k in range(1, len(visible)):  # beacon 0 stands on the start
+            if visible[k] and k not in self._map.targets:
+                self.locator.add(k, x, y, theta + math.radians(float(bearings[k])))
+
+    def targets(self) -> dict[int, Cell]:
+        """Target cells: found by the ground sensor, else located by beacon bearings."""
+        found = dict(self._map.targets)
+        if self.locator is not None and self.n_targets is not None:
+            for k in range(1, self.n_targets):
+                cell = None if k in found else self.locator.cell(k)
+                if cell is not None:
+                    found[k] = cell
+        return found
+
+    def _unconfirmed(self) -> frozenset[Cell]:
+        """Cells where beacons put a target the ground sensor has not seen yet."""
+        return frozenset(c for k, c in self.targets().items() if k not in self._map.targets)
+
+    def _recalibrate(self, ir: np.ndarray, geometries: list[Geometry | None]) -> None:
+        odo = self.odometry
+        for k, g in enumerate(geometries):
+            if g is None:
+                self.recalibrator.reset([k])
+                continue
+            cell, d, along, perpendicular, deviation = g
+            face = (self._map.wall_face(cell, d) or 0.0) if self._map.side(cell, d) == WALL else None
+            corr = self.recalibrator.observe(k, float(ir[k]), deviation, along, perpendicular, face)
+            if corr is None or abs(corr) > MAX_CORRECTION:
+                continue
+            odo.x += corr * DIRS[d][0]
+            odo.y += corr * DIRS[d][1]
+            # The other windows hold offsets against the old estimate (and this step's geometry is
+            # stale now): start them afresh.
+            self.recalibrator.reset([j for j in range(len(geometries)) if j != k])
+            return
+
+    # --- decisions -------------------------------------------------------------------------------
+
+    def _need_visits(self) -> bool:
+        return self.n_targets is None or len(self.targets()) < self.n_targets
+
+    def _return_cost(self) -> int:
+        home = shortest_route(self._map, self.cell, START) or []
+        cells = [self.cell, *home]
+        return CYCLES_PER_CELL * len(home) + CYCLES_PER_TURN * turns(cells) + RETURN_MARGIN
+
+    def _route_valid(self) -> bool:
+        prev = self.cell
+        for c in self.route:
+            if self._map.side(prev, direction(prev, c)) != OPEN:
+                return False
+            prev = c
+        return True
+
+    def _replan(self) -> None:
+        if self.phase is Phase.EXPLORE:
+            route = next_route(self._map, self.cell, self.run_dir, self._need_visits(), self._unconfirmed())
+            if route is None and self._need_visits() and not self._revisited:
+                # Every cell was visited but a target is missing: odometry drift (open areas have
+                # no walls to recalibrate on) kept a visit off its centre. Visit everything again.
+                self._revisited = True
+                self._map.forget_visits()
+                route = next_route(self._map, self.cell, self.run_dir, True)
+            if route is not None:
+                leg = CYCLES_PER_CELL * len(route) + CYCLES_PER_TURN * turns([self.cell, *route])
+                if self.time + leg + self._return_cost() < self.sim_time:
+                    self.route = deque(route)
+                    return
+            self.phase = Phase.RETURN
+        if self.phase is Phase.RETURN:
+            self.route = deque(shortest_route(self._map, self.cell, START) or [])
+
+    def _goal_still_useful(self) -> bool:
+        if self.phase is not Phase.EXPLORE or not self.route:
+            return True
+        return worth_visiting(self._map, self.route[-1], self._need_visits(), self._unconfirmed())
+
+    # --- motion ----------------------------------------------------------------------------------
+
+    def _axis_errors(self, d: int) -> tuple[float, float]:
+        """Heading errors (degrees) to face along direction d forwards and backwards."""
+        base = d * math.pi / 2
+        theta = self.heading.theta
+        return math.degrees(wrap(theta - base)), math.degrees(wrap(theta - base - math.pi))
+
+    def _run_geometry(self, target: Cell) -> tuple[float, float, float]:
+        """(distance to target's centre along the run, cross-track in heading frame, heading error)."""
+        ax, ay = DIRS[self.run_dir]
+        cx, cy = centre(self.cell)
+        tx, ty = centre(target)
+        x, y = self.odometry.x, self.odometry.y
+        distance = (tx - x) * ax + (ty - y) * ay
+        cross = (x - cx) * -ay + (y - cy) * ax
+        fwd, back = self._axis_errors(self.run_dir)
+        if self.reverse:
+            return distance, -cross, back
+        return distance, cross, fwd
+
+    def _stop_cell(self) -> Cell:
+        """The last cell of the straight run along ``run_dir`` at the head of the route."""
+        stop = prev = self.cell
+        for c in self.route:
+            if direction(prev, c) != self.run_dir:
+                break
+            stop = prev = c
+        return stop
+
+    def _advance(self) -> None:
+        """Pop route cells that are reached; replan when the route runs out or goes stale."""
+        while self.route and self.motion is Motion.DRIVE and direction(self.cell, self.route[0]) == self.run_dir:
+            nxt = self.route[0]
+            distance, _, _ = self._run_geometry(nxt)
+            # Wait for the next cell's sides before deciding, unless it is already well known.
+            known = self._map.complete(nxt) or distance < 0.05
+            if distance > ARRIVE or not known:
+                break
+            self.cell = self.route.popleft()
+        stale = self._checked_version != self._map.version
+        if not self.route or (stale and (not self._route_valid() or not self._goal_still_useful())):
+            self._replan()
+        self._checked_version = self._map.version
+
+    def _navigate(self) -> tuple[float, float, bool]:
+        if self.phase is Phase.DONE:
+            return 0.0, 0.0, True
+        if self.time >= self.sim_time - 1:  # out of time: finish wherever we are
+            self.phase = Phase.DONE
+            return 0.0, 0.0, True
+        if self.motion is Motion.ARC:
+            return self._arc_step()
+        self._advance()
+        if not self.route:
+            return self._hold_centre()
+        d = direction(self.cell, self.route[0])
+        if self.motion is Motion.DRIVE and d != self.run_dir:
+            self.motion = Motion.SETTLE
+            self.straight.reset()
+        if self.motion is Motion.SETTLE:
+            if not self._settled():
+                return self._drive_to(self.cell)
+            self._start_turn(d)
+        if self.motion is Motion.ROTATE:
+            fwd, back = self._axis_errors(self.run_dir)
+            err = back if self.reverse else fwd
+            if abs(err) > ROTATED_ERROR_DEG or abs(self.odometry.motors.rotation) > ROTATED_SPEED:
+                return (*self.rotation(-err, self._rolling_power(err)), False)
+            self.motion = Motion.DRIVE
+            self.straight.reset()
+        stop = self._stop_cell()
+        if self._arc_possible(stop):
+            return self._start_arc()
+        return self._drive_to(stop, OPTIMISM if self._may_continue(stop) else 0.0)
+
+    def _rolling_power(self, err_deg: float) -> float:
+        """Forward power while finishing a turn: nothing beyond ROLL_FROM_DEG, the run's P power at 0°."""
+        weight = (math.cos(math.radians(err_deg)) - ROLL_COS) / (1.0 - ROLL_COS)
+        if weight <= 0.0:
+            return 0.0
+        distance, _, _ = self._run_geometry(self._stop_cell())
+        power = max(-MAX_POWER, min(MAX_POWER, self.gains.kp * distance)) * weight
+        return -power if self.reverse else power
+
+    def _arc_possible(self, stop: Cell) -> bool:
+        """At the entry border of a known, visited turn cell, driving forwards steadily on the axis."""
+        if self.reverse or len(self.route) < 2 or stop != self.route[0]:
+            return False
+        if (direction(stop, self.route[1]) - self.run_dir) % 2 == 0:  # straight on or reversing
+            return False
+        if not self._map.complete(stop) or (stop not in self._map.visited and self._need_visits()):
+            return False
+        distance, cross, heading_err = self._run_geometry(stop)
+        return abs(distance - ARC_RADIUS) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < 6.0
+
+    def _start_arc(self) -> tuple[float, float, bool]:
+        turn_cell = self.route.popleft()
+        a, b = DIRS[self.run_dir], DIRS[direction(turn_cell, self.route[0])]
+        cx, cy = centre(turn_cell)
+        self._arc_centre = (cx + ARC_RADIUS * (b[0] - a[0]), cy + ARC_RADIUS * (b[1] - a[1]))
+        self._arc_sign = 1.0 if a[0] * b[1] - a[1] * b[0] > 0 else -1.0  # +1: a left turn
+        self.cell, self.run_dir = turn_cell, direction(turn_cell, self.route[0])
+        self.motion = Motion.ARC
+        self.straight.reset()
+        return self._arc_step()
+
+    def _arc_step(self) -> tuple[float, float, bool]:
+        """Follow the arc: feed-forward turn plus the small adjustments (radial error) and heading hold."""
+        fwd, _ = self._axis_errors(self.run_dir)
+        if abs(fwd) < ARC_EXIT_DEG:
+            self.motion = Motion.DRIVE
+            self.straight.reset()
+            return self._drive_to(self._stop_cell())
+        px, py = self._arc_centre
+        rx, ry = self.odometry.x - px, self.odometry.y - py
+        sign = self._arc_sign
+        tangent = math.atan2(ry, rx) + sign * math.pi / 2
+        cross = sign * (ARC_RADIUS - math.hypot(rx, ry))  # left of the path: inside a left arc
+        heading_err = math.degrees(wrap(self.heading.theta - tangent))
+        turn = sign * ARC_POWER / ARC_RADIUS / 2  # rot = right − left = v / R
+        left, right = self.straight(1.0, cross, heading_err, limit=ARC_POWER / MAX_POWER, turn_offset=turn)
+        return left, right, False
+
+    def _start_turn(self, d: int) -> None:
+        """Choose to face d forwards or backwards, whichever needs the smaller rotation."""
+        fwd, back = self._axis_errors(d)
+        self.run_dir, self.reverse = d, abs(back) + 1.0 < abs(fwd)  # ties go forwards
+        self.motion = Motion.ROTATE
+        self.rotation.reset()
+
+    def _settled(self) -> bool:
+        distance, _, _ = self._run_geometry(self.cell)
+        return abs(distance) < SETTLED_DISTANCE and abs(self.odometry.motors.linear) < SETTLED_SPEED
+
+    def _may_continue(self, stop: Cell) -> bool:
+        """Exploring towards a new cell whose far side is not known to be a wall: the route will
+        likely go on, so do not slow down for it yet (the rolling turn absorbs the speed if not)."""
+        return (
+            self.phase is Phase.EXPLORE
+            and bool(self.route)
+            and stop == self.route[-1]
+            and not self._map.complete(stop)
+            and self._map.side(stop, self.run_dir) != WALL
+        )
+
+    def _drive_to(self, target: Cell, extra: float = 0.0) -> tuple[float, float, bool]:
+        distance, cross, heading_err = self._run_geometry(target)
+        distance += extra
+        left, right = self.straight(distance, cross, heading_err, self.reverse)
+        return left, right, False
+
+    def _hold_centre(self) -> tuple[float, float, bool]:
+        """No route: stop at the current cell's centre; at home after exploring, finish."""
+        if self.motion is Motion.DRIVE:
+            self.motion = Motion.SETTLE
+        if not self._settled():
+            return self._drive_to(self.cell)
+        if self.phase is Phase.RETURN and self.cell == START:
+            self.phase = Phase.DONE
+            return 0.0, 0.0, True
+        return 0.0, 0.0, False

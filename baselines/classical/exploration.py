@@ -1,0 +1,69 @@
+"""Exploration: a breadth-first search to the nearest cell that still has something to learn.
+
+A cell is worth going to if one of its sides is still unknown, or, while targets are missing, if
+it was never visited (the ground sensor only sees a target from inside its cell). Cells whose
+sides are all known from IR are skipped once every target is found — the student agent wasted
+time visiting them. Neighbours are expanded straight-ahead first, so ties favour not turning.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+
+from .mapping import DIRS, OPEN, Cell, MazeMap
+
+
+def bfs(
+    m: MazeMap, start: Cell, heading: int = 0, goal: Callable[[Cell], bool] | None = None
+) -> tuple[dict[Cell, Cell | None], Cell | None]:
+    """Parents of the cells reachable from ``start`` over known-open sides (``start`` → None).
+
+    With ``goal``, the search stops at the first (nearest) other cell satisfying it, returned second.
+    """
+    parent: dict[Cell, Cell | None] = {start: None}
+    todo = deque([start])
+    order = [heading % 4, (heading + 1) % 4, (heading + 3) % 4, (heading + 2) % 4]
+    while todo:
+        c = todo.popleft()
+        if goal is not None and c != start and goal(c):
+            return parent, c
+        for d in order:
+            if m.side(c, d) != OPEN:
+                continue
+            n = (c[0] + DIRS[d][0], c[1] + DIRS[d][1])
+            if n not in parent:
+                parent[n] = c
+                todo.append(n)
+    return parent, None
+
+
+def route_to(parent: dict[Cell, Cell | None], goal: Cell) -> list[Cell]:
+    """The cells after the start up to ``goal``, from a ``bfs`` parent map."""
+    path = []
+    c: Cell | None = goal
+    while c is not None and parent[c] is not None:
+        path.append(c)
+        c = parent[c]
+    return path[::-1]
+
+
+def shortest_route(m: MazeMap, start: Cell, goal: Cell, heading: int = 0) -> list[Cell] | None:
+    parent, _ = bfs(m, start, heading)
+    return route_to(parent, goal) if goal in parent else None
+
+
+def worth_visiting(m: MazeMap, cell: Cell, need_visits: bool, extra: frozenset[Cell] = frozenset()) -> bool:
+    """A side still unknown, or never visited while targets are missing (or a target is expected there)."""
+    return not m.complete(cell) or (cell not in m.visited and (need_visits or cell in extra))
+
+
+def next_route(
+    m: MazeMap, start: Cell, heading: int, need_visits: bool, extra: frozenset[Cell] = frozenset()
+) -> list[Cell] | None:
+    """Route to the nearest cell other than ``start`` still worth exploring; None when exploration is over.
+
+    ``extra``: further cells to visit (e.g. targets located by beacons, not yet confirmed on the ground).
+    """
+    parent, found = bfs(m, start, heading, lambda cell: worth_visiting(m, cell, need_visits, extra))
+    return None if found is None else route_to(parent, found)

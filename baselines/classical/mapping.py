@@ -1,0 +1,245 @@
+"""The agent's maze map: cells relative to the start on a grid twice the maze size each way, walls
+voted from IR readings, target cells from the ground sensor, and the official ``.map`` text.
+
+Cell (i, j) is the cell i columns right and j rows up from the start; its centre is (2i, 2j) in
+the agent's frame (units, relative to the start). Directions: 0 = east, 1 = north, 2 = west, 3 = south.
+A side's evidence is the sum of wall (+) and open (−) votes; it is known once |evidence| ≥ 2,
+so a single noisy reading never decides and later readings can overturn a mistake.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterator
+
+import numpy as np
+
+from .heading import wrap
+
+Cell = tuple[int, int]
+DIRS: tuple[Cell, ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))
+UNKNOWN, OPEN, WALL = 0, 1, 2
+KNOWN_AT = 2  # |votes| needed to call a side known
+# IR interpretation, validated by ray casting the shipped and generated mazes with the simulator's
+# IR model: facing a wall on the current cell's side, the wall face is 0.9 from the centre (inner
+# walls, 0.2 thick) or 1.0 (the zero-thickness outer border), so the "excess" is ≤ 0.1. With that
+# side open, a side sensor u off the centre along the run (lateral offset ≤ 0.12, heading ≤ 4°
+# off) reads an excess ≥ 0.94 − 1.75·|u| (the cone then catches the next cell's wall corners):
+# ≥ 0.33 for |u| ≤ 0.35, ≥ 0.24 at 0.4.
+# Votes: wall below WALL_BELOW, open above OPEN_ABOVE, nothing in between (weight 2 when clear).
+# Sensors along the run (front/back) see the side they approach with the along-track error of
+# odometry in the excess, so they need a wide gap; sensors across the run (sides) measure with
+# the well-held cross-track error but see neighbouring walls' corners, so they need a small offset.
+WALL_BELOW = {True: 0.3, False: 0.2}  # keyed by "sensor along the run"
+OPEN_ABOVE = {True: 0.6, False: 0.24}
+STRONG_WALL, STRONG_OPEN_EXTRA = 0.12, 0.3
+BORDER_EXCESS = 0.05  # mean excess above this: the side is the outer border (face at 1.0)
+BORDER_SAMPLES = 4
+SENSE_PERPENDICULAR = {True: 0.25, False: 0.38}
+SENSE_ALONG = (-0.2, 0.35)  # offset towards the side: farther readings are too noisy
+ALIGN_TOLERANCE = math.radians(10)
+
+
+def ir_excess(reading: float, along: float, deviation: float) -> float:
+    """How much farther than an inner wall face of the current cell a reading puts the obstacle."""
+    distance = 1.0 / reading if reading > 0.01 else math.inf
+    return (distance + 0.5) * math.cos(deviation) - (0.9 - along)
+
+
+def ir_vote(excess: float, lengthwise: bool) -> int:
+    """Wall (+) or open (−) vote, weight 1 or 2, for the side a sensor faces; 0 when ambiguous."""
+    if excess < WALL_BELOW[lengthwise]:
+        return 2 if excess < STRONG_WALL else 1
+    if excess > OPEN_ABOVE[lengthwise]:
+        return -2 if excess > OPEN_ABOVE[lengthwise] + STRONG_OPEN_EXTRA else -1
+    return 0
+
+
+Geometry = tuple[Cell, int, float, float, float]  # cell, side, along, perpendicular, deviation
+
+
+def sensor_geometry(x: float, y: float, theta: float, alpha: float) -> Geometry | None:
+    """Where a sensor at ``alpha`` (radians) looks: (cell, side, along, perpendicular, deviation).
+
+    ``along`` is the robot's offset from the cell centre towards that side, ``perpendicular`` its
+    offset across the sensor axis and ``deviation`` the sensor's angle off the axis; None when the
+    sensor is not within ``ALIGN_TOLERANCE`` of an axis.
+    """
+    phi = theta + alpha
+    d = round(phi / (math.pi / 2)) % 4
+    deviation = wrap(phi - d * math.pi / 2)
+    if abs(deviation) > ALIGN_TOLERANCE:
+        return None
+    cell = (round(x / 2), round(y / 2))
+    ux, uy = x - 2 * cell[0], y - 2 * cell[1]
+    ax, ay = DIRS[d]
+    return cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation
+
+
+class MazeMap:
+    """Evidence per cell side; ``width`` × ``height`` is the maze size in cells (14 × 7)."""
+
+    def __init__(self, width: int = 14, height: int = 7) -> None:
+        self.nx, self.ny = width - 1, height - 1  # the start can be anywhere: cells −n..n
+        w, h = 2 * self.nx + 1, 2 * self.ny + 1
+        # Sides between grid cells only: beyond the grid's own border nothing exists (a wall).
+        self.east = np.zeros((w - 1, h), dtype=np.int16)  # side between (i, j) and (i+1, j)
+        self.north = np.zeros((w, h - 1), dtype=np.int16)  # side between (i, j) and (i, j+1)
+        self.excess: dict[tuple[int, int, int], list[float]] = {}  # slot → [sum, count] over wall votes
+        self.visited: set[Cell] = set()
+        self._extent = (0, 0, 0, 0)  # min i, max i, min j, max j of the visited cells
+        self.targets: dict[int, Cell] = {}
+        self.version = 0  # bumped whenever a side's state changes: plans depend on it
+
+    # --- sides -----------------------------------------------------------------------------------
+
+    def inside(self, cell: Cell) -> bool:
+        return abs(cell[0]) <= self.nx and abs(cell[1]) <= self.ny
+
+    def _slot(self, cell: Cell, d: int) -> tuple[np.ndarray, int, int] | None:
+        i, j = cell
+        if d == 2:
+            i, d = i - 1, 0
+        elif d == 3:
+            j, d = j - 1, 1
+        arr = self.east if d == 0 else self.north
+        ii, jj = i + self.nx, j + self.ny
+        if not (0 <= ii < arr.shape[0] and 0 <= jj < arr.shape[1]):
+            return None
+        return arr, ii, jj
+
+    def side(self, cell: Cell, d: int) -> int:
+        slot = self._slot(cell, d)
+        if slot is None:
+            return WALL
+        arr, ii, jj = slot
+        v = arr[ii, jj]
+        if v <= -KNOWN_AT:
+            return OPEN if self._fits(cell[0] + DIRS[d][0], cell[1] + DIRS[d][1]) else WALL
+        return WALL if v >= KNOWN_AT else UNKNOWN
+
+    def _fits(self, i: int, j: int) -> bool:
+        """Whether a cell can exist: visited cells must fit with it in the width × height maze."""
+        lo_i, hi_i, lo_j, hi_j = self._extent
+        return max(hi_i, i) - min(lo_i, i) <= self.nx and max(hi_j, j) - min(lo_j, j) <= self.ny
+
+    def visit(self, cell: Cell) -> None:
+        if cell not in self.visited:
+            self.visited.add(cell)
+            lo_i, hi_i, lo_j, hi_j = self._extent
+            self._extent = (min(lo_i, cell[0]), max(hi_i, cell[0]), min(lo_j, cell[1]), max(hi_j, cell[1]))
+            self.version += 1
+
+    def vote(self, cell: Cell, d: int, weight: int) -> None:
+        slot = self._slot(cell, d)
+        if slot is None or weight == 0:
+            return
+        arr, ii, jj = slot
+        before = self.side(cell, d)
+        arr[ii, jj] = max(-8, min(8, arr[ii, jj] + weight))
+        if self.side(cell, d) != before:
+            self.version += 1
+
+    def set_side(self, cell: Cell, d: int, state: int) -> None:
+        """Force a side's state (tests, priors)."""
+        slot = self._slot(cell, d)
+        if slot is not None:
+            slot[0][slot[1], slot[2]] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+            self.version += 1
+
+    def forget_visits(self) -> None:
+        """Mark every cell unvisited again (the extent of the maze seen so far is kept)."""
+        self.visited.clear()
+        self.version += 1
+
+    def neighbours(self, cell: Cell) -> Iterator[tuple[int, Cell]]:
+        """(direction, cell) of the neighbours behind a known-open side."""
+        for d, (dx, dy) in enumerate(DIRS):
+            if self.side(cell, d) == OPEN:
+                yield d, (cell[0] + dx, cell[1] + dy)
+
+    def complete(self, cell: Cell) -> bool:
+        return all(self.side(cell, d) != UNKNOWN for d in range(4))
+
+    # --- sensing ---------------------------------------------------------------------------------
+
+    def observe_ir(self, geometries: list[Geometry | None], ir: np.ndarray, angles: tuple[float, ...]) -> None:
+        """Vote the current cell's sides from the IR sensors that face an axis.
+
+        ``geometries[k]`` is ``sensor_geometry`` of sensor k (mounted at ``angles[k]`` radians).
+        """
+        for k, g in enumerate(geometries):
+            if g is None:
+                continue
+            cell, d, along, perpendicular, deviation = g
+            lengthwise = abs(math.cos(angles[k])) > 0.5  # front/back sensor
+            if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and SENSE_ALONG[0] <= along <= SENSE_ALONG[1]:
+                excess = ir_excess(float(ir[k]), along, deviation)
+                weight = ir_vote(excess, lengthwise)
+                self.vote(cell, d, weight)
+                if weight > 0:
+                    self._add_excess(cell, d, excess)
+
+    def _add_excess(self, cell: Cell, d: int, excess: float) -> None:
+        slot = self._slot(cell, d)
+        if slot is not None:
+            acc = self.excess.setdefault((d % 2, slot[1], slot[2]), [0.0, 0])
+            acc[0] += excess
+            acc[1] += 1
+
+    def wall_face(self, cell: Cell, d: int) -> float | None:
+        """Distance from the cell centre to its wall's face on side d: 1.0 for the border, 0.9 for
+        inner walls, None while the readings have not told them apart yet."""
+        slot = self._slot(cell, d)
+        if slot is None:
+            return 1.0
+        acc = self.excess.get((d % 2, slot[1], slot[2]))
+        if acc is None or acc[1] < BORDER_SAMPLES:
+            return None
+        return 1.0 if acc[0] / acc[1] > BORDER_EXCESS else 0.9
+
+    def observe_ground(self, cell: Cell, ground: int) -> None:
+        """Ground k + 1 means the robot's centre is within 0.5 of target k's centre."""
+        if ground > 0 and (ground - 1) not in self.targets:
+            self.targets[ground - 1] = cell
+
+    # --- graph -----------------------------------------------------------------------------------
+
+    def reachable(self, start: Cell = (0, 0)) -> set[Cell]:
+        """Cells connected to ``start`` through known-open sides."""
+        seen, todo = {start}, deque([start])
+        while todo:
+            c = todo.popleft()
+            for _, n in self.neighbours(c):
+                if n not in seen:
+                    seen.add(n)
+                    todo.append(n)
+        return seen
+
+    # --- output ----------------------------------------------------------------------------------
+
+    def to_text(self, targets: dict[int, Cell] | None = None) -> str:
+        """The official 27×55 ``.map`` text: reachable cells, their sides, target digits (start = 0).
+
+        ``targets`` defaults to the ones the ground sensor found.
+        """
+        from ciberrato_gym.scoring.mapfile import MapCanvas
+
+        canvas = MapCanvas()
+        cells = self.reachable()
+        for c in cells:
+            canvas.mark_cell(*c)
+            for d, (dx, dy) in enumerate(DIRS):
+                n, state = (c[0] + dx, c[1] + dy), self.side(c, d)
+                if not canvas.contains(*canvas.separator_position(c, n)):
+                    continue
+                if state == WALL:
+                    canvas.mark_wall(c, n)
+                elif state == OPEN:
+                    canvas.mark_open(c, n)
+        canvas.mark_cell(0, 0, "0")
+        for k, c in (self.targets if targets is None else targets).items():
+            if c in cells and 0 <= k <= 9:
+                canvas.mark_cell(*c, str(k))
+        return canvas.to_text()

@@ -1,0 +1,174 @@
+"""Benchmark the classical agent: ``python -m baselines.classical.run --maze M --episodes N --seed S``.
+
+``M`` is a lab file, a folder of ``*-lab.xml``/``C4_maze_*.xml`` files, a name from
+``ciberrato_gym.mazegen.named_mazes()`` (``rmi-2425-C4``, ``seed-1`` …), ``named`` (the six C4
+mazes), or ``test``/``train`` (the generated benchmark sets). Prints one table row per maze and
+optionally writes every episode as JSON. ``run_episode`` is the entry point for tuning.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections.abc import Iterable
+from multiprocessing import Pool
+from pathlib import Path
+from typing import Any
+
+from .agent import ClassicalAgent
+from .control import Gains
+
+NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
+DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
+
+
+def default_params(lab_path: Path) -> Path:
+    """The C4 config that goes with a lab: its own ``C4-config.xml`` if shipped, else the 2024/25 one."""
+    own = lab_path.with_name("C4-config.xml")
+    return own if lab_path.name == "C4-lab.xml" and own.exists() else DEFAULT_PARAMS
+
+
+def run_episode(
+    lab_path: str | Path,
+    seed: int,
+    gains: Gains = Gains(),  # noqa: B008 - frozen dataclass
+    grid: str | Path | None = None,
+    params: str | Path | None = None,
+    out_base: str | Path | None = None,
+) -> dict[str, Any]:
+    """One seeded noisy episode; returns finished, cycles, collisions, map and path scores, wall time."""
+    import gymnasium as gym
+
+    import ciberrato_gym  # noqa: F401 - registers the envs
+    from ciberrato_gym.formats import parse_lab
+    from ciberrato_gym.mazegen import grid_for
+    from ciberrato_gym.scoring.mapscore import score_map
+    from ciberrato_gym.scoring.pathscore import score_path
+    from ciberrato_gym.scoring.reference import planning_out
+
+    lab_path = Path(lab_path)
+    grid = Path(grid) if grid is not None else grid_for(lab_path)
+    params = Path(params) if params is not None else default_params(lab_path)
+    agent = ClassicalAgent(gains)
+    env = gym.make(
+        "ciberrato_gym:CiberRato-v0", lab=lab_path, grid=grid, params=params, leds=("end",), ir_angles=agent.ir_angles
+    )
+    lab = parse_lab(lab_path)
+    begin = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    start_xy = info["pose"][:2]
+    agent.reset(seed=seed, n_targets=len(lab.targets))  # NBeacons: sent in the registration Reply
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+    wall = time.perf_counter() - begin
+    env.close()
+    reference = planning_out(lab, start_xy)
+    map_text, path = agent.map_text(), agent.path_text()
+    if out_base is not None:
+        agent.write_files(out_base)
+    ms, ps = score_map(reference, map_text), score_path(reference, path)
+    x, y, _ = info["pose"]
+    return {
+        "maze": str(lab_path),
+        "seed": seed,
+        "finished": bool(terminated),
+        "at_start": bool((x - start_xy[0]) ** 2 + (y - start_xy[1]) ** 2 <= 1.0),
+        "cycles": int(info["time"]),
+        "collisions": int(info["collisions"]),
+        "map_score": float(ms.score),
+        "map_max": float(ms.max),
+        "path_score": float(ps.score),
+        "path_error": ps.error,
+        "wall_s": round(wall, 3),
+    }
+
+
+def resolve_mazes(spec: str) -> list[Path]:
+    """Lab paths for a file, folder, maze name, ``named``, ``test`` or ``train``."""
+    from ciberrato_gym.mazegen import benchmark_set, named_mazes
+
+    names = named_mazes()
+    if spec == "named":
+        return [names[n] for n in NAMED_C4]
+    if spec in ("test", "train"):
+        return benchmark_set(spec)
+    if spec in names:
+        return [names[spec]]
+    path = Path(spec)
+    if path.is_dir():
+        labs = sorted(path.glob("*-lab.xml")) + sorted(path.glob("C4_maze_*.xml"))
+        if not labs:
+            raise SystemExit(f"{path}: no *-lab.xml or C4_maze_*.xml files")
+        return labs
+    if path.is_file():
+        return [path]
+    raise SystemExit(f"{spec}: not a lab file, folder or maze name ({', '.join(sorted(names))}, named, test, train)")
+
+
+def _run_job(job: tuple[str, int]) -> dict[str, Any]:
+    return run_episode(job[0], job[1])
+
+
+def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per maze: finished %, cycles median/worst, collisions, map and path scores, wall time."""
+    by_maze: dict[str, list[dict[str, Any]]] = {}
+    for r in results:
+        by_maze.setdefault(r["maze"], []).append(r)
+    rows = []
+    for maze, rs in by_maze.items():
+        cycles = [r["cycles"] for r in rs]
+        rows.append(
+            {
+                "maze": f"{Path(maze).parent.name}/{Path(maze).stem}",
+                "episodes": len(rs),
+                "finished_pct": 100.0 * sum(r["finished"] and r["at_start"] for r in rs) / len(rs),
+                "cycles_median": statistics.median(cycles),
+                "cycles_worst": max(cycles),
+                "collisions": sum(r["collisions"] for r in rs),
+                "map": f"{min(r['map_score'] for r in rs):g}/{rs[0]['map_max']:g}",
+                "path_min": min(r["path_score"] for r in rs),
+                "wall_s": statistics.mean(r["wall_s"] for r in rs),
+            }
+        )
+    return rows
+
+
+def print_table(rows: list[dict[str, Any]]) -> None:
+    print(
+        f"{'maze':<24}{'n':>4}{'fin%':>7}{'cyc med':>9}{'worst':>7}{'coll':>6}"
+        f"{'map (min)':>14}{'path min':>10}{'wall s':>8}"
+    )
+    for r in rows:
+        print(
+            f"{r['maze'][-24:]:<24}{r['episodes']:>4}{r['finished_pct']:>7.0f}{r['cycles_median']:>9.0f}"
+            f"{r['cycles_worst']:>7}{r['collisions']:>6}{r['map']:>14}{r['path_min']:>10.3f}{r['wall_s']:>8.2f}"
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.classical.run", description=__doc__.split("\n")[0])
+    parser.add_argument("--maze", default="named", help="lab file, folder, maze name, 'named', 'test' or 'train'")
+    parser.add_argument("--episodes", type=int, default=10, help="seeds per maze (default 10)")
+    parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--out", type=Path, help="write every episode's result to this JSON file")
+    args = parser.parse_args(argv)
+    from tqdm import tqdm
+
+    jobs = [(str(m), args.seed + k) for m in resolve_mazes(args.maze) for k in range(args.episodes)]
+    if args.jobs > 1:
+        with Pool(args.jobs) as pool:
+            results = list(tqdm(pool.imap(_run_job, jobs), total=len(jobs), desc="episodes"))
+    else:
+        results = [_run_job(job) for job in tqdm(jobs, desc="episodes")]
+    print_table(summarise(results))
+    if args.out is not None:
+        args.out.write_text(json.dumps(results, indent=1), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
