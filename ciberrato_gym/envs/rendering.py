@@ -4,11 +4,12 @@ Draws the cell grid, walls (lines lighter), targets and beacons with their ids, 
 heading, id and IR rays (a dot where a sensor sees an obstacle within 3 units), the trajectory
 trail, an optional estimated-pose "ghost" that an agent supplies (with a segment from the true
 centre: the estimation error) and a time / collisions line. y points up in the world and down in
-the image, as in the Viewer. One frame takes about 2 ms.
+the image, as in the Viewer. A frame takes about 1 ms: the trail is drawn incrementally.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -56,6 +57,10 @@ class Renderer:
         self.font = _font(max(9, round(scale * 0.5)))
         self.small = _font(max(8, round(scale * 0.42)))
         self._background = self._draw_static()
+        # The background with the trail drawn so far: a growing trail only adds its new segments.
+        self._trail_image = self._background
+        self._trail_drawn: list[tuple[float, float]] = []  # first and last point drawn, and how many
+        self._trail_count = 0
 
     def px(self, x: float, y: float) -> tuple[float, float]:
         return (self.margin + x * self.scale, self.margin + (self.sim.lab.height - y) * self.scale)
@@ -88,10 +93,8 @@ class Renderer:
         ghost: tuple[float, float, float] | None = None,
         rays: bool = True,
     ) -> np.ndarray:
-        img = self._background.copy()
+        img = self._trail_layer(trail).copy()
         d = ImageDraw.Draw(img)
-        if len(trail) > 1:
-            d.line([self.px(x, y) for x, y in trail], fill=TRAIL, width=max(1, self.scale // 12))
         robots = list(self.sim.active_robots())
         for robot in robots:
             if rays:
@@ -117,6 +120,22 @@ class Renderer:
         d.rectangle([box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1], fill=HUD_BOX)
         d.text((self.margin + 4, self.margin + 3), hud, fill=HUD, font=self.small)
         return np.asarray(img)
+
+    def _trail_layer(self, trail: Sequence[tuple[float, float]]) -> Image.Image:
+        """The background with ``trail`` drawn; incremental while the trail only grows at its end."""
+        n, drawn = len(trail), self._trail_count
+        if n < 2:
+            return self._background
+        grown = 0 < drawn <= n and [trail[0], trail[drawn - 1]] == self._trail_drawn
+        if not grown:
+            self._trail_image, drawn = self._background.copy(), 0
+        elif drawn == n:
+            return self._trail_image
+        d = ImageDraw.Draw(self._trail_image)
+        points = [self.px(x, y) for x, y in itertools.islice(trail, max(0, drawn - 1), n)]
+        d.line(points, fill=TRAIL, width=max(1, self.scale // 12))
+        self._trail_drawn, self._trail_count = [trail[0], trail[n - 1]], n
+        return self._trail_image
 
     def _disc(self, d: ImageDraw.ImageDraw, x: float, y: float, theta: float, color: tuple, fill: bool) -> None:
         r = ROBOT_RADIUS * self.scale
