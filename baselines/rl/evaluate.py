@@ -1,0 +1,172 @@
+"""Compare gain sets on held-out mazes: ``python -m baselines.rl.evaluate GAINS... --set test``.
+
+Each GAINS is ``hand``, a ``best.json``, a tune folder (its ``best.json``) or a JSON dict of gain
+values, optionally labelled ``label=GAINS``. Every gain set runs the same episodes: ``--seeds``
+seeds on each maze of the generated ``--set`` and on the six named C4 mazes. Per gain set and maze
+group: success rate, cycles mean and median with 95 % bootstrap CIs, the paired mean cycle
+difference to the first gain set (same maze and seed), collisions, map and path scores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from multiprocessing import Pool
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode
+
+from .episodes import short_name, success
+from .gains import HAND, gains_from_dict, gains_to_dict
+
+BOOTSTRAP = 2000
+
+
+def load_gains(spec: str) -> tuple[str, dict[str, float]]:
+    """(label, gains dict) for ``hand``, a best.json, a tune folder or a JSON dict (``label=`` prefix optional)."""
+    label, _, body = spec.partition("=") if "=" in spec and not spec.lstrip().startswith("{") else ("", "", spec)
+    if body == "hand":
+        return label or "hand", gains_to_dict(HAND)
+    if body.lstrip().startswith("{"):
+        return label or body, gains_to_dict(gains_from_dict(json.loads(body)))
+    path = Path(body)
+    path = path / "best.json" if path.is_dir() else path
+    best = json.loads(path.read_text(encoding="utf-8"))
+    return label or best.get("method", path.parent.name), gains_to_dict(gains_from_dict(best["gains"]))
+
+
+def groups(split: str) -> dict[str, list[str]]:
+    """Maze group name → lab paths: the generated split and the named C4 mazes."""
+    return {split: [str(p) for p in resolve_mazes(split)], "named-C4": [str(p) for p in resolve_mazes("named")]}
+
+
+def _run(job: tuple[str, str, int, dict[str, float]]) -> tuple[str, dict[str, Any]]:
+    label, maze, seed, gains = job
+    return label, run_episode(maze, seed, gains=gains_from_dict(gains))
+
+
+def bootstrap_ci(values: list[float], stat: Any, rng: np.random.Generator) -> tuple[float, float]:
+    """95 % percentile bootstrap interval of ``stat`` over ``values``."""
+    data = np.asarray(values, dtype=float)
+    samples = rng.choice(data, size=(BOOTSTRAP, len(data)), replace=True)
+    stats = stat(samples, axis=1)
+    return float(np.percentile(stats, 2.5)), float(np.percentile(stats, 97.5))
+
+
+def summarise(results: list[dict[str, Any]], reference: list[dict[str, Any]], seed: int = 0) -> dict[str, Any]:
+    """The statistics of one gain set on one maze group (``reference``: the first set's same episodes)."""
+    rng = np.random.default_rng(seed)
+    cycles = [r["cycles"] for r in results]
+    ref = {(r["maze"], r["seed"]): r["cycles"] for r in reference}
+    diffs = [r["cycles"] - ref[(r["maze"], r["seed"])] for r in results]
+    return {
+        "episodes": len(results),
+        "success": statistics.fmean(success(r) for r in results),
+        "cycles_mean": statistics.fmean(cycles),
+        "cycles_mean_ci": bootstrap_ci(cycles, np.mean, rng),
+        "cycles_median": statistics.median(cycles),
+        "cycles_median_ci": bootstrap_ci(cycles, np.median, rng),
+        "delta_cycles_mean": statistics.fmean(diffs),
+        "delta_cycles_ci": bootstrap_ci(diffs, np.mean, rng),
+        "collisions_mean": statistics.fmean(r["collisions"] for r in results),
+        "map_ratio_mean": statistics.fmean(r["map_score"] / r["map_max"] if r["map_max"] else 0.0 for r in results),
+        "path_score_mean": statistics.fmean(r["path_score"] for r in results),
+    }
+
+
+def evaluate(
+    gain_sets: list[tuple[str, dict[str, float]]],
+    split: str,
+    seeds: int,
+    first_seed: int,
+    jobs: int,
+    mazes: dict[str, list[str]] | None = None,
+) -> dict[str, Any]:
+    """Run every gain set on every (maze, seed) of every group (default ``groups(split)``) and summarise."""
+    mazes = mazes or groups(split)
+    work = [
+        (label, m, first_seed + k, g)
+        for label, g in gain_sets
+        for ms in mazes.values()
+        for m in ms
+        for k in range(seeds)
+    ]
+    with Pool(jobs) as pool:
+        done = list(tqdm(pool.imap(_run, work), total=len(work), desc="episodes", unit="ep"))
+    by_label: dict[str, list[dict[str, Any]]] = {}
+    for label, result in done:
+        by_label.setdefault(label, []).append(result)
+    reference = by_label[gain_sets[0][0]]
+    rows = []
+    for label, gains in gain_sets:
+        for group, ms in mazes.items():
+            in_group = [r for r in by_label[label] if r["maze"] in ms]
+            ref = [r for r in reference if r["maze"] in ms]
+            rows.append({"gains_label": label, "group": group, "gains": gains, **summarise(in_group, ref)})
+    per_maze = {
+        label: {
+            short_name(m): statistics.median(r["cycles"] for r in rs if r["maze"] == m) for m in {r["maze"] for r in rs}
+        }
+        for label, rs in by_label.items()
+    }
+    return {
+        "split": split,
+        "seeds": seeds,
+        "first_seed": first_seed,
+        "named": list(NAMED_C4),
+        "rows": rows,
+        "per_maze_median_cycles": per_maze,
+    }
+
+
+def markdown(report: dict[str, Any]) -> str:
+    """The comparison table in markdown."""
+    reference = report["rows"][0]["gains_label"]
+    lines = [
+        f"| gains | mazes | episodes | success | cycles median [95 % CI] | cycles mean [95 % CI] "
+        f"| Δ cycles vs {reference} [95 % CI] | collisions | map | path |",
+        "|---|---|---:|---:|---|---|---|---:|---:|---:|",
+    ]
+    for r in report["rows"]:
+        lo, hi = r["cycles_median_ci"]
+        mlo, mhi = r["cycles_mean_ci"]
+        dlo, dhi = r["delta_cycles_ci"]
+        lines.append(
+            f"| {r['gains_label']} | {r['group']} | {r['episodes']} | {100 * r['success']:.0f} % "
+            f"| {r['cycles_median']:.0f} [{lo:.0f}, {hi:.0f}] | {r['cycles_mean']:.0f} [{mlo:.0f}, {mhi:.0f}] "
+            f"| {r['delta_cycles_mean']:+.1f} [{dlo:+.1f}, {dhi:+.1f}] | {r['collisions_mean']:.2f} "
+            f"| {r['map_ratio_mean']:.3f} | {r['path_score_mean']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.evaluate", description=__doc__.split("\n")[0])
+    parser.add_argument("gains", nargs="+", help="hand, a best.json, a tune folder or a JSON dict (label=… optional)")
+    parser.add_argument("--set", default="test", choices=("test", "train"), help="generated maze split (default test)")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds per maze (default 10)")
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--out", type=Path, help="write the report as JSON")
+    parser.add_argument("--markdown", type=Path, help="write the table as markdown")
+    args = parser.parse_args(argv)
+    gain_sets = [load_gains(g) for g in args.gains]
+    if len({label for label, _ in gain_sets}) < len(gain_sets):
+        parser.error("gain set labels must be unique (use label=GAINS)")
+    report = evaluate(gain_sets, args.set, args.seeds, args.first_seed, args.jobs)
+    table = markdown(report)
+    print(table)
+    if args.out is not None:
+        args.out.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    if args.markdown is not None:
+        args.markdown.write_text(table, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
