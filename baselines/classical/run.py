@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .agent import ClassicalAgent
-from .control import Gains
+from .control import GAIN_SETS, Gains
 
 NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
 DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
@@ -108,8 +108,8 @@ def resolve_mazes(spec: str) -> list[Path]:
     raise SystemExit(f"{spec}: not a lab file, folder or maze name ({', '.join(sorted(names))}, named, test, train)")
 
 
-def _run_job(job: tuple[str, int]) -> dict[str, Any]:
-    return run_episode(job[0], job[1])
+def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
+    return run_episode(job[0], job[1], GAIN_SETS[job[2]])
 
 
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -155,10 +155,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, help="write every episode's result to this JSON file")
+    parser.add_argument("--gains", choices=sorted(GAIN_SETS), default="hand",
+                        help="the slides' hand gains (default) or the tuned set of docs/tuning.md")  # fmt: skip
     args = parser.parse_args(argv)
     from tqdm import tqdm
 
-    jobs = [(str(m), args.seed + k) for m in resolve_mazes(args.maze) for k in range(args.episodes)]
+    jobs = [(str(m), args.seed + k, args.gains) for m in resolve_mazes(args.maze) for k in range(args.episodes)]
     if args.jobs > 1:
         with Pool(args.jobs) as pool:
             results = list(tqdm(pool.imap(_run_job, jobs), total=len(jobs), desc="episodes"))
