@@ -7,7 +7,6 @@ command sent in reply, the pose after the move that applied it, and the collisio
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,7 +144,3 @@ def compare_records(ref: Iterable[dict[str, Any]], ours: Iterable[dict[str, Any]
 def angle_boundary_raw(deg: float) -> float:
     """Unquantized degrees in the form ``_quantized_ok`` expects (wrapped to (−180, 180])."""
     return deg - 360.0 if deg > 180.0 else deg + 360.0 if deg <= -180.0 else deg
-
-
-def finite_or_none(value: float) -> float | None:
-    return value if math.isfinite(value) else None

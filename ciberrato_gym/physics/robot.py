@@ -17,8 +17,6 @@ from . import sensors as S
 from .motor import Motor
 from .world import World
 
-SENSOR_NAMES_FIXED = ("Collision", "Ground", "Compass", "GPS", "LineSensor")
-
 
 class RobotState(str, Enum):
     """The robot states as the XML spells them (§2.4)."""
