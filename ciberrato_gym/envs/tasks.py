@@ -47,6 +47,7 @@ class ChallengeEnv(CiberRatoEnv):
         )
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self._submitted: dict[str, str] = {}
+        self._map_max: int | None = None
 
     # --- submissions ---------------------------------------------------------------------------
 
@@ -114,10 +115,11 @@ class ChallengeEnv(CiberRatoEnv):
 
         text = self._submitted.get("map")
         result = score_map(reference, text) if text is not None else None
-        ref_max = score_map(reference, reference).max
+        if self._map_max is None:  # the reference never changes: score it against itself once
+            self._map_max = score_map(reference, reference).max
         return {
             "map_score": result.score if result else 0.0,
-            "map_max": ref_max,
+            "map_max": self._map_max,
             "map_submitted": text is not None,
         }
 
