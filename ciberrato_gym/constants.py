@@ -64,6 +64,24 @@ DEFAULT_COLLISION_ROBOT_PENALTY = 2.0
 DEFAULT_TARGET_REWARD = 100.0
 DEFAULT_HOME_REWARD = 100.0
 
+# --- §8 live scores ------------------------------------------------------------------------
+SCORE_BITS = 32  # the live score is an unsigned 32-bit integer (§8.1, §8.5.2)
+COMPETITIVE_BASE_PENALTY = 100  # §8.6: the penalty starts at 100 + 100·nTargets in mode 0
+COMPETITIVE_TARGET_PENALTY = 100  # per target, and for starting the return (§8.6)
+COMPETITIVE_VISIT_SCORE = 100  # BASESCORE: added while VisitingLed is on in Running (§8.6)
+COMPETITIVE_VISITING_OUTSIDE = 5  # per cycle VisitingLed is on outside every target (§8.6)
+COMPETITIVE_RETURN_SCALE = 100  # 100 · distance to the start / distance at arrival (§8.6)
+NOT_FINISHED_PENALTY = 15  # still Returning at SimTime (§8.6)
+CONTROL_CELL_REWARD = 10  # per next loop cell or point entered (§8.1, §8.5.3, §8.5.4)
+LINE_OFF_PENALTY = 10  # per Running cycle off the loop (modes 4 and 7, §8.5.3–8.5.4)
+LINE_2022_PROBE = 0.5  # mode 4 loop walk: probe distance from a 1×1 cell centre (§8.5.3)
+LINE_2023_PROBE = 0.2  # mode 7 loop walk: probe distance from a loop point (§8.5.4)
+LINE_2023_MAX_POINTS = 500  # mode 7: the simulator exits when the loop grows past this (§8.5.4)
+LINE_2023_CORNER = 1.1  # mode 7: |P[k+1] − P[k−1]|₁ below this is an acute corner (§8.5.4)
+LINE_AWAY_DISTANCE = 0.5  # modes 5/6: +10 per cycle farther than this from every wall (§8.5.7)
+LINE_AWAY_REWARD = 10
+LINE_AWAY_MIN_HEIGHT = -1.0  # modes 5/6 consider walls of height > this (§8.5.7)
+
 # --- §9 protocol -----------------------------------------------------------------------------
 DEFAULT_PORT = 6000
 MAX_REGISTRATION_BYTES = 1023

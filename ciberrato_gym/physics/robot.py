@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
-from ..constants import IR_DEFAULT_ANGLES_DEG, NUM_IR_SENSORS, WHEEL_BASE
+from ..constants import IR_DEFAULT_ANGLES_DEG, NUM_IR_SENSORS, SCORE_BITS, WHEEL_BASE
 from ..formats.params import SimParams
 from . import sensors as S
 from .motor import Motor
@@ -42,9 +42,28 @@ class Action:
     say: str | None = None
 
 
+_SCORE_MASK = (1 << SCORE_BITS) - 1
+_SCORE_SIGN = 1 << (SCORE_BITS - 1)
+
+
+def signed_score(value: int) -> int:
+    """The score as Measures print it (%d of the simulator's unsigned 32-bit score, §8.1)."""
+    value &= _SCORE_MASK
+    return value - (1 << SCORE_BITS) if value & _SCORE_SIGN else value
+
+
+def unsigned_score(value: int) -> int:
+    """The score as the log and the viewer print it (%u): −100 → 4294967196 (§8.1, §8.5.2)."""
+    return value & _SCORE_MASK
+
+
 @dataclass
 class ScoreInfo:
-    """The live score fields (Measures ``<Score>``, viewer state, log ``<Scores>``)."""
+    """The live score fields (Measures ``<Score>``, viewer state, log ``<Scores>``).
+
+    ``score`` holds the signed reading of the simulator's unsigned 32-bit score, as Measures
+    print it; :attr:`unsigned` is the value the log and the viewer print.
+    """
 
     score: int = 0
     arrival_time: int = 0
@@ -52,6 +71,10 @@ class ScoreInfo:
     collisions: int = 0
     collision: bool = False
     visited_mask: str = ""
+
+    @property
+    def unsigned(self) -> int:
+        return unsigned_score(self.score)
 
 
 @dataclass
@@ -102,6 +125,8 @@ class Robot:
         self.nx, self.ny, self.ntheta, self.lin = self.x, self.y, self.theta, 0.0
         self.end_led = self.returning_led = self.visiting_led = False
         self.collided = False  # this cycle's move collided (the bumper)
+        self.collided_wall = self.collided_robot = False  # which kind, for the penalties (§4, §8)
+        self.received_returning_led = False  # a ReturningLed field arrived this cycle (§8.6)
         self.was_colliding = False  # previous cycle's, for the rising-edge counter
         self.collisions = 0
         self.score = ScoreInfo(visited_mask="0" * len(self.world.lab.targets))

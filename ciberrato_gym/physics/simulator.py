@@ -38,7 +38,14 @@ class RegistrationError(ValueError):
 
 
 class Scorer(Protocol):
-    """A scoring mode (§8): live score and robot state machine, plugged into the core."""
+    """A scoring mode (§8): live score and robot state machine, plugged into the core.
+
+    ``on_start`` runs in the Start step (the loop or reference file of §8.5.2 is computed
+    there), ``update`` in every Running step for each robot that has not finished (after the
+    move and the sensors, §2.2 step 5). A scorer may also define ``update_state(sim, robot)``,
+    called at the end of each step for a Running robot before the common rule (EndLed →
+    Finished), for the mode's own transitions (mode 0's Returning, §8.6).
+    """
 
     def on_start(self, sim: Simulator, robot: Robot) -> None: ...
 
@@ -81,6 +88,7 @@ class Simulator:
         self.lab, self.grid, self.params = lab, grid, params
         self.world = world if world is not None and world.lab is lab else World(lab)
         self.scorer = scorer
+        self._state_rule = getattr(scorer, "update_state", None)
         self.robot_collisions = robot_collisions
         # The line sensor is evaluated (and noise-flipped, §5.7) in every lab, as in [I]; a
         # caller that never reads it (the env in a lab without lines) may switch it off.
@@ -174,8 +182,11 @@ class Simulator:
         for robot in robots:
             robot.requests.clear()
             robot.say = None
+            robot.received_returning_led = False
             for action in self._pending[robot.id]:
                 robot.apply(action, self.params.n_requests_per_cycle)
+                if action.returning_led is not None:
+                    robot.received_returning_led = True
             self._pending[robot.id].clear()
         draws = {r.id: self._noise[r.id].next() for r in robots}
         if self.state is SimState.RUNNING:
@@ -191,10 +202,12 @@ class Simulator:
         self._deliver_messages(robots)
         if self.state is SimState.RUNNING:
             for robot in robots:
-                started = robot.update_collision_count()
-                if self.scorer is not None:
-                    self.scorer.update(self, robot, started)
-                robot.score.collisions = robot.collisions
+                # A finished robot's score and collision count are frozen (§8.5.2, §8.6).
+                if robot.state is not RobotState.FINISHED:
+                    started = robot.update_collision_count()
+                    if self.scorer is not None:
+                        self.scorer.update(self, robot, started)
+                    robot.score.collisions = robot.collisions
                 robot.score.collision = robot.collided
         self._update_state(robots)
 
@@ -207,14 +220,17 @@ class Simulator:
     def _check_collisions(self, robots: list[Robot]) -> None:
         edge_distance = self.world.edge_distance
         for robot in robots:
-            robot.collided = edge_distance(robot.nx, robot.ny, ROBOT_RADIUS) < ROBOT_RADIUS
+            robot.collided = robot.collided_wall = edge_distance(robot.nx, robot.ny, ROBOT_RADIUS) < ROBOT_RADIUS
+            robot.collided_robot = False
         if not self.robot_collisions or len(robots) < 2:
             return
         for i, a in enumerate(robots):
             for b in robots[i + 1 :]:
                 if math.hypot(a.nx - b.nx, a.ny - b.ny) < 2 * ROBOT_RADIUS:
-                    a.collided |= _moving_towards(a, b)
-                    b.collided |= _moving_towards(b, a)
+                    a.collided_robot |= _moving_towards(a, b)
+                    b.collided_robot |= _moving_towards(b, a)
+        for robot in robots:
+            robot.collided |= robot.collided_robot
 
     def _deliver_messages(self, robots: list[Robot]) -> None:
         senders = [r for r in robots if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH]
@@ -226,7 +242,10 @@ class Simulator:
     def _update_state(self, robots: list[Robot]) -> None:
         if self.state is SimState.RUNNING and self.params.sim_time > 0 and self.time >= self.params.sim_time:
             self.state = SimState.FINISHED
+        rule = self._state_rule
         for robot in robots:
+            if rule is not None and robot.state is RobotState.RUNNING and not robot.end_led:
+                rule(self, robot)
             if robot.end_led and robot.state in (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING):
                 robot.state = RobotState.FINISHED
             elif self.state is SimState.FINISHED and robot.state is not RobotState.FINISHED:

@@ -1,33 +1,242 @@
-"""The live score the simulator keeps in the mapping and planning modes (spec §8, modes 2/3).
+"""The competitive live score (spec §8.6) and mode 0's robot states (§2.4), also the live score
+of modes 2 and 3 (§8: "the competitive formula starting from 0").
 
-In ``--scoring 2`` and ``3`` the real grades come offline from the agent's files; the live
-score sent in ``<Score>``, shown to viewers and logged is the competitive formula starting
-from 0: each collision episode *adds* CollisionWallPenalty. ``ArrivalTime`` counts the running
-cycles until the robot switches EndLed on (the reference log shows 1, 2, … and then the cycle
-before Finish, frozen).
+The score is ``penalty`` (a running sum) plus, depending on the robot's state at the time of
+the update (before the end-of-step state change, §2.2):
+
+* Running: the penalty alone; with VisitingLed on, +100 (BASESCORE) after each newly visited
+  target gives −100 and each cycle outside every target +5; on ReturningLed (or EndLed) inside
+  a target with every target visited, the return starts: the penalty falls by 100 (ReturningLed
+  only), the distance to the start at that moment is kept, and the score is the penalty plus
+  ``100 · distance to the start / that distance``. ArrivalTime follows the clock until the first
+  target is visited (so it stays 0 for a robot that visits the start target at once).
+* Returning (mode 0 only): ReturningTime counts from the return's start; the score is the
+  penalty plus the distance term; a ReturningLed datagram received in a target restarts the
+  return; VisitingLed keeps counting as in Running; at SimTime, +15 unless EndLed is on.
+
+Collision episodes add CollisionWallPenalty (robot–robot: CollisionRobotPenalty). All of it is
+unsigned 32-bit arithmetic; the distance term is converted as the simulator's x86-64 build
+converts a double to ``unsigned int`` (through a 64-bit integer, so a division by a zero
+distance at arrival, NaN or infinite, gives 0: the reference logs show exactly that).
+
+Mode 0's states (§2.4): Running → Finished on EndLed; ReturningLed makes a Running robot
+Returning if it is in a target and has visited every target, Finished otherwise; Returning →
+Finished on EndLed. Modes 2 and 3 keep the common Running → Finished on EndLed.
 """
 
 from __future__ import annotations
 
+import heapq
+import math
+import struct
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
+
+from ..constants import (
+    COMPETITIVE_BASE_PENALTY,
+    COMPETITIVE_RETURN_SCALE,
+    COMPETITIVE_TARGET_PENALTY,
+    COMPETITIVE_VISIT_SCORE,
+    COMPETITIVE_VISITING_OUTSIDE,
+    NOT_FINISHED_PENALTY,
+    ROBOT_RADIUS,
+)
+from ..formats.lab import Lab
+from ..formats.params import SimParams
+from ..physics.robot import RobotState, signed_score
+from ..physics.world import World
 
 if TYPE_CHECKING:
     from ..physics.robot import Robot
     from ..physics.simulator import Simulator
 
 
-class MappingPlanningScorer:
-    """The modes-2/3 live score: penalty points added per collision episode, arrival time."""
+def float32(value: float) -> float:
+    """Round to single precision (the simulator's graph distances are floats)."""
+    return struct.unpack("f", struct.pack("f", value))[0]
 
-    def __init__(self, penalty: float) -> None:
-        self.penalty = penalty
+
+def double_to_uint32(value: float) -> int:
+    """C's ``(unsigned int)`` of a double on x86-64: truncate to a 64-bit integer (NaN, ±inf and
+    out-of-range values give 0x8000000000000000), keep the low 32 bits."""
+    if not math.isfinite(value) or abs(value) >= 2.0**63:
+        return 0
+    return int(value) & 0xFFFFFFFF
+
+
+def collision_penalty(robot: Robot, params: SimParams) -> int:
+    """The penalty of a collision episode by kind: wall, robot or both (§4, §8)."""
+    return int(params.collision_wall_penalty * robot.collided_wall + params.collision_robot_penalty * robot.collided_robot)
+
+
+def target_at(lab: Lab, x: float, y: float) -> int:
+    """The first target whose disc holds the robot with margin R (§5.6's condition), else −1."""
+    for i, t in enumerate(lab.targets):
+        if math.hypot(x - t.x, y - t.y) <= t.radius - ROBOT_RADIUS:
+            return i
+    return -1
+
+
+class ReturnGraph:
+    """Shortest obstacle-avoiding distance from a start point, for §8.6's return term.
+
+    A visibility graph over the solid walls' corners pushed R outwards along both axes (away
+    from the wall's centre), joined where the segment crosses no wall edge. Built on first use:
+    only a robot that starts its return needs it. The reference logs only exercise the
+    distance 0 at the start itself; the graph's shape is this project's reading of §8.6.
+    """
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self._nodes: list[tuple[float, float]] | None = None
+        self._links: dict[int, list[tuple[int, float]]] = {}
+
+    def _build(self) -> list[tuple[float, float]]:
+        nodes = []
+        lab = self.world.lab
+        for wall in self.world.solid_walls:
+            cx = sum(c[0] for c in wall.corners) / len(wall.corners)
+            cy = sum(c[1] for c in wall.corners) / len(wall.corners)
+            for x, y in wall.corners:
+                px = x + math.copysign(ROBOT_RADIUS, x - cx)
+                py = y + math.copysign(ROBOT_RADIUS, y - cy)
+                if 0 < px < lab.width and 0 < py < lab.height:
+                    nodes.append((px, py))
+        nodes = sorted(set(nodes))
+        for i, a in enumerate(nodes):
+            self._links[i] = [(j, math.dist(a, b)) for j, b in enumerate(nodes) if j != i and self._free(a, b)]
+        return nodes
+
+    def _free(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        return not self.world.segment_blocked(a, b)
+
+    def distance(self, start: tuple[float, float], end: tuple[float, float]) -> float:
+        if self._free(start, end):
+            return math.dist(start, end)
+        if self._nodes is None:
+            self._nodes = self._build()
+        nodes = self._nodes
+        best = {i: math.dist(start, p) for i, p in enumerate(nodes) if self._free(start, p)}
+        heap = [(d, i) for i, d in best.items()]
+        heapq.heapify(heap)
+        result = math.inf
+        while heap:
+            d, i = heapq.heappop(heap)
+            if d > best.get(i, math.inf) or d >= result:
+                continue
+            if self._free(nodes[i], end):
+                result = min(result, d + math.dist(nodes[i], end))
+            for j, w in self._links[i]:
+                if d + w < best.get(j, math.inf):
+                    best[j] = d + w
+                    heapq.heappush(heap, (d + w, j))
+        return result
+
+
+@dataclass
+class _Run:
+    penalty: int
+    home: tuple[float, float]
+    visited: list[bool] = field(default_factory=list)
+    dist_at_arrival: float = 0.0
+    return_start: int = 0
+
+
+class CompetitiveScorer:
+    """The §8.6 live score; ``returning=True`` adds mode 0's Returning state (§2.4)."""
+
+    def __init__(self, lab: Lab, params: SimParams, initial_penalty: int, returning: bool, world: World | None = None) -> None:  # fmt: skip
+        self.lab, self.params = lab, params
+        self.initial_penalty = initial_penalty
+        self.returning = returning
+        self.world = world if world is not None and world.lab is lab else World(lab)
+        self._graph: ReturnGraph | None = None
+        self._runs: dict[int, _Run] = {}
+
+    # --- Scorer protocol ---------------------------------------------------------------------
 
     def on_start(self, sim: Simulator, robot: Robot) -> None:
-        robot.score.score = 0
-        robot.score.arrival_time = 0
+        self._runs[robot.id] = _Run(self.initial_penalty, (robot.x, robot.y), [False] * len(self.lab.targets))
 
     def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None:
+        run = self._runs.get(robot.id)
+        if run is None:  # attached after the start
+            self.on_start(sim, robot)
+            run = self._runs[robot.id]
         if collision_started:
-            robot.score.score += int(self.penalty)
-        if not robot.blocked:  # still running: Finish takes effect at the end of its cycle
+            run.penalty += collision_penalty(robot, self.params)
+        if robot.state is RobotState.RETURNING:
+            score = self._returning(sim, robot, run)
+        else:
+            score = self._running(sim, robot, run)
+        robot.score.score = signed_score(score)
+        robot.score.visited_mask = "".join("1" if v else "0" for v in run.visited)
+
+    def update_state(self, sim: Simulator, robot: Robot) -> None:
+        """Mode 0: ReturningLed ends the run, or starts the return from a target once all are visited."""
+        if self.returning and robot.returning_led:
+            home_ready = target_at(self.lab, robot.x, robot.y) >= 0 and all(self._runs[robot.id].visited)
+            robot.state = RobotState.RETURNING if home_ready else RobotState.FINISHED
+
+    # --- the two states ----------------------------------------------------------------------
+
+    def _running(self, sim: Simulator, robot: Robot, run: _Run) -> int:
+        score = run.penalty
+        in_target = target_at(self.lab, robot.x, robot.y)
+        ready = in_target >= 0 and all(run.visited)
+        if robot.end_led and ready:
+            self._start_return(sim, robot, run)
             robot.score.arrival_time = sim.time
+            score = run.penalty + self._distance_term(robot, run)
+        elif robot.returning_led and ready:
+            self._start_return(sim, robot, run)
+            run.penalty -= COMPETITIVE_TARGET_PENALTY
+            score = run.penalty + self._distance_term(robot, run)
+        elif robot.visiting_led:
+            self._visit(run, in_target)
+            score = COMPETITIVE_VISIT_SCORE + run.penalty
+        if not any(run.visited):
+            robot.score.arrival_time = sim.time
+        return score
+
+    def _returning(self, sim: Simulator, robot: Robot, run: _Run) -> int:
+        if sim.time == self.params.sim_time and not robot.end_led:
+            run.penalty += NOT_FINISHED_PENALTY
+        robot.score.returning_time = sim.time - run.return_start
+        in_target = target_at(self.lab, robot.x, robot.y)
+        if robot.returning_led and robot.received_returning_led and in_target >= 0 and all(run.visited):
+            self._start_return(sim, robot, run)  # a new ReturningLed restarts the return
+        elif robot.visiting_led:
+            self._visit(run, in_target)
+        return run.penalty + self._distance_term(robot, run)
+
+    def _visit(self, run: _Run, target: int) -> None:
+        if target < 0:
+            run.penalty += COMPETITIVE_VISITING_OUTSIDE
+        elif not run.visited[target]:
+            run.visited[target] = True
+            run.penalty -= COMPETITIVE_TARGET_PENALTY
+
+    def _start_return(self, sim: Simulator, robot: Robot, run: _Run) -> None:
+        run.dist_at_arrival = self._home_distance(robot, run)
+        run.return_start = sim.time
+        robot.score.returning_time = 0
+
+    def _home_distance(self, robot: Robot, run: _Run) -> float:
+        if self._graph is None:
+            self._graph = ReturnGraph(self.world)
+        return float32(self._graph.distance(run.home, (robot.x, robot.y)))
+
+    def _distance_term(self, robot: Robot, run: _Run) -> int:
+        """``(unsigned) (100 · distance to the start / distance at arrival)``, in float then double."""
+        scaled = float32(COMPETITIVE_RETURN_SCALE * self._home_distance(robot, run))
+        try:
+            ratio = scaled / run.dist_at_arrival
+        except ZeroDivisionError:
+            ratio = math.nan if scaled == 0 else math.inf
+        return double_to_uint32(ratio)
+
+
+def competitive_initial_penalty(lab: Lab) -> int:
+    """Mode 0's starting penalty: 100 + 100 per target (§8.6)."""
+    return COMPETITIVE_BASE_PENALTY + COMPETITIVE_TARGET_PENALTY * len(lab.targets)
