@@ -27,6 +27,7 @@ from ..constants import (
     LINE_AWAY_REWARD,
     LINE_OFF_PENALTY,
 )
+from ..formats.errors import FormatError
 from ..formats.lab import Lab
 from ..formats.params import SimParams
 from ..physics.robot import signed_score
@@ -44,8 +45,12 @@ TURNS_2022 = (-90, 0, 90)  # right, straight, left (§8.5.3)
 TURNS_2023 = (-135, -90, -45, 0, 45, 90, 135)  # sharpest right first (§8.5.4)
 
 
-class NoLoopError(ValueError):
-    """The loop walk of modes 4/7 found no way on, never returned, or grew too long (§8.5.2)."""
+class NoLoopError(FormatError):
+    """The loop walk of modes 4/7 found no way on, never returned, or grew too long (§8.5.2).
+
+    Where the official simulator hangs (a modal box nobody closes) or exits silently, this
+    names the lab and the point of the walk that failed.
+    """
 
 
 def _direction(degrees: int) -> tuple[float, float]:
@@ -54,6 +59,7 @@ def _direction(degrees: int) -> tuple[float, float]:
 
 
 def _walk(world: World, start: Point, turns: tuple[int, ...], probe: float, scale: float, limit: int | None) -> list[Point]:  # fmt: skip
+    where = f"lab {world.lab.name!r}"
     """The loop from ``start``: first step east, then at each point the first turn whose probe
     is inside a line. Points are in units of ``scale``; the start is not repeated at the end."""
     loop = [start]
@@ -61,11 +67,11 @@ def _walk(world: World, start: Point, turns: tuple[int, ...], probe: float, scal
     seen: set[tuple[Point, int]] = set()
     while point != start:
         if (point, heading) in seen:  # the original would walk (and write) forever
-            raise NoLoopError(f"{NO_LOOP} (the walk from {_units(start, scale)} circles without coming back)")
+            raise NoLoopError(where, f"{NO_LOOP} (the walk from {_units(start, scale)} circles without coming back)")
         seen.add((point, heading))
         loop.append(point)
         if limit is not None and len(loop) > limit:
-            raise NoLoopError(f"the loop from {_units(start, scale)} is longer than {limit} points (§8.5.4)")
+            raise NoLoopError(where, f"the loop from {_units(start, scale)} is longer than {limit} points (§8.5.4)")
         for turn in turns:
             dx, dy = _direction(heading + turn)
             if world.inside_any_polygon(point[0] * scale + probe * dx, point[1] * scale + probe * dy):
@@ -73,7 +79,7 @@ def _walk(world: World, start: Point, turns: tuple[int, ...], probe: float, scal
                 heading = (heading + turn + 360) % 360
                 break
         else:
-            raise NoLoopError(f"{NO_LOOP} (no line leads on from {_units(point, scale)})")
+            raise NoLoopError(where, f"{NO_LOOP} (no line leads on from {_units(point, scale)})")
     return loop
 
 

@@ -134,25 +134,14 @@ class _Link:
         self.sock.close()
 
 
-def make_scorer(mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None]) -> Scorer | None:
-    """The core scorer for ``--scoring``: 1 the C1 control score, 2/3 the mapping/planning live
-    score (their reference files are written separately); other modes keep no live score."""
-    if mode not in (1, 2, 3):
-        return None
-    try:
-        from ..scoring.competitive import MappingPlanningScorer
-        from ..scoring.control import ControlScorer
-    except ImportError as err:
-        complain(f"--scoring {mode} needs ciberrato_gym.scoring ({err}); running without a scorer")
-        return None
-    if mode == 1:
-        return ControlScorer(lab, params.collision_wall_penalty, _loop_order(params))
-    return MappingPlanningScorer(params.collision_wall_penalty)
+def make_scorer(
+    mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None], grid: Grid | None = None
+) -> Scorer | None:
+    """The core scorer of ``--scoring`` 0–7 (:func:`ciberrato_gym.scoring.live.make_scorer`);
+    with ``grid``, a lab without the loop of modes 1/4/7 fails here with a FormatError."""
+    from ..scoring.live import make_scorer as live_scorer
 
-
-def _loop_order(params: SimParams) -> str:
-    """The C1 loop turn order of the lab's year (§8.1): 2425 unless the lab path says 2122."""
-    return "2122" if params.lab and "2122" in params.lab else "2425"
+    return live_scorer(mode, lab, params, grid=grid)
 
 
 class Server:
