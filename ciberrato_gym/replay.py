@@ -72,6 +72,7 @@ def _observe(sim: Simulator) -> tuple[dict[str, Any], dict[str, Any]]:
     r = sim.robots[1]
     m = sim.measures(1)
     measures: dict[str, Any] = {"collision": m.collision, "compass": m.compass, "ground": m.ground, "ir": list(m.ir)}
+    measures["line"] = m.line
     raw: dict[str, Any] = {"ir": [1.0 / d if d > 0.01 else 100.0 for d in r.ir_distance]}
     raw["compass"] = angle_boundary_raw(r.theta * _DEG)
     if m.beacons is not None:
@@ -86,8 +87,18 @@ def _observe(sim: Simulator) -> tuple[dict[str, Any], dict[str, Any]]:
 
 
 def replay(trace: Trace, setup: Setup, seed: int | None = 0) -> list[dict[str, Any]]:
-    """Replay the trace's commands open-loop; one output record per input record."""
-    sim = Simulator(setup.lab, setup.grid, setup.params, seed=seed, gps_offset=setup.gps_offset)
+    """Replay the trace's commands open-loop; one output record per input record.
+
+    With ``scoring`` in the header, the mode's live score runs too (§8) and each record gets
+    ``next_score``, the signed score after the move that applied its command.
+    """
+    scoring = trace.header.get("scoring")
+    scorer = None
+    if scoring is not None:
+        from .scoring.live import make_scorer
+
+        scorer = make_scorer(int(scoring), setup.lab, setup.params)
+    sim = Simulator(setup.lab, setup.grid, setup.params, seed=seed, gps_offset=setup.gps_offset, scorer=scorer)
     sim.add_robot("replay", 1, setup.ir_angles_deg)
     sim.start()
     out: list[dict[str, Any]] = []
@@ -100,6 +111,8 @@ def replay(trace: Trace, setup: Setup, seed: int | None = 0) -> list[dict[str, A
         sim.queue_action(1, _action(rec["cmd"]))
         sim.step()
         row["next_pose"] = _pose(sim)
+        if scorer is not None:
+            row["next_score"] = sim.robots[1].score.score
         row["raw"] = raw
         out.append(row)
     return out

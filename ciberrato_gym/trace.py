@@ -1,7 +1,9 @@
 """The ``ciberrato-trace/1`` format (reference-traces/README.md): read, write, compare.
 
-A trace is a header plus one record per cycle: the true pose, the Measures sensed there, the
-command sent in reply, the pose after the move that applied it, and the collision counter.
+A trace is a header plus one record per cycle: the true pose, the Measures sensed there (the
+line sensor's 7-character string among them, in the line labs), the command sent in reply, the
+pose after the move that applied it, the collision counter and, where the header names a
+``scoring`` mode, the live score after that move (``next_score``).
 """
 
 from __future__ import annotations
@@ -124,8 +126,11 @@ def compare_records(ref: Iterable[dict[str, Any]], ours: Iterable[dict[str, Any]
                 cmp.add(key, ok, f"t={t}: reference {r[key]}, replay {o[key]}")
         if "collisions" in r:
             cmp.add("collisions", r["collisions"] == o["collisions"], f"t={t}: {r['collisions']} vs {o['collisions']}")
+        if "next_score" in r:
+            ours = o.get("next_score")
+            cmp.add("next_score", r["next_score"] == ours, f"t={t}: {r['next_score']} vs {ours}")
         rm, om, raw = r.get("measures", {}), o.get("measures", {}), o.get("raw", {})
-        for key in ("collision", "ground"):
+        for key in ("collision", "ground", "line"):
             if key in rm:
                 cmp.add(key, rm[key] == om.get(key), f"t={t}: {rm[key]} vs {om.get(key)}")
         if "compass" in rm:
