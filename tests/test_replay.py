@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -14,6 +15,8 @@ from ciberrato_gym.trace import TRACE_FORMAT, read_trace
 
 NOISE_FREE = shared_files("reference-traces/*_nonoise.jsonl")
 NOISY = shared_files("reference-traces/*_c4noise.jsonl")
+LINE = [p for p in NOISE_FREE if p.name.startswith(("c1-2223", "c1-2324", "c2-2324"))]  # the line labs
+SCORED = {"c1-2223_lfs4a_nonoise.jsonl": 4, "c1-2324_lfs7a_nonoise.jsonl": 7, "c2-2324_lfs5a_nonoise.jsonl": 5}
 
 
 def check(path, *extra):
@@ -34,7 +37,9 @@ def copy_trace(src, dst_dir, edit=None):
 
 @requires_shared
 def test_the_reference_traces_are_present():
-    assert len(NOISE_FREE) == 5 and len(NOISY) == 1
+    assert len(NOISE_FREE) == 10 and len(NOISY) == 1  # 5 cell-lab and 5 line-lab noise-free runs
+    assert len(LINE) == 5
+    assert {p.name: read_trace(p).header.get("scoring") for p in LINE if "scoring" in read_trace(p).header} == SCORED
 
 
 @requires_shared
@@ -45,6 +50,41 @@ def test_noise_free_trace_replays_with_zero_mismatches(path, capsys):
     assert "total mismatches: 0" in out
     compared = int(out.split("compared ")[1].split()[0])
     assert compared == len(read_trace(path).records) > 300
+
+
+def _mismatch_lines(out: str) -> dict[str, int]:
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^  (\S+)\s+(\d+) mismatches", out, re.M)}
+
+
+@requires_shared
+@pytest.mark.parametrize("path", LINE, ids=lambda p: p.name)
+def test_line_traces_compare_the_line_sensor_and_the_live_score(path, capsys):
+    """Replay compares `measures.line` in every line trace and `next_score` where the header
+    has `scoring` (reference-traces/README.md), with zero mismatches."""
+    assert check(path) == 0
+    fields = _mismatch_lines(capsys.readouterr().out)
+    assert fields["line"] == 0
+    assert ("next_score" in fields) == (path.name in SCORED)
+    assert sum(fields.values()) == 0
+
+
+def flip_line(records):
+    line = records[100]["measures"]["line"]
+    records[100]["measures"]["line"] = ("1" if line[3] == "0" else "0").join((line[:3], line[4:]))
+
+
+def bump_score(records):
+    records[200]["next_score"] += 10
+
+
+@requires_shared
+@pytest.mark.parametrize("edit", [flip_line, bump_score], ids=lambda f: f.__name__)
+def test_doctored_line_trace_fails_the_check(edit, tmp_path, capsys):
+    scored = next(p for p in LINE if p.name in SCORED)
+    assert check(copy_trace(scored, tmp_path, edit)) == 1
+    out = capsys.readouterr().out
+    assert "total mismatches: 1" in out
+    assert _mismatch_lines(out)["line" if edit is flip_line else "next_score"] == 1
 
 
 @requires_shared
