@@ -176,7 +176,8 @@ def compare_log(log: SimLog, ours: list[dict[int, dict[str, Any]]], fields: tupl
             rec = mine.get(logged.id, {})
             for name in fields:
                 value = getattr(logged, name)
-                cmp.add(name, rec.get(name) == value, f"t={t} robot {logged.id}: log {value!r}, replay {rec.get(name)!r}")
+                ours_value = rec.get(name)
+                cmp.add(name, ours_value == value, f"t={t} robot {logged.id}: log {value!r}, replay {ours_value!r}")
     return cmp
 
 

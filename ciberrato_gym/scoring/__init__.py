@@ -4,12 +4,15 @@
 * :mod:`.mapfile` — the 27×55 map canvas and the ``.path`` format agents write;
 * :mod:`.mapscore` / :mod:`.pathscore` — the ``mapping_score.awk`` / ``planning_score.awk`` rules;
 * :mod:`.control` — the C1 loop and its live score (a :class:`~ciberrato_gym.physics.simulator.Scorer`);
+* :mod:`.competitive` / :mod:`.line_control` — the live scores of modes 0, 2, 3 and 4–7;
+* :mod:`.live` — ``make_scorer(mode, …)``, the one factory for every ``--scoring`` mode 0–7;
 * :mod:`.cli` — ``ciberrato-gym reference`` and ``ciberrato-gym score``.
 """
 
 from __future__ import annotations
 
 from .control import ControlScorer, c1_loop
+from .live import make_scorer
 from .mapfile import MapCanvas, format_path
 from .mapscore import MapScore, score_map
 from .pathscore import PathScore, score_path
@@ -17,5 +20,5 @@ from .reference import best_tour, mapping_out, planning_out, reference_map
 
 __all__ = [
     "ControlScorer", "MapCanvas", "MapScore", "PathScore", "best_tour", "c1_loop", "format_path",
-    "mapping_out", "planning_out", "reference_map", "score_map", "score_path",
+    "make_scorer", "mapping_out", "planning_out", "reference_map", "score_map", "score_path",
 ]  # fmt: skip

@@ -66,7 +66,8 @@ def double_to_uint32(value: float) -> int:
 
 def collision_penalty(robot: Robot, params: SimParams) -> int:
     """The penalty of a collision episode by kind: wall, robot or both (§4, §8)."""
-    return int(params.collision_wall_penalty * robot.collided_wall + params.collision_robot_penalty * robot.collided_robot)
+    wall = params.collision_wall_penalty * robot.collided_wall
+    return int(wall + params.collision_robot_penalty * robot.collided_robot)
 
 
 def target_at(lab: Lab, x: float, y: float) -> int:
@@ -145,7 +146,9 @@ class _Run:
 class CompetitiveScorer:
     """The §8.6 live score; ``returning=True`` adds mode 0's Returning state (§2.4)."""
 
-    def __init__(self, lab: Lab, params: SimParams, initial_penalty: int, returning: bool, world: World | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, lab: Lab, params: SimParams, initial_penalty: int, returning: bool, world: World | None = None
+    ) -> None:
         self.lab, self.params = lab, params
         self.initial_penalty = initial_penalty
         self.returning = returning

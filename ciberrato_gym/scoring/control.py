@@ -6,8 +6,8 @@ neighbour has no wall between the two centres. The live score is +10 per *next* 
 entered minus CollisionWallPenalty per collision episode; in the cycle EndLed is on the score
 is the penalty term alone (Finish throws the control points away).
 
-Consciously dropped quirk: the original score is unsigned, so a negative net score wraps to
-a huge number; here it stays a (negative) Python int.
+The original score is unsigned 32-bit; ``robot.score.score`` holds its signed reading, as
+Measures print it, and ``robot.score.unsigned`` the value the log and the viewer print.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ..constants import CONTROL_CELL_REWARD
 from ..formats.lab import Lab
 from .cells import DIRECTIONS, Cell, CellGraph, cell_of
 
@@ -22,7 +23,6 @@ if TYPE_CHECKING:
     from ..physics.robot import Robot
     from ..physics.simulator import Simulator
 
-CONTROL_CELL_REWARD = 10  # per next loop cell entered
 
 # Turn preference, as heading changes (+1 = left, −1 = right, counter-clockwise headings).
 TURN_ORDERS: dict[str, tuple[int, ...]] = {

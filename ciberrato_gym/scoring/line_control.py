@@ -58,7 +58,9 @@ def _direction(degrees: int) -> tuple[float, float]:
     return math.cos(rad), math.sin(rad)
 
 
-def _walk(world: World, start: Point, turns: tuple[int, ...], probe: float, scale: float, limit: int | None) -> list[Point]:  # fmt: skip
+def _walk(
+    world: World, start: Point, turns: tuple[int, ...], probe: float, scale: float, limit: int | None
+) -> list[Point]:
     where = f"lab {world.lab.name!r}"
     """The loop from ``start``: first step east, then at each point the first turn whose probe
     is inside a line. Points are in units of ``scale``; the start is not repeated at the end."""
@@ -168,11 +170,11 @@ class LineControl2023Scorer(_LoopScorer):
         return loop_2023(self.world, start)
 
     def _advance(self, progress: _Progress, x: float, y: float) -> None:
-        X, Y = 2.0 * x, 2.0 * y
+        dx, dy = 2.0 * x, 2.0 * y  # the robot centre in doubled coordinates
         loop, n, k = progress.loop, len(progress.loop), progress.next_index
 
         def near(q: Point) -> bool:
-            return abs(q[0] - X) < 1.0 and abs(q[1] - Y) < 1.0
+            return abs(q[0] - dx) < 1.0 and abs(q[1] - dy) < 1.0
 
         after, before = loop[(k + 1) % n], loop[(k - 1 + n) % n]
         if near(loop[k]):
@@ -182,8 +184,8 @@ class LineControl2023Scorer(_LoopScorer):
             progress.control += CONTROL_CELL_REWARD
             progress.next_index = 0 if k + 2 >= n else k + 2
         # The integer points within 1 of (X, Y) on both axes: floor and ceil of each.
-        xs = {math.floor(X), math.ceil(X)}
-        ys = {math.floor(Y), math.ceil(Y)}
+        xs = {math.floor(dx), math.ceil(dx)}
+        ys = {math.floor(dy), math.ceil(dy)}
         members = progress.members
         if not any((qx, qy) in members and near((qx, qy)) for qx in xs for qy in ys):
             progress.control -= LINE_OFF_PENALTY
