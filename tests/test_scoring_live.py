@@ -177,3 +177,18 @@ def test_mode_0_returningled_before_visiting_every_target_finishes():
     _steps(sim, 1, Action(visiting_led=False, returning_led=True))
     assert robot.state is RobotState.FINISHED
     assert robot.score.score == 100 + 100 * 2 - 100  # the penalty alone once VisitingLed is off
+
+
+def test_the_log_prints_the_score_unsigned_and_the_reader_takes_it_back(tmp_path):
+    """§10: the log's <Scores Score> is %u (−100 → 4294967196); a log that is not XML is refused
+    with its file name."""
+    from ciberrato_gym.logread import read_log
+    from ciberrato_gym.server.log import record_head
+
+    sim, robot = _sim("", 2, (5.0, 5.0))
+    robot.score.score = -100
+    assert 'Score="4294967196"' in record_head(robot)
+    bad = tmp_path / "broken.log"
+    bad.write_text("<Log><LogInfo Time='0'>")
+    with pytest.raises(FormatError, match="broken.log"):
+        read_log(bad)

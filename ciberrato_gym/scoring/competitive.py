@@ -177,8 +177,9 @@ class CompetitiveScorer:
 
     def update_state(self, sim: Simulator, robot: Robot) -> None:
         """Mode 0: ReturningLed ends the run, or starts the return from a target once all are visited."""
-        if self.returning and robot.returning_led:
-            home_ready = target_at(self.lab, robot.x, robot.y) >= 0 and all(self._runs[robot.id].visited)
+        run = self._runs.get(robot.id)
+        if self.returning and robot.returning_led and run is not None:
+            home_ready = target_at(self.lab, robot.x, robot.y) >= 0 and all(run.visited)
             robot.state = RobotState.RETURNING if home_ready else RobotState.FINISHED
 
     # --- the two states ----------------------------------------------------------------------
