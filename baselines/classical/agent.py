@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .beacons import BeaconLocator
+from .config import AgentConfig
 from .control import MAX_POWER, Gains, RotationController, StraightController
 from .exploration import next_route, shortest_route, worth_visiting
 from .heading import HeadingFilter, wrap
@@ -30,20 +31,6 @@ from .recalibration import Recalibrator
 
 IR_ANGLES_DEG = (0.0, 90.0, -90.0, 180.0)
 START: Cell = (0, 0)
-VISIT_RADIUS = 0.3  # a visit must bring the centre within the ground sensor's 0.5 of a target
-OPTIMISM = 1.2  # extra run length assumed past a new cell that may lead on (units)
-ARRIVE = 0.4  # a route cell counts as reached this far before its centre
-SETTLED_DISTANCE, SETTLED_SPEED = 0.3, 0.2
-ROLL_COS = math.cos(math.radians(45.0))  # start rolling forward when the turn is this close
-ROTATED_ERROR_DEG, ROTATED_SPEED = 15, 0.3
-# Turns through known cells: a quarter circle around the cell's inner corner, from the entry
-# border to the exit border (radius 1: 0.36 clearance to the corner posts), instead of stopping.
-ARC_RADIUS = 1.0
-ARC_POWER = 0.1  # forward power: the outer wheel runs at full power on a radius-1 arc
-ARC_EXIT_DEG = 8.0
-MAX_CORRECTION = 0.6  # larger IR corrections mean a misread wall: ignore them
-# Time model for the return-home check (cycles): per cell, per turn, plus a safety margin.
-CYCLES_PER_CELL, CYCLES_PER_TURN, RETURN_MARGIN = 16, 14, 120
 
 
 class Phase(str, Enum):
@@ -82,8 +69,9 @@ class ClassicalAgent:
         sim_time: int = 5000,
         n_targets: int | None = None,
         maze_size: tuple[int, int] = (14, 7),
+        config: AgentConfig = AgentConfig(),  # noqa: B008 - frozen dataclass
     ) -> None:
-        self.gains, self.sim_time, self.maze_size = gains, sim_time, maze_size
+        self.gains, self.sim_time, self.maze_size, self.config = gains, sim_time, maze_size, config
         self._angles = tuple(math.radians(a) for a in self.ir_angles)
         self._n_targets_default = n_targets
         self.reset()
@@ -97,7 +85,7 @@ class ClassicalAgent:
         self.time = -1
         self.heading = HeadingFilter()
         self.odometry = Odometry()
-        self.recalibrator = Recalibrator(len(self.ir_angles))
+        self.recalibrator = Recalibrator(len(self.ir_angles), self.config.recal_window, self.config.recal_std)
         self._map = MazeMap(*self.maze_size)
         self.rotation = RotationController(self.gains)
         self.straight = StraightController(self.gains)
@@ -192,7 +180,7 @@ class ClassicalAgent:
             self._locate_beacons(obs, x, y, theta)
         # Ground > 0 itself says the centre is within 0.5 of a target (a cell centre).
         self._map.observe_ground(cell, int(obs.get("ground", 0)))
-        if math.hypot(x - 2 * cell[0], y - 2 * cell[1]) < VISIT_RADIUS:
+        if math.hypot(x - 2 * cell[0], y - 2 * cell[1]) < self.config.visit_radius:
             self._map.visit(cell)
 
     def _locate_beacons(self, obs: dict[str, np.ndarray], x: float, y: float, theta: float) -> None:
@@ -224,7 +212,7 @@ class ClassicalAgent:
             cell, d, along, perpendicular, deviation = g
             face = (self._map.wall_face(cell, d) or 0.0) if self._map.side(cell, d) == WALL else None
             corr = self.recalibrator.observe(k, float(ir[k]), deviation, along, perpendicular, face)
-            if corr is None or abs(corr) > MAX_CORRECTION:
+            if corr is None or abs(corr) > self.config.max_correction:
                 continue
             odo.x += corr * DIRS[d][0]
             odo.y += corr * DIRS[d][1]
@@ -240,8 +228,8 @@ class ClassicalAgent:
 
     def _return_cost(self) -> int:
         home = shortest_route(self._map, self.cell, START) or []
-        cells = [self.cell, *home]
-        return CYCLES_PER_CELL * len(home) + CYCLES_PER_TURN * turns(cells) + RETURN_MARGIN
+        cells, cfg = [self.cell, *home], self.config
+        return cfg.cycles_per_cell * len(home) + cfg.cycles_per_turn * turns(cells) + cfg.return_margin
 
     def _route_valid(self) -> bool:
         prev = self.cell
@@ -261,7 +249,8 @@ class ClassicalAgent:
                 self._map.forget_visits()
                 route = next_route(self._map, self.cell, self.run_dir, True)
             if route is not None:
-                leg = CYCLES_PER_CELL * len(route) + CYCLES_PER_TURN * turns([self.cell, *route])
+                cfg = self.config
+                leg = cfg.cycles_per_cell * len(route) + cfg.cycles_per_turn * turns([self.cell, *route])
                 if self.time + leg + self._return_cost() < self.sim_time:
                     self.route = deque(route)
                     return
@@ -311,7 +300,7 @@ class ClassicalAgent:
             distance, _, _ = self._run_geometry(nxt)
             # Wait for the next cell's sides before deciding, unless it is already well known.
             known = self._map.complete(nxt) or distance < 0.05
-            if distance > ARRIVE or not known:
+            if distance > self.config.arrive or not known:
                 break
             self.cell = self.route.popleft()
         stale = self._checked_version != self._map.version
@@ -338,21 +327,23 @@ class ClassicalAgent:
             if not self._settled():
                 return self._drive_to(self.cell)
             self._start_turn(d)
+        cfg = self.config
         if self.motion is Motion.ROTATE:
             fwd, back = self._axis_errors(self.run_dir)
             err = back if self.reverse else fwd
-            if abs(err) > ROTATED_ERROR_DEG or abs(self.odometry.motors.rotation) > ROTATED_SPEED:
+            if abs(err) > cfg.rotated_error_deg or abs(self.odometry.motors.rotation) > cfg.rotated_speed:
                 return (*self.rotation(-err, self._rolling_power(err)), False)
             self.motion = Motion.DRIVE
             self.straight.reset()
         stop = self._stop_cell()
         if self._arc_possible(stop):
             return self._start_arc()
-        return self._drive_to(stop, OPTIMISM if self._may_continue(stop) else 0.0)
+        return self._drive_to(stop, cfg.optimism if self._may_continue(stop) else 0.0)
 
     def _rolling_power(self, err_deg: float) -> float:
-        """Forward power while finishing a turn: nothing beyond ROLL_FROM_DEG, the run's P power at 0°."""
-        weight = (math.cos(math.radians(err_deg)) - ROLL_COS) / (1.0 - ROLL_COS)
+        """Forward power while finishing a turn: nothing beyond ``roll_deg``, the run's P power at 0°."""
+        roll_cos = self.config.roll_cos
+        weight = (math.cos(math.radians(err_deg)) - roll_cos) / (1.0 - roll_cos)
         if weight <= 0.0:
             return 0.0
         distance, _, _ = self._run_geometry(self._stop_cell())
@@ -368,13 +359,15 @@ class ClassicalAgent:
         if not self._map.complete(stop) or (stop not in self._map.visited and self._need_visits()):
             return False
         distance, cross, heading_err = self._run_geometry(stop)
-        return abs(distance - ARC_RADIUS) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < 6.0
+        cfg = self.config
+        return abs(distance - cfg.arc_radius) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < cfg.arc_heading_deg
 
     def _start_arc(self) -> tuple[float, float, bool]:
         turn_cell = self.route.popleft()
         a, b = DIRS[self.run_dir], DIRS[direction(turn_cell, self.route[0])]
         cx, cy = centre(turn_cell)
-        self._arc_centre = (cx + ARC_RADIUS * (b[0] - a[0]), cy + ARC_RADIUS * (b[1] - a[1]))
+        radius = self.config.arc_radius
+        self._arc_centre = (cx + radius * (b[0] - a[0]), cy + radius * (b[1] - a[1]))
         self._arc_sign = 1.0 if a[0] * b[1] - a[1] * b[0] > 0 else -1.0  # +1: a left turn
         self.cell, self.run_dir = turn_cell, direction(turn_cell, self.route[0])
         self.motion = Motion.ARC
@@ -384,7 +377,8 @@ class ClassicalAgent:
     def _arc_step(self) -> tuple[float, float, bool]:
         """Follow the arc: feed-forward turn plus the small adjustments (radial error) and heading hold."""
         fwd, _ = self._axis_errors(self.run_dir)
-        if abs(fwd) < ARC_EXIT_DEG:
+        cfg = self.config
+        if abs(fwd) < cfg.arc_exit_deg:
             self.motion = Motion.DRIVE
             self.straight.reset()
             return self._drive_to(self._stop_cell())
@@ -392,22 +386,23 @@ class ClassicalAgent:
         rx, ry = self.odometry.x - px, self.odometry.y - py
         sign = self._arc_sign
         tangent = math.atan2(ry, rx) + sign * math.pi / 2
-        cross = sign * (ARC_RADIUS - math.hypot(rx, ry))  # left of the path: inside a left arc
+        cross = sign * (cfg.arc_radius - math.hypot(rx, ry))  # left of the path: inside a left arc
         heading_err = math.degrees(wrap(self.heading.theta - tangent))
-        turn = sign * ARC_POWER / ARC_RADIUS / 2  # rot = right − left = v / R
-        left, right = self.straight(1.0, cross, heading_err, limit=ARC_POWER / MAX_POWER, turn_offset=turn)
+        turn = sign * cfg.arc_power / cfg.arc_radius / 2  # rot = right − left = v / R
+        left, right = self.straight(1.0, cross, heading_err, limit=cfg.arc_power / MAX_POWER, turn_offset=turn)
         return left, right, False
 
     def _start_turn(self, d: int) -> None:
         """Choose to face d forwards or backwards, whichever needs the smaller rotation."""
         fwd, back = self._axis_errors(d)
-        self.run_dir, self.reverse = d, abs(back) + 1.0 < abs(fwd)  # ties go forwards
+        self.run_dir, self.reverse = d, abs(back) + self.config.reverse_margin_deg < abs(fwd)  # ties go forwards
         self.motion = Motion.ROTATE
         self.rotation.reset()
 
     def _settled(self) -> bool:
         distance, _, _ = self._run_geometry(self.cell)
-        return abs(distance) < SETTLED_DISTANCE and abs(self.odometry.motors.linear) < SETTLED_SPEED
+        cfg = self.config
+        return abs(distance) < cfg.settled_distance and abs(self.odometry.motors.linear) < cfg.settled_speed
 
     def _may_continue(self, stop: Cell) -> bool:
         """Exploring towards a new cell whose far side is not known to be a wall: the route will
@@ -423,7 +418,7 @@ class ClassicalAgent:
     def _drive_to(self, target: Cell, extra: float = 0.0) -> tuple[float, float, bool]:
         distance, cross, heading_err = self._run_geometry(target)
         distance += extra
-        left, right = self.straight(distance, cross, heading_err, self.reverse)
+        left, right = self.straight(distance, cross, heading_err, self.reverse, limit=self.config.cruise_power)
         return left, right, False
 
     def _hold_centre(self) -> tuple[float, float, bool]:

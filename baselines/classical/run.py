@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from .agent import ClassicalAgent
-from .control import GAIN_SETS, Gains
+from .config import PARAMETER_SETS, AgentConfig
+from .control import Gains
 
 NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
 DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
@@ -37,6 +38,7 @@ def run_episode(
     grid: str | Path | None = None,
     params: str | Path | None = None,
     out_base: str | Path | None = None,
+    config: AgentConfig | None = None,
 ) -> dict[str, Any]:
     """One seeded noisy episode; returns finished, cycles, collisions, map and path scores, wall time."""
     import gymnasium as gym
@@ -51,7 +53,7 @@ def run_episode(
     lab_path = Path(lab_path)
     grid = Path(grid) if grid is not None else grid_for(lab_path)
     params = Path(params) if params is not None else default_params(lab_path)
-    agent = ClassicalAgent(gains)
+    agent = ClassicalAgent(gains, config=config or AgentConfig())
     env = gym.make(
         "ciberrato_gym:CiberRato-v0", lab=lab_path, grid=grid, params=params, leds=("end",), ir_angles=agent.ir_angles
     )
@@ -109,7 +111,8 @@ def resolve_mazes(spec: str) -> list[Path]:
 
 
 def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
-    return run_episode(job[0], job[1], GAIN_SETS[job[2]])
+    gains, config = PARAMETER_SETS[job[2]]
+    return run_episode(job[0], job[1], gains, config=config)
 
 
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -155,8 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, help="write every episode's result to this JSON file")
-    parser.add_argument("--gains", choices=sorted(GAIN_SETS), default="hand",
-                        help="the slides' hand gains (default) or the tuned set of docs/tuning.md")  # fmt: skip
+    parser.add_argument("--gains", choices=sorted(PARAMETER_SETS), default="hand",
+                        help="gains + structural parameters: the slides' hand set (default) or a tuned set of"
+                             " docs/tuning.md")  # fmt: skip
     args = parser.parse_args(argv)
     from tqdm import tqdm
 

@@ -1,0 +1,129 @@
+"""``AgentConfig``: the classical agent's structural parameters (speeds, thresholds, time model, exploration).
+
+The controller gains live in ``control.Gains``; everything else the agent's behaviour depends on
+that is a choice rather than a fact of the simulator is a field here, with a documented range
+(``RANGES``: what the tuner may try). The defaults are exactly the values the agent was written
+with, so ``AgentConfig()`` drives exactly as before (``tests/test_rl_space.py`` checks every
+field reaches the agent). Distances are in robot diameters (a cell is 2), angles in degrees,
+powers as fractions of ``MAX_POWER``, speeds per cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from .control import TUNED_GAINS, Gains
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Structural parameters of ``ClassicalAgent``; the defaults are its original constants.
+
+    Motion:
+
+    * ``cruise_power`` — cap on the straight runs' forward power (fraction of MAX_POWER).
+    * ``arrive`` — a route cell counts as reached this far before its centre.
+    * ``settled_distance``, ``settled_speed`` — before a rotation in place the robot must be this
+      close to the cell centre along the run and move slower than this (units/cycle).
+    * ``roll_deg`` — while rotating, start rolling forwards once the heading error is below this.
+    * ``rotated_error_deg``, ``rotated_speed`` — a rotation ends when the heading error is below
+      this and the rotation rate below this (rad/cycle).
+    * ``reverse_margin_deg`` — drive backwards only when that needs this much less rotation.
+    * ``arc_radius``, ``arc_power``, ``arc_exit_deg`` — turns through known cells: quarter circles
+      of this radius at this forward power, handing over to the straight run this close to the axis;
+      ``arc_heading_deg`` — an arc starts only this well aligned with the run's axis.
+
+    Estimation:
+
+    * ``visit_radius`` — a cell counts as visited within this distance of its centre (the ground
+      sensor sees a target within 0.5).
+    * ``max_correction`` — larger IR position corrections are taken as misread walls.
+    * ``recal_window``, ``recal_std`` — IR recalibration: this many steady readings whose
+      implied-offset standard deviation is below this.
+
+    Decisions:
+
+    * ``optimism`` — run length assumed past a new cell that may lead on (do not brake for it).
+    * ``cycles_per_cell``, ``cycles_per_turn``, ``return_margin`` — the time model of the
+      return-home check: explore a route only if it and the way home fit in the time left.
+    """
+
+    cruise_power: float = 1.0
+    arrive: float = 0.4
+    settled_distance: float = 0.3
+    settled_speed: float = 0.2
+    roll_deg: float = 45.0
+    rotated_error_deg: float = 15.0
+    rotated_speed: float = 0.3
+    reverse_margin_deg: float = 1.0
+    arc_radius: float = 1.0
+    arc_power: float = 0.1
+    arc_exit_deg: float = 8.0
+    arc_heading_deg: float = 6.0
+    visit_radius: float = 0.3
+    max_correction: float = 0.6
+    recal_window: int = 4
+    recal_std: float = 0.03
+    optimism: float = 1.2
+    cycles_per_cell: int = 16
+    cycles_per_turn: int = 14
+    return_margin: int = 120
+
+    @property
+    def roll_cos(self) -> float:
+        return math.cos(math.radians(self.roll_deg))
+
+
+@dataclass(frozen=True)
+class ParamRange:
+    """What the tuner may try for one parameter: [low, high], log-spaced or linear, integer or not."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+
+
+# Ranges cover the default and what stays physically sensible: full power is 1, a cell is 2 long
+# (arrive/settle beyond ~1 would act in the previous cell), the wheels' maximum rotation is 0.3 rad
+# per cycle, radius-1 arcs need an outer wheel at 1.5 × the forward power (0.1 saturates it).
+RANGES: tuple[ParamRange, ...] = (
+    ParamRange("cruise_power", 0.6, 1.0),
+    ParamRange("arrive", 0.1, 0.9),
+    ParamRange("settled_distance", 0.05, 0.8),
+    ParamRange("settled_speed", 0.01, 0.2, log=True),
+    ParamRange("roll_deg", 10.0, 90.0),
+    ParamRange("rotated_error_deg", 3.0, 45.0, log=True),
+    ParamRange("rotated_speed", 0.02, 0.3, log=True),
+    ParamRange("reverse_margin_deg", 0.0, 60.0),
+    ParamRange("arc_radius", 0.7, 1.2),
+    ParamRange("arc_power", 0.05, 0.12),
+    ParamRange("arc_exit_deg", 2.0, 30.0, log=True),
+    ParamRange("arc_heading_deg", 2.0, 15.0),
+    ParamRange("visit_radius", 0.1, 0.45),
+    ParamRange("max_correction", 0.2, 1.0),
+    ParamRange("recal_window", 2, 8, integer=True),
+    ParamRange("recal_std", 0.01, 0.1, log=True),
+    ParamRange("optimism", 0.0, 3.0),
+    ParamRange("cycles_per_cell", 8, 24, integer=True),
+    ParamRange("cycles_per_turn", 4, 30, integer=True),
+    ParamRange("return_margin", 0, 400, integer=True),
+)
+CONFIG_NAMES: tuple[str, ...] = tuple(f.name for f in fields(AgentConfig))
+assert tuple(r.name for r in RANGES) == CONFIG_NAMES, "every AgentConfig field needs a range"
+
+
+def hand_set() -> tuple[Gains, AgentConfig]:
+    """The students' hand gains with the agent's original structure."""
+    return Gains(), AgentConfig()
+
+
+# Named (gains, structure) sets for ``--gains`` of the runner: "hand" and the tuned set of
+# docs/tuning.md ("tuned-gains": the earlier gains-only SAC set with the original structure).
+PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = {
+    "hand": hand_set(),
+    "tuned-gains": (TUNED_GAINS, AgentConfig()),
+    "tuned": (TUNED_GAINS, AgentConfig()),  # replaced by the racing campaign's set below
+}
