@@ -1,0 +1,231 @@
+"""Racing: TPE over gains + structure, every candidate on the same training episodes, successive halving.
+
+``python -m baselines.rl.racing --budget 370 --workers 2 --seed S --out DIR [--storage URL]``
+
+The protocol (docs/tuning.md, "Racing"):
+
+* **Common random numbers.** ``--episodes`` (maze, seed) pairs are drawn once with ``--seed``
+  from the training split (distinct mazes); every candidate runs them in the same order.
+* **Cost that requires perfection.** An episode costs its cycles, plus ``IMPERFECT_COST`` unless
+  it finished at the start with the full map score, path score 1 and no collision — so one
+  imperfect episode outweighs any saving the others can make.
+* **Racing.** A candidate reports its mean cost after each episode; optuna's
+  ``SuccessiveHalvingPruner`` (asynchronous, reduction factor 3, first rung after one episode)
+  stops it at a rung unless it is in the best third there. The budget counts episodes,
+  including those of stopped candidates (``baselines.rl.distributed``).
+* The hand set is the first candidate. The result is the complete candidate (all episodes) with
+  the lowest mean cost.
+
+Writes ``DIR/best.json`` (``gains``: the flat parameter dict, readable by
+``baselines.rl.evaluate``) and ``DIR/trials.csv``. Rerunning the same command continues the study.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import multiprocessing
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage
+from .episodes import Episode, short_name, success, training_mazes
+from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
+
+IMPERFECT_COST = 5000.0  # a whole C4 run's time
+REDUCTION_FACTOR = 3
+
+
+def perfect(result: dict[str, Any]) -> bool:
+    """Finished at the start, full map score, path score 1, no collision: the README's bar."""
+    return (
+        success(result)
+        and result["map_max"] > 0
+        and result["map_score"] >= result["map_max"]
+        and result["path_score"] >= 1.0
+        and result["collisions"] == 0
+    )
+
+
+def episode_cost(result: dict[str, Any]) -> float:
+    return result["cycles"] + (0.0 if perfect(result) else IMPERFECT_COST)
+
+
+def race_episodes(seed: int, mazes: list[str], n: int) -> list[Episode]:
+    """``n`` episodes on distinct training mazes (as far as there are), fixed by ``seed``."""
+    rng = np.random.default_rng([seed, 14])
+    picks = [mazes[int(i)] for i in rng.permutation(len(mazes))]
+    picks = (picks * (n // len(picks) + 1))[:n]
+    return [(m, int(s)) for m, s in zip(picks, rng.integers(2**31, size=n))]
+
+
+def vector_params(vector: Any) -> dict[str, float]:
+    return {f"u_{n}": float(u) for n, u in zip(PARAM_NAMES, vector)}
+
+
+def params_vector(params: dict[str, float]) -> list[float]:
+    return [params[f"u_{n}"] for n in PARAM_NAMES]
+
+
+def search_space() -> dict[str, Any]:
+    from optuna.distributions import FloatDistribution
+
+    return {name: FloatDistribution(-1.0, 1.0) for name in vector_params(HAND_VECTOR)}
+
+
+@dataclass(frozen=True)
+class EpisodeStep:
+    """Step k of a candidate: episode k of the race with the candidate's parameters (picklable)."""
+
+    episodes: tuple[Episode, ...]
+    log: Path
+
+    def __call__(self, params: dict[str, float], k: int) -> float:
+        from baselines.classical.run import run_episode
+
+        gains, config = vector_to_params(params_vector(params))
+        maze, seed = self.episodes[k]
+        result = run_episode(maze, seed, gains, config=config)
+        result.pop("wall_s", None)
+        with self.log.open("a", encoding="utf-8") as f:
+            f.write(json.dumps({"params": params, "step": k, **result}) + "\n")
+        return episode_cost(result)
+
+
+@dataclass(frozen=True)
+class RaceConfig:
+    out: Path
+    budget: int
+    seed: int
+    workers: int
+    episodes: tuple[Episode, ...]
+    storage: str
+    study: str
+
+
+def _sampler(cfg: RaceConfig, worker: int) -> Any:
+    import optuna
+
+    return optuna.samplers.TPESampler(seed=cfg.seed * 1000 + worker, multivariate=True, n_startup_trials=20)
+
+
+def _pruner() -> Any:
+    import optuna
+
+    return optuna.pruners.SuccessiveHalvingPruner(min_resource=1, reduction_factor=REDUCTION_FACTOR)
+
+
+def prepare(cfg: RaceConfig) -> None:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=cfg.study, storage=make_storage(cfg.storage), direction="minimize", load_if_exists=True
+    )
+    if not study.get_trials(deepcopy=False):
+        study.enqueue_trial(vector_params(HAND_VECTOR))
+
+
+def work(cfg: RaceConfig, worker: int) -> None:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.load_study(
+        study_name=cfg.study, storage=make_storage(cfg.storage), sampler=_sampler(cfg, worker), pruner=_pruner()
+    )
+    step = EpisodeStep(cfg.episodes, cfg.out / "episodes.jsonl")
+    Worker(study, BudgetLock(cfg.storage, cfg.study), cfg.budget, len(cfg.episodes), step, search_space()).run()
+
+
+def run(cfg: RaceConfig) -> None:
+    prepare(cfg)
+    context = multiprocessing.get_context("spawn")  # storage connections must not be forked
+    procs = [context.Process(target=work, args=(cfg, w)) for w in range(cfg.workers)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+    failed = [p.exitcode for p in procs if p.exitcode != 0]
+    if failed:
+        raise SystemExit(f"racing workers exited with codes {failed}")
+
+
+def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
+    """Write trials.csv and best.json; return the best summary."""
+    import optuna
+    from optuna.trial import TrialState
+
+    study = optuna.load_study(study_name=cfg.study, storage=make_storage(cfg.storage))
+    trials = study.get_trials(deepcopy=False)
+    with (cfg.out / "trials.csv").open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["number", "state", "episodes", "mean_cost", *PARAM_NAMES])
+        for t in trials:
+            if "u_kp" not in t.params:
+                continue
+            params = params_to_dict(*vector_to_params(params_vector(t.params)))
+            last = t.intermediate_values[max(t.intermediate_values)] if t.intermediate_values else None
+            w.writerow([t.number, t.state.name, len(t.intermediate_values), last, *params.values()])
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    best = min(complete, key=lambda t: t.value)
+    hand = next((t for t in complete if t.number == 0), None)
+    summary = {
+        "method": "racing",
+        "gains": params_to_dict(*vector_to_params(params_vector(best.params))),
+        "vector": [round(u, 6) for u in params_vector(best.params)],
+        "trial": best.number,
+        "mean_cost": best.value,
+        "hand_mean_cost": hand.value if hand else None,
+        "budget": cfg.budget,
+        "episodes_spent": sum(len(t.intermediate_values) for t in trials if t.state != TrialState.FAIL),
+        "trials": {s.name: sum(t.state == s for t in trials) for s in TrialState},
+        "seed": cfg.seed,
+        "workers": cfg.workers,
+        "train_episodes": [[short_name(m), s] for m, s in cfg.episodes],
+        "storage": cfg.storage.split("@")[-1],
+        "study": cfg.study,
+        "wall_s": round(wall_s, 1),
+    }
+    (cfg.out / "best.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+    return summary
+
+
+def parse_args(argv: list[str] | None) -> RaceConfig:
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.racing", description=__doc__.split("\n")[0])
+    parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes on this machine (default 2)")
+    parser.add_argument("--seed", type=int, default=0, help="draws the race's episodes and seeds TPE (default 0)")
+    parser.add_argument("--episodes", type=int, default=9, help="episodes per complete candidate (default 9)")
+    parser.add_argument("--mazes", default="train", help="maze spec of baselines.classical.run (default train)")
+    parser.add_argument("--out", type=Path, required=True, help="run folder")
+    parser.add_argument("--storage", help="postgresql://…, sqlite:///f.db or journal:///f.log (default DIR/optuna.log)")
+    parser.add_argument("--study", default="ciberrato-racing", help="optuna study name")
+    args = parser.parse_args(argv)
+    if args.budget < 1 or args.episodes < 1 or args.workers < 1:
+        parser.error("--budget, --episodes and --workers must be positive")
+    storage = args.storage or f"{JOURNAL_PREFIX}{(args.out / 'optuna.log').resolve()}"
+    episodes = tuple(race_episodes(args.seed, training_mazes(args.mazes), args.episodes))
+    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study)
+
+
+def main(argv: list[str] | None = None) -> int:
+    cfg = parse_args(argv)
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    run(cfg)
+    s = summarise(cfg, time.perf_counter() - start)
+    print(f"racing: {s['episodes_spent']} episodes, trials {s['trials']}, {s['wall_s']:.0f} s")
+    print(f"best trial {s['trial']}: mean cost {s['mean_cost']:.1f} (hand {s['hand_mean_cost']})")
+    hand = params_to_dict(*vector_to_params(HAND_VECTOR))
+    changed = {k: v for k, v in s["gains"].items() if abs(v - hand[k]) > 1e-12}
+    print("changed: " + ", ".join(f"{k}={v:.4g}" for k, v in changed.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
