@@ -21,8 +21,9 @@ from tqdm import tqdm
 
 from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode
 
-from .episodes import short_name, success
-from .gains import HAND, gains_from_dict, gains_to_dict
+from .episodes import perfect, short_name, success
+from .gains import HAND, gains_to_dict
+from .space import params_from_dict, params_to_dict
 
 BOOTSTRAP = 2000
 
@@ -33,11 +34,11 @@ def load_gains(spec: str) -> tuple[str, dict[str, float]]:
     if body == "hand":
         return label or "hand", gains_to_dict(HAND)
     if body.lstrip().startswith("{"):
-        return label or body, gains_to_dict(gains_from_dict(json.loads(body)))
+        return label or body, params_to_dict(*params_from_dict(json.loads(body)))
     path = Path(body)
     path = path / "best.json" if path.is_dir() else path
     best = json.loads(path.read_text(encoding="utf-8"))
-    return label or best.get("method", path.parent.name), gains_to_dict(gains_from_dict(best["gains"]))
+    return label or best.get("method", path.parent.name), params_to_dict(*params_from_dict(best["gains"]))
 
 
 def groups(split: str) -> dict[str, list[str]]:
@@ -46,8 +47,9 @@ def groups(split: str) -> dict[str, list[str]]:
 
 
 def _run(job: tuple[str, str, int, dict[str, float]]) -> tuple[str, dict[str, Any]]:
-    label, maze, seed, gains = job
-    return label, run_episode(maze, seed, gains=gains_from_dict(gains))
+    label, maze, seed, values = job
+    gains, config = params_from_dict(values)  # gains and, for racing results, the structure
+    return label, run_episode(maze, seed, gains=gains, config=config)
 
 
 def bootstrap_ci(values: list[float], stat: Any, rng: np.random.Generator) -> tuple[float, float]:
@@ -67,6 +69,7 @@ def summarise(results: list[dict[str, Any]], reference: list[dict[str, Any]], se
     return {
         "episodes": len(results),
         "success": statistics.fmean(success(r) for r in results),
+        "perfect": statistics.fmean(perfect(r) for r in results),
         "cycles_mean": statistics.fmean(cycles),
         "cycles_mean_ci": bootstrap_ci(cycles, np.mean, rng),
         "cycles_median": statistics.median(cycles),
@@ -128,9 +131,9 @@ def markdown(report: dict[str, Any]) -> str:
     """The comparison table in markdown."""
     reference = report["rows"][0]["gains_label"]
     lines = [
-        f"| gains | mazes | episodes | success | cycles median [95 % CI] | cycles mean [95 % CI] "
+        f"| gains | mazes | episodes | success | perfect | cycles median [95 % CI] | cycles mean [95 % CI] "
         f"| Δ cycles vs {reference} [95 % CI] | collisions | map | path |",
-        "|---|---|---:|---:|---|---|---|---:|---:|---:|",
+        "|---|---|---:|---:|---:|---|---|---|---:|---:|---:|",
     ]
     for r in report["rows"]:
         lo, hi = r["cycles_median_ci"]
@@ -138,6 +141,7 @@ def markdown(report: dict[str, Any]) -> str:
         dlo, dhi = r["delta_cycles_ci"]
         lines.append(
             f"| {r['gains_label']} | {r['group']} | {r['episodes']} | {100 * r['success']:.0f} % "
+            f"| {100 * r.get('perfect', float('nan')):.0f} % "
             f"| {r['cycles_median']:.0f} [{lo:.0f}, {hi:.0f}] | {r['cycles_mean']:.0f} [{mlo:.0f}, {mhi:.0f}] "
             f"| {r['delta_cycles_mean']:+.1f} [{dlo:+.1f}, {dhi:+.1f}] | {r['collisions_mean']:.2f} "
             f"| {r['map_ratio_mean']:.3f} | {r['path_score_mean']:.3f} |"
@@ -152,13 +156,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10, help="seeds per maze (default 10)")
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--no-named", action="store_true", help="only the generated split, not the named C4 mazes")
     parser.add_argument("--out", type=Path, help="write the report as JSON")
     parser.add_argument("--markdown", type=Path, help="write the table as markdown")
     args = parser.parse_args(argv)
     gain_sets = [load_gains(g) for g in args.gains]
     if len({label for label, _ in gain_sets}) < len(gain_sets):
         parser.error("gain set labels must be unique (use label=GAINS)")
-    report = evaluate(gain_sets, args.set, args.seeds, args.first_seed, args.jobs)
+    mazes = {args.set: groups(args.set)[args.set]} if args.no_named else None
+    report = evaluate(gain_sets, args.set, args.seeds, args.first_seed, args.jobs, mazes)
     table = markdown(report)
     print(table)
     if args.out is not None:

@@ -34,22 +34,11 @@ from typing import Any
 import numpy as np
 
 from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage
-from .episodes import Episode, short_name, success, training_mazes
+from .episodes import Episode, perfect, short_name, training_mazes
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 
 IMPERFECT_COST = 5000.0  # a whole C4 run's time
 REDUCTION_FACTOR = 3
-
-
-def perfect(result: dict[str, Any]) -> bool:
-    """Finished at the start, full map score, path score 1, no collision: the README's bar."""
-    return (
-        success(result)
-        and result["map_max"] > 0
-        and result["map_score"] >= result["map_max"]
-        and result["path_score"] >= 1.0
-        and result["collisions"] == 0
-    )
 
 
 def episode_cost(result: dict[str, Any]) -> float:

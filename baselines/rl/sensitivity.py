@@ -16,8 +16,8 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-from .episodes import training_mazes
-from .racing import perfect, race_episodes
+from .episodes import perfect, training_mazes
+from .racing import race_episodes
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 
 

@@ -1,0 +1,83 @@
+"""The racing protocol: the perfection cost, common training episodes, and an episode budget kept exactly.
+
+The README's bar for a tuned set is 100 % finished at the start, the full map score, path score 1
+and no collision on every held-out episode (C4, spec §8), so any other episode must cost more
+than any perfect one. The budget test runs three worker processes with successive halving over
+a cheap 4-step objective on a journal file: the steps of all trials together are the budget.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from baselines.rl.episodes import training_mazes
+from baselines.rl.racing import IMPERFECT_COST, episode_cost, race_episodes
+
+ROOT = Path(__file__).resolve().parents[1]
+PERFECT = {"finished": True, "at_start": True, "cycles": 2400, "collisions": 0,
+           "map_score": 3150.0, "map_max": 3150.0, "path_score": 1.0}  # fmt: skip
+
+
+def test_a_perfect_episode_costs_its_cycles() -> None:
+    assert episode_cost(PERFECT) == 2400
+
+
+@pytest.mark.parametrize(
+    "flaw",
+    [{"finished": False}, {"at_start": False}, {"collisions": 1}, {"map_score": 3140.0}, {"path_score": 0.99}],
+)
+def test_every_imperfection_costs_more_than_any_perfect_run(flaw: dict) -> None:
+    # the slowest perfect run takes the whole SimTime of C4 (5000 cycles)
+    assert episode_cost({**PERFECT, **flaw}) == 2400 + IMPERFECT_COST > episode_cost({**PERFECT, "cycles": 5000})
+
+
+def test_race_episodes_are_fixed_by_the_seed_and_spread_over_training_mazes() -> None:
+    train, test = training_mazes("train"), set(training_mazes("test"))
+    episodes = race_episodes(7, train, 9)
+    assert episodes == race_episodes(7, train, 9) != race_episodes(8, train, 9)
+    assert len({m for m, _ in episodes}) == 9 and {m for m, _ in episodes} <= set(train)
+    assert not {m for m, _ in episodes} & test
+
+
+WORKER = """
+import os, sys
+import optuna
+from optuna.distributions import FloatDistribution
+from baselines.rl.distributed import BudgetLock, Worker, make_storage
+
+url, budget, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+study = optuna.load_study(study_name="race", storage=make_storage(url),
+                          sampler=optuna.samplers.RandomSampler(seed=seed),
+                          pruner=optuna.pruners.SuccessiveHalvingPruner(min_resource=1, reduction_factor=3))
+step = lambda params, k: (params["x"] - 0.3) ** 2 + 0.01 * k
+Worker(study, BudgetLock(url, "race"), budget, 4, step, {"x": FloatDistribution(-1, 1)}).run()
+"""
+
+
+def test_three_racing_workers_spend_exactly_the_episode_budget(tmp_path: Path) -> None:
+    import optuna
+    from optuna.trial import TrialState
+
+    from baselines.rl.distributed import make_storage, spent
+
+    url, budget = f"journal://{tmp_path / 'race.log'}", 41
+    optuna.create_study(study_name="race", storage=make_storage(url), direction="minimize")
+    script = tmp_path / "worker.py"
+    script.write_text(WORKER)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    procs = [subprocess.Popen([sys.executable, str(script), url, str(budget), str(w)], cwd=ROOT, env=env)
+             for w in range(3)]  # fmt: skip
+    assert [p.wait(timeout=300) for p in procs] == [0, 0, 0]
+    study = optuna.load_study(study_name="race", storage=make_storage(url))
+    trials = study.get_trials()
+    assert spent(study) == (budget, 0)
+    assert sum(len(t.intermediate_values) for t in trials) == budget
+    states = {t.state for t in trials}
+    assert TrialState.PRUNED in states and TrialState.COMPLETE in states and TrialState.FAIL not in states
+    assert all(len(t.intermediate_values) == 4 for t in trials if t.state == TrialState.COMPLETE)
