@@ -115,12 +115,21 @@ def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
     return run_episode(job[0], job[1], gains, config=config)
 
 
+def perfect(result: dict[str, Any]) -> bool:
+    """Finished at the start with the full map score, path score 1 and no collision (the README's bar)."""
+    full_map = result["map_max"] > 0 and result["map_score"] >= result["map_max"]
+    home = result["finished"] and result["at_start"]
+    return bool(home and full_map and result["path_score"] >= 1.0 and result["collisions"] == 0)
+
+
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per maze: finished %, cycles median/worst, collisions, map and path scores, wall time."""
+    """One row per maze (and one for all): finished %, cycles median/worst, collisions, map and path scores, wall."""
     by_maze: dict[str, list[dict[str, Any]]] = {}
     for r in results:
         by_maze.setdefault(r["maze"], []).append(r)
     rows = []
+    if len(by_maze) > 1:  # the whole set too: its median is the figure tuning is judged by
+        by_maze = {**by_maze, "all/all": [r for rs in by_maze.values() for r in rs]}
     for maze, rs in by_maze.items():
         cycles = [r["cycles"] for r in rs]
         rows.append(
@@ -131,7 +140,8 @@ def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
                 "cycles_median": statistics.median(cycles),
                 "cycles_worst": max(cycles),
                 "collisions": sum(r["collisions"] for r in rs),
-                "map": f"{min(r['map_score'] for r in rs):g}/{rs[0]['map_max']:g}",
+                "map": f"{min(r['map_score'] for r in rs):g}/{rs[0]['map_max']:g}" if maze != "all/all" else "-",
+                "perfect": sum(perfect(r) for r in rs),
                 "path_min": min(r["path_score"] for r in rs),
                 "wall_s": statistics.mean(r["wall_s"] for r in rs),
             }
@@ -142,12 +152,12 @@ def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
 def print_table(rows: list[dict[str, Any]]) -> None:
     print(
         f"{'maze':<24}{'n':>4}{'fin%':>7}{'cyc med':>9}{'worst':>7}{'coll':>6}"
-        f"{'map (min)':>14}{'path min':>10}{'wall s':>8}"
+        f"{'map (min)':>14}{'path min':>10}{'perfect':>8}{'wall s':>8}"
     )
     for r in rows:
         print(
             f"{r['maze'][-24:]:<24}{r['episodes']:>4}{r['finished_pct']:>7.0f}{r['cycles_median']:>9.0f}"
-            f"{r['cycles_worst']:>7}{r['collisions']:>6}{r['map']:>14}{r['path_min']:>10.3f}{r['wall_s']:>8.2f}"
+            f"{r['cycles_worst']:>7}{r['collisions']:>6}{r['map']:>14}{r['path_min']:>10.3f}{r['perfect']:>8}{r['wall_s']:>8.2f}"
         )
 
 

@@ -41,17 +41,6 @@ def success(result: dict[str, Any]) -> bool:
     return bool(result["finished"] and result.get("at_start", True))
 
 
-def perfect(result: dict[str, Any]) -> bool:
-    """Finished at the start, full map score, path score 1, no collision: the README's bar."""
-    return (
-        success(result)
-        and result["map_max"] > 0
-        and result["map_score"] >= result["map_max"]
-        and result["path_score"] >= 1.0
-        and result["collisions"] == 0
-    )
-
-
 def episode_reward(result: dict[str, Any]) -> float:
     """The reward of one episode result (see the module docstring)."""
     map_ratio = result["map_score"] / result["map_max"] if result["map_max"] else 0.0

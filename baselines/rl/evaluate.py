@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode
+from baselines.classical.run import NAMED_C4, perfect, resolve_mazes, run_episode
 
-from .episodes import perfect, short_name, success
+from .episodes import short_name, success
 from .gains import HAND, gains_to_dict
 from .space import params_from_dict, params_to_dict
 

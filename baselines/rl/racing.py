@@ -27,14 +27,17 @@ import csv
 import json
 import multiprocessing
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.classical.run import perfect
+
 from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage
-from .episodes import Episode, perfect, short_name, training_mazes
+from .episodes import Episode, short_name, training_mazes
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 
 IMPERFECT_COST = 5000.0  # a whole C4 run's time
@@ -53,18 +56,20 @@ def race_episodes(seed: int, mazes: list[str], n: int) -> list[Episode]:
     return [(m, int(s)) for m, s in zip(picks, rng.integers(2**31, size=n))]
 
 
-def vector_params(vector: Any) -> dict[str, float]:
-    return {f"u_{n}": float(u) for n, u in zip(PARAM_NAMES, vector)}
+def vector_params(vector: Any, names: Sequence[str] = PARAM_NAMES) -> dict[str, float]:
+    """Optuna's parameters (``u_kp`` …) for the components ``names`` of a vector."""
+    return {f"u_{n}": float(u) for n, u in zip(PARAM_NAMES, vector) if n in names}
 
 
 def params_vector(params: dict[str, float]) -> list[float]:
-    return [params[f"u_{n}"] for n in PARAM_NAMES]
+    """The vector of a trial's parameters; components the race does not tune stay at the hand set."""
+    return [params.get(f"u_{n}", float(h)) for n, h in zip(PARAM_NAMES, HAND_VECTOR)]
 
 
-def search_space() -> dict[str, Any]:
+def search_space(names: Sequence[str] = PARAM_NAMES) -> dict[str, Any]:
     from optuna.distributions import FloatDistribution
 
-    return {name: FloatDistribution(-1.0, 1.0) for name in vector_params(HAND_VECTOR)}
+    return {name: FloatDistribution(-1.0, 1.0) for name in vector_params(HAND_VECTOR, names)}
 
 
 @dataclass(frozen=True)
@@ -95,6 +100,7 @@ class RaceConfig:
     episodes: tuple[Episode, ...]
     storage: str
     study: str
+    names: tuple[str, ...] = PARAM_NAMES  # the components tuned; the others keep the hand values
 
 
 def _sampler(cfg: RaceConfig, worker: int) -> Any:
@@ -117,7 +123,7 @@ def prepare(cfg: RaceConfig) -> None:
         study_name=cfg.study, storage=make_storage(cfg.storage), direction="minimize", load_if_exists=True
     )
     if not study.get_trials(deepcopy=False):
-        study.enqueue_trial(vector_params(HAND_VECTOR))
+        study.enqueue_trial(vector_params(HAND_VECTOR, cfg.names))
 
 
 def work(cfg: RaceConfig, worker: int) -> None:
@@ -128,7 +134,8 @@ def work(cfg: RaceConfig, worker: int) -> None:
         study_name=cfg.study, storage=make_storage(cfg.storage), sampler=_sampler(cfg, worker), pruner=_pruner()
     )
     step = EpisodeStep(cfg.episodes, cfg.out / "episodes.jsonl")
-    Worker(study, BudgetLock(cfg.storage, cfg.study), cfg.budget, len(cfg.episodes), step, search_space()).run()
+    lock = BudgetLock(cfg.storage, cfg.study)
+    Worker(study, lock, cfg.budget, len(cfg.episodes), step, search_space(cfg.names)).run()
 
 
 def run(cfg: RaceConfig) -> None:
@@ -155,7 +162,7 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
         w = csv.writer(f)
         w.writerow(["number", "state", "episodes", "mean_cost", *PARAM_NAMES])
         for t in trials:
-            if "u_kp" not in t.params:
+            if not t.params:
                 continue
             params = params_to_dict(*vector_to_params(params_vector(t.params)))
             last = t.intermediate_values[max(t.intermediate_values)] if t.intermediate_values else None
@@ -178,6 +185,7 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
         "train_episodes": [[short_name(m), s] for m, s in cfg.episodes],
         "storage": cfg.storage.split("@")[-1],
         "study": cfg.study,
+        "tuned": list(cfg.names),
         "wall_s": round(wall_s, 1),
     }
     (cfg.out / "best.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
@@ -194,12 +202,17 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--out", type=Path, required=True, help="run folder")
     parser.add_argument("--storage", help="postgresql://…, sqlite:///f.db or journal:///f.log (default DIR/optuna.log)")
     parser.add_argument("--study", default="ciberrato-racing", help="optuna study name")
+    parser.add_argument("--only", help="comma-separated parameter names to tune (default all); the rest stay hand")
     args = parser.parse_args(argv)
+    names = PARAM_NAMES if not args.only else tuple(n.strip() for n in args.only.split(","))
+    unknown = sorted(set(names) - set(PARAM_NAMES))
+    if unknown:
+        parser.error(f"--only: unknown parameter names {unknown}")
     if args.budget < 1 or args.episodes < 1 or args.workers < 1:
         parser.error("--budget, --episodes and --workers must be positive")
     storage = args.storage or f"{JOURNAL_PREFIX}{(args.out / 'optuna.log').resolve()}"
     episodes = tuple(race_episodes(args.seed, training_mazes(args.mazes), args.episodes))
-    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study)
+    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names)
 
 
 def main(argv: list[str] | None = None) -> int:

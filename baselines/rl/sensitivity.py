@@ -16,7 +16,9 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-from .episodes import perfect, training_mazes
+from baselines.classical.run import perfect
+
+from .episodes import training_mazes
 from .racing import race_episodes
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 
@@ -32,6 +34,16 @@ def _run(job: tuple[str, float, str, int]) -> tuple[str, float, dict[str, Any]]:
     return name, u, run_episode(maze, seed, gains, config=config)
 
 
+def _row(name: str, u: float, results: list[dict[str, Any]], hand: list[int]) -> dict[str, Any]:
+    vector = HAND_VECTOR.copy()
+    if name:
+        vector[PARAM_NAMES.index(name)] = u
+    value = params_to_dict(*vector_to_params(vector))[name] if name else None
+    delta = statistics.fmean(r["cycles"] - h for r, h in zip(results, hand))
+    return {"name": name or "hand", "u": u, "value": value, "delta": delta, "perfect": sum(map(perfect, results)),
+            "cycles": [r["cycles"] for r in results]}  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.sensitivity", description=__doc__.split("\n")[0])
     parser.add_argument("--step", type=float, default=0.5, help="vector offset either side of the hand set")
@@ -45,19 +57,13 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(n, u, m, s) for n, u in sides for m, s in episodes]
     with Pool(args.jobs) as pool:
         done = pool.map(_run, jobs, chunksize=1)
+    if args.out:
+        args.out.with_suffix(".raw.json").write_text(json.dumps(done), encoding="utf-8")
     by_side: dict[tuple[str, float], list[dict[str, Any]]] = {}
     for n, u, r in done:
         by_side.setdefault((n, u), []).append(r)
     hand = [r["cycles"] for r in by_side[("", 0.0)]]
-    rows = []
-    for (n, u), rs in by_side.items():
-        value = params_to_dict(*vector_to_params(HAND_VECTOR))[n] if not n else None
-        if n:
-            vector = HAND_VECTOR.copy()
-            vector[PARAM_NAMES.index(n)] = u
-            value = params_to_dict(*vector_to_params(vector))[n]
-        delta = statistics.fmean(r["cycles"] - h for r, h in zip(rs, hand))
-        rows.append({"name": n or "hand", "u": u, "value": value, "delta": delta, "perfect": sum(map(perfect, rs))})
+    rows = [_row(n, u, rs, hand) for (n, u), rs in by_side.items()]
     for row in sorted(rows, key=lambda r: r["delta"]):
         print(f"{row['name']:>20} u={row['u']:+.2f} value={row['value']!s:>10.8} Δcycles={row['delta']:+8.1f} "
               f"perfect {row['perfect']}/{len(hand)}")  # fmt: skip
