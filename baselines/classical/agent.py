@@ -241,13 +241,14 @@ class ClassicalAgent:
 
     def _replan(self) -> None:
         if self.phase is Phase.EXPLORE:
-            route = next_route(self._map, self.cell, self.run_dir, self._need_visits(), self._unconfirmed())
+            turn_cost = self.config.turn_cost
+            route = next_route(self._map, self.cell, self.run_dir, self._need_visits(), self._unconfirmed(), turn_cost)
             if route is None and self._need_visits() and not self._revisited:
                 # Every cell was visited but a target is missing: odometry drift (open areas have
                 # no walls to recalibrate on) kept a visit off its centre. Visit everything again.
                 self._revisited = True
                 self._map.forget_visits()
-                route = next_route(self._map, self.cell, self.run_dir, True)
+                route = next_route(self._map, self.cell, self.run_dir, True, turn_cost=turn_cost)
             if route is not None:
                 cfg = self.config
                 leg = cfg.cycles_per_cell * len(route) + cfg.cycles_per_turn * turns([self.cell, *route])

@@ -45,6 +45,8 @@ class AgentConfig:
     Decisions:
 
     * ``optimism`` — run length assumed past a new cell that may lead on (do not brake for it).
+    * ``turn_cost`` — exploration picks the nearest cell worth visiting counting each change of
+      direction on the way as this many extra cells (0: plain breadth-first nearest cell).
     * ``cycles_per_cell``, ``cycles_per_turn``, ``return_margin`` — the time model of the
       return-home check: explore a route only if it and the way home fit in the time left.
     """
@@ -66,6 +68,7 @@ class AgentConfig:
     recal_window: int = 4
     recal_std: float = 0.03
     optimism: float = 1.2
+    turn_cost: float = 0.0
     cycles_per_cell: int = 16
     cycles_per_turn: int = 14
     return_margin: int = 120
@@ -107,6 +110,7 @@ RANGES: tuple[ParamRange, ...] = (
     ParamRange("recal_window", 2, 8, integer=True),
     ParamRange("recal_std", 0.01, 0.1, log=True),
     ParamRange("optimism", 0.0, 3.0),
+    ParamRange("turn_cost", 0.0, 4.0),
     ParamRange("cycles_per_cell", 8, 24, integer=True),
     ParamRange("cycles_per_turn", 4, 30, integer=True),
     ParamRange("return_margin", 0, 400, integer=True),

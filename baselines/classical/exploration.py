@@ -4,12 +4,16 @@ A cell is worth going to if one of its sides is still unknown, or, while targets
 it was never visited (the ground sensor only sees a target from inside its cell). Cells whose
 sides are all known from IR are skipped once every target is found — the student agent wasted
 time visiting them. Neighbours are expanded straight-ahead first, so ties favour not turning.
+With a ``turn_cost`` > 0 the search is a Dijkstra over (cell, heading) instead, where every change
+of direction costs that many cells more: it trades a longer route for fewer stops and rotations.
 """
 
 from __future__ import annotations
 
+import heapq
 from collections import deque
 from collections.abc import Callable
+from itertools import count
 
 from .mapping import DIRS, OPEN, Cell, MazeMap
 
@@ -58,12 +62,56 @@ def worth_visiting(m: MazeMap, cell: Cell, need_visits: bool, extra: frozenset[C
     return not m.complete(cell) or (cell not in m.visited and (need_visits or cell in extra))
 
 
+def cheapest_route(
+    m: MazeMap, start: Cell, heading: int, goal: Callable[[Cell], bool], turn_cost: float
+) -> list[Cell] | None:
+    """Route to the cheapest other cell satisfying ``goal``: 1 per cell, ``turn_cost`` more per change of direction.
+
+    A Dijkstra over (cell, heading), neighbours in ``bfs``'s straight-first order; None if no cell qualifies.
+    """
+    first = (start, heading % 4)
+    tie = count()
+    todo = [(0.0, next(tie), first)]
+    best: dict[tuple[Cell, int], float] = {first: 0.0}
+    parent: dict[tuple[Cell, int], tuple[Cell, int] | None] = {first: None}
+    while todo:
+        cost, _, state = heapq.heappop(todo)
+        if cost > best[state]:
+            continue
+        c, d = state
+        if c != start and goal(c):
+            path: list[Cell] = []
+            at: tuple[Cell, int] | None = state
+            while at is not None and parent[at] is not None:
+                path.append(at[0])
+                at = parent[at]
+            return path[::-1]
+        for nd in (d, (d + 1) % 4, (d + 3) % 4, (d + 2) % 4):
+            if m.side(c, nd) != OPEN:
+                continue
+            nxt = ((c[0] + DIRS[nd][0], c[1] + DIRS[nd][1]), nd)
+            new = cost + 1.0 + (turn_cost if nd != d else 0.0)
+            if new < best.get(nxt, float("inf")):
+                best[nxt], parent[nxt] = new, state
+                heapq.heappush(todo, (new, next(tie), nxt))
+    return None
+
+
 def next_route(
-    m: MazeMap, start: Cell, heading: int, need_visits: bool, extra: frozenset[Cell] = frozenset()
+    m: MazeMap,
+    start: Cell,
+    heading: int,
+    need_visits: bool,
+    extra: frozenset[Cell] = frozenset(),
+    turn_cost: float = 0.0,
 ) -> list[Cell] | None:
     """Route to the nearest cell other than ``start`` still worth exploring; None when exploration is over.
 
-    ``extra``: further cells to visit (e.g. targets located by beacons, not yet confirmed on the ground).
+    ``extra``: further cells to visit (e.g. targets located by beacons, not yet confirmed on the ground);
+    ``turn_cost`` > 0: the cheapest such cell counting each change of direction as that many cells.
     """
-    parent, found = bfs(m, start, heading, lambda cell: worth_visiting(m, cell, need_visits, extra))
+    goal = lambda cell: worth_visiting(m, cell, need_visits, extra)  # noqa: E731
+    if turn_cost > 0:
+        return cheapest_route(m, start, heading, goal, turn_cost)
+    parent, found = bfs(m, start, heading, goal)
     return None if found is None else route_to(parent, found)
