@@ -3,7 +3,9 @@
 Like ``test_rl_gains_reach.py`` for the gains: each structural parameter is moved through the
 tuning path (a vector → ``vector_to_params`` → ``ClassicalAgent``) on a fixed noisy scenario and
 the motor commands must change. A short ``sim_time`` makes the return-home time model decide
-within the scenario (with 5000 cycles it only acts near the end of a run).
+within the scenario (with 5000 cycles it only acts near the end of a run); ``visit_radius`` first
+matters after ~1200 cycles of rmi-2425-C4, ``turn_cost`` needs a maze with a cheaper way round
+(training maze gen-1000).
 """
 
 from __future__ import annotations
@@ -18,21 +20,29 @@ from baselines.classical.config import RANGES, AgentConfig
 from baselines.classical.control import Gains
 from baselines.classical.run import default_params
 from baselines.rl.space import CONFIG_NAMES, DIM, HAND_VECTOR, PARAM_NAMES, params_from_dict, vector_to_params
-from ciberrato_gym.mazegen import grid_for, named_mazes
+from ciberrato_gym.mazegen import benchmark_set, grid_for, named_mazes
 
-CYCLES, SIM_TIME, SEED = 600, 700, 3
+SEED = 3
+DEFAULT_SCENARIO = ("rmi-2425-C4", 600, 700)  # maze, cycles, the agent's sim_time
+SCENARIOS = {"visit_radius": ("rmi-2425-C4", 1300, 5000), "turn_cost": ("gen-1000", 600, 5000)}
 
 
-def commands(vector: np.ndarray) -> np.ndarray:
+def _lab(name: str):
+    labs = {**named_mazes(), **{p.stem.removesuffix("-lab"): p for p in benchmark_set("train")}}
+    return labs[name]
+
+
+def commands(vector: np.ndarray, scenario: tuple[str, int, int] = DEFAULT_SCENARIO) -> np.ndarray:
     gains, config = vector_to_params(vector)
-    lab = named_mazes()["rmi-2425-C4"]
-    agent = ClassicalAgent(gains, sim_time=SIM_TIME, config=config)
+    maze, cycles, sim_time = scenario
+    lab = _lab(maze)
+    agent = ClassicalAgent(gains, sim_time=sim_time, config=config)
     env = gym.make("ciberrato_gym:CiberRato-v0", lab=lab, grid=grid_for(lab), params=default_params(lab),
                    leds=("end",), ir_angles=agent.ir_angles)  # fmt: skip
     obs, _ = env.reset(seed=SEED)
     agent.reset(seed=SEED)
     sent = []
-    for _ in range(CYCLES):
+    for _ in range(cycles):
         action = agent.act(obs)
         sent.append(np.asarray(action, dtype=float))
         obs, _, terminated, truncated, _ = env.step(action)
@@ -43,8 +53,8 @@ def commands(vector: np.ndarray) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def hand_commands() -> np.ndarray:
-    return commands(HAND_VECTOR)
+def hand_commands() -> dict[tuple[str, int, int], np.ndarray]:
+    return {s: commands(HAND_VECTOR, s) for s in {DEFAULT_SCENARIO, *SCENARIOS.values()}}
 
 
 def test_the_hand_vector_is_the_hand_gains_and_the_original_structure() -> None:
@@ -73,13 +83,14 @@ def test_unknown_parameter_names_are_refused() -> None:
 
 
 @pytest.mark.parametrize("name", CONFIG_NAMES)
-def test_each_structural_parameter_changes_the_commands(name: str, hand_commands: np.ndarray) -> None:
-    k = PARAM_NAMES.index(name)
+def test_each_structural_parameter_changes_the_commands(name: str, hand_commands: dict) -> None:
+    k, scenario = PARAM_NAMES.index(name), SCENARIOS.get(name, DEFAULT_SCENARIO)
+    hand = hand_commands[scenario]
     changed = []
     for u in (-1.0, 1.0):
         v = HAND_VECTOR.copy()
         v[k] = u
         if vector_to_params(v)[1] != AgentConfig():
-            sent = commands(v)
-            changed.append(sent.shape != hand_commands.shape or not np.array_equal(sent, hand_commands))
+            sent = commands(v, scenario)
+            changed.append(sent.shape != hand.shape or not np.array_equal(sent, hand))
     assert any(changed), f"{name} never changed what the agent sends"

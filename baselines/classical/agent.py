@@ -360,8 +360,7 @@ class ClassicalAgent:
         if not self._map.complete(stop) or (stop not in self._map.visited and self._need_visits()):
             return False
         distance, cross, heading_err = self._run_geometry(stop)
-        cfg = self.config
-        return abs(distance - cfg.arc_radius) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < cfg.arc_heading_deg
+        return abs(distance - self.config.arc_radius) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < 6.0
 
     def _start_arc(self) -> tuple[float, float, bool]:
         turn_cell = self.route.popleft()

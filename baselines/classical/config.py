@@ -31,8 +31,7 @@ class AgentConfig:
       this and the rotation rate below this (rad/cycle).
     * ``reverse_margin_deg`` — drive backwards only when that needs this much less rotation.
     * ``arc_radius``, ``arc_power``, ``arc_exit_deg`` — turns through known cells: quarter circles
-      of this radius at this forward power, handing over to the straight run this close to the axis;
-      ``arc_heading_deg`` — an arc starts only this well aligned with the run's axis.
+      of this radius at this forward power, handing over to the straight run this close to the axis.
 
     Estimation:
 
@@ -62,7 +61,6 @@ class AgentConfig:
     arc_radius: float = 1.0
     arc_power: float = 0.1
     arc_exit_deg: float = 8.0
-    arc_heading_deg: float = 6.0
     visit_radius: float = 0.3
     max_correction: float = 0.6
     recal_window: int = 4
@@ -104,9 +102,8 @@ RANGES: tuple[ParamRange, ...] = (
     ParamRange("arc_radius", 0.7, 1.2),
     ParamRange("arc_power", 0.05, 0.12),
     ParamRange("arc_exit_deg", 2.0, 30.0, log=True),
-    ParamRange("arc_heading_deg", 2.0, 15.0),
     ParamRange("visit_radius", 0.1, 0.45),
-    ParamRange("max_correction", 0.2, 1.0),
+    ParamRange("max_correction", 0.05, 1.0),
     ParamRange("recal_window", 2, 8, integer=True),
     ParamRange("recal_std", 0.01, 0.1, log=True),
     ParamRange("optimism", 0.0, 3.0),
