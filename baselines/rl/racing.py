@@ -66,10 +66,27 @@ def params_vector(params: dict[str, float]) -> list[float]:
     return [params.get(f"u_{n}", float(h)) for n, h in zip(PARAM_NAMES, HAND_VECTOR)]
 
 
-def search_space(names: Sequence[str] = PARAM_NAMES) -> dict[str, Any]:
+def search_space(names: Sequence[str] = PARAM_NAMES, radius: float = 1.0) -> dict[str, Any]:
+    """Each tuned component uniform on [−radius, radius] (0 = the hand value)."""
     from optuna.distributions import FloatDistribution
 
-    return {name: FloatDistribution(-1.0, 1.0) for name in vector_params(HAND_VECTOR, names)}
+    return {name: FloatDistribution(-radius, radius) for name in vector_params(HAND_VECTOR, names)}
+
+
+def sensitivity_starts(path: Path, names: Sequence[str]) -> list[dict[str, float]]:
+    """Warm starts from a ``baselines.rl.sensitivity`` report: every one-at-a-time move that saved cycles
+    with all episodes perfect, combined — all of them, and the best three."""
+    report = json.loads(path.read_text(encoding="utf-8"))
+    n = len(report["hand_cycles"])
+    good = sorted(
+        (r for r in report["rows"] if r["name"] in names and r["delta"] < 0 and r["perfect"] == n),
+        key=lambda r: r["delta"],
+    )
+    best: dict[str, dict[str, Any]] = {}
+    for r in good:  # the better side of each parameter
+        best.setdefault(r["name"], r)
+    ranked = list(best.values())
+    return [{r["name"]: r["u"] for r in chosen} for chosen in (ranked, ranked[:3]) if chosen]
 
 
 @dataclass(frozen=True)
@@ -101,6 +118,8 @@ class RaceConfig:
     storage: str
     study: str
     names: tuple[str, ...] = PARAM_NAMES  # the components tuned; the others keep the hand values
+    radius: float = 1.0  # TPE samples each tuned component in [−radius, radius]
+    starts: tuple[dict[str, float], ...] = ()  # evaluated right after the hand set: {name: u}
 
 
 def _sampler(cfg: RaceConfig, worker: int) -> Any:
@@ -124,6 +143,11 @@ def prepare(cfg: RaceConfig) -> None:
     )
     if not study.get_trials(deepcopy=False):
         study.enqueue_trial(vector_params(HAND_VECTOR, cfg.names))
+        for start in cfg.starts:
+            vector = HAND_VECTOR.copy()
+            for name, u in start.items():
+                vector[PARAM_NAMES.index(name)] = max(-cfg.radius, min(cfg.radius, u))
+            study.enqueue_trial(vector_params(vector, cfg.names))
 
 
 def work(cfg: RaceConfig, worker: int) -> None:
@@ -135,7 +159,7 @@ def work(cfg: RaceConfig, worker: int) -> None:
     )
     step = EpisodeStep(cfg.episodes, cfg.out / "episodes.jsonl")
     lock = BudgetLock(cfg.storage, cfg.study)
-    Worker(study, lock, cfg.budget, len(cfg.episodes), step, search_space(cfg.names)).run()
+    Worker(study, lock, cfg.budget, len(cfg.episodes), step, search_space(cfg.names, cfg.radius)).run()
 
 
 def run(cfg: RaceConfig) -> None:
@@ -186,6 +210,8 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
         "storage": cfg.storage.split("@")[-1],
         "study": cfg.study,
         "tuned": list(cfg.names),
+        "radius": cfg.radius,
+        "starts": list(cfg.starts),
         "wall_s": round(wall_s, 1),
     }
     (cfg.out / "best.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
@@ -203,6 +229,8 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--storage", help="postgresql://…, sqlite:///f.db or journal:///f.log (default DIR/optuna.log)")
     parser.add_argument("--study", default="ciberrato-racing", help="optuna study name")
     parser.add_argument("--only", help="comma-separated parameter names to tune (default all); the rest stay hand")
+    parser.add_argument("--radius", type=float, default=1.0, help="search u in [-R, R] per component (default 1)")
+    parser.add_argument("--start", type=Path, help="warm starts from a baselines.rl.sensitivity JSON report")
     args = parser.parse_args(argv)
     names = PARAM_NAMES if not args.only else tuple(n.strip() for n in args.only.split(","))
     unknown = sorted(set(names) - set(PARAM_NAMES))
@@ -212,7 +240,13 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
         parser.error("--budget, --episodes and --workers must be positive")
     storage = args.storage or f"{JOURNAL_PREFIX}{(args.out / 'optuna.log').resolve()}"
     episodes = tuple(race_episodes(args.seed, training_mazes(args.mazes), args.episodes))
-    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names)
+    if not 0 < args.radius <= 1:
+        parser.error("--radius must be in (0, 1]")
+    if args.start is not None and not args.start.is_file():
+        parser.error(f"--start: {args.start}: no such file")
+    starts = tuple(sensitivity_starts(args.start, names)) if args.start else ()
+    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names,
+                      args.radius, starts)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
