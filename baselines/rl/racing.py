@@ -141,7 +141,9 @@ def prepare(cfg: RaceConfig) -> None:
     study = optuna.create_study(
         study_name=cfg.study, storage=make_storage(cfg.storage), direction="minimize", load_if_exists=True
     )
-    if not study.get_trials(deepcopy=False):
+    with BudgetLock(cfg.storage, cfg.study).held():  # machines starting together enqueue the hand set once
+        if study.get_trials(deepcopy=False):
+            return
         study.enqueue_trial(vector_params(HAND_VECTOR, cfg.names))
         for start in cfg.starts:
             vector = HAND_VECTOR.copy()
