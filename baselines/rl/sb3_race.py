@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .episodes import Episode, short_name, training_mazes
+from .episodes import Episode, Runner, short_name, training_mazes
 from .racing import episode_cost, race_episodes
 from .space import DIM, params_to_dict, vector_to_params
 
@@ -36,15 +36,17 @@ LOG_STD_INIT = -1.0  # first samples within about a third of the range around th
 class ParamTuningEnv(gym.Env):
     """A one-step bandit: the action is a search-space vector, the reward −mean cost/1000 on fixed episodes.
 
-    **Action space** ``Box(-1, 1, (28,))`` (``baselines.rl.space``: 0 is the hand set);
+    **Action space** ``Box(-1, 1, (DIM,))`` (``baselines.rl.space``; ``HAND_VECTOR`` is the hand set);
     **observation** always ``[0]``; every episode ends after its one step; ``info`` holds the
-    vector, the parameters and the episodes' costs.
+    vector, the parameters and the episodes' costs. ``runner``: the episode function
+    (``baselines.classical.run.run_episode`` by default).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, episodes: Sequence[Episode]) -> None:
+    def __init__(self, episodes: Sequence[Episode], runner: Runner | None = None) -> None:
         self.episodes = [(str(m), int(s)) for m, s in episodes]
+        self.runner = runner
         self.action_space = spaces.Box(-1.0, 1.0, (DIM,), dtype=np.float32)
         self.observation_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
 
@@ -55,9 +57,10 @@ class ParamTuningEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         from baselines.classical.run import run_episode
 
+        runner = self.runner or run_episode
         vector = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         gains, config = vector_to_params(vector)
-        costs = [episode_cost(run_episode(m, s, gains, config=config)) for m, s in self.episodes]
+        costs = [episode_cost(runner(m, s, gains, config=config)) for m, s in self.episodes]
         cost = statistics.fmean(costs)
         info = {"vector": vector.tolist(), "params": params_to_dict(gains, config), "costs": costs, "cost": cost}
         return np.zeros(1, dtype=np.float32), -cost / 1000.0, True, False, info

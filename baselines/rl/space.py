@@ -4,8 +4,9 @@ Components ``0 … 7`` are the eight gains (``baselines.rl.gains``: log scales, 
 the rest are the ``AgentConfig`` fields in field order (``PARAM_NAMES``), each mapped piecewise
 over its documented range (``baselines.classical.config.RANGES``): u ∈ [−1, 0] runs from the low end
 to the default, u ∈ [0, 1] from the default to the high end, linearly or on a log scale, rounded
-for integer parameters. So u = 0 is *exactly* today's agent for every component and
-``HAND_VECTOR`` is the hand set, for every optimiser alike.
+for integer parameters. So u = 0 is *exactly* today's structure for every structural component,
+and ``HAND_VECTOR`` (0 everywhere except KD and KDR at −1, their hand value 0) is the hand set,
+for every optimiser alike.
 """
 
 from __future__ import annotations
