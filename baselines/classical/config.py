@@ -121,10 +121,38 @@ def hand_set() -> tuple[Gains, AgentConfig]:
     return Gains(), AgentConfig()
 
 
-# Named (gains, structure) sets for ``--gains`` of the runner: "hand" and the tuned set of
-# docs/tuning.md ("tuned-gains": the earlier gains-only SAC set with the original structure).
+# The racing campaign's set (budget 370 episodes, seed 0, warm-started from the sensitivity sweep:
+# baselines/rl/results/v2/warm-370-s0/best.json, docs/tuning.md); unlisted fields keep their defaults.
+RACING_SET = (
+    Gains(
+        kp=1.0235373480236127,
+        kd=0.03131105899388191,
+        kpss=0.06754972428002451,
+        kdss=0.03177428235723422,
+        kps=0.005501034422627786,
+        kds=1.7070635126834335e-05,
+        kpr=0.0034448311621673848,
+        kdr=0.0002633064538740174,
+    ),
+    AgentConfig(
+        arrive=0.23679668893117095,
+        settled_distance=0.280319991462271,
+        roll_deg=62.02511211513371,
+        rotated_error_deg=6.810492703546759,
+        rotated_speed=0.29615022978153444,
+        reverse_margin_deg=27.134788867075077,
+        arc_radius=0.9215109317663599,
+        arc_power=0.10638123587304582,
+        arc_exit_deg=4.315755928377974,
+        visit_radius=0.32710357783675637,
+        recal_window=3,
+        recal_std=0.019538055727617375,
+    ),
+)
+# Named (gains, structure) sets for ``--gains`` of the runner: "hand", "tuned" (the racing set) and
+# "tuned-gains" (the earlier gains-only SAC set of docs/tuning.md with the original structure).
 PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = {
     "hand": hand_set(),
+    "tuned": RACING_SET,
     "tuned-gains": (TUNED_GAINS, AgentConfig()),
-    "tuned": (TUNED_GAINS, AgentConfig()),  # replaced by the racing campaign's set below
 }

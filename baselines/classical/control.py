@@ -41,7 +41,8 @@ class Gains:
 
 # The best gain set of the SAC campaign (budget 370 episodes, seed 0; baselines/rl/results/sac/
 # best.json, docs/tuning.md): 2–4 % fewer cycles than the hand gains on held-out mazes, with no
-# lost success and no collisions there. ``--gains tuned`` in the runner.
+# lost success and no collisions there. ``--gains tuned-gains`` in the runner (``--gains tuned`` is
+# the racing set of gains + structure, baselines/classical/config.py).
 TUNED_GAINS = Gains(
     kp=2.09236310376748,
     kd=1.4740625403968808,

@@ -30,7 +30,8 @@ from .racing import episode_cost, race_episodes
 from .space import DIM, params_to_dict, vector_to_params
 
 PPO_KWARGS = {"n_steps": 8, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.0, "gae_lambda": 1.0}
-LOG_STD_INIT = -1.0  # first samples within about a third of the range around the hand set
+LOG_STD_INIT = -1.0
+STEP_KEYS = ("vector", "params", "costs", "cost")  # first samples within about a third of the range around the hand set
 
 
 class ParamTuningEnv(gym.Env):
@@ -84,7 +85,8 @@ def run(out: Path, budget: int, per_step: int, seed: int, workers: int) -> dict[
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 if len(logged) < steps_total and "cost" in info:
-                    logged.append({"index": len(logged), **info})
+                    # the VecEnv adds its own keys (terminal_observation): keep the env's
+                    logged.append({"index": len(logged), **{k: info[k] for k in STEP_KEYS}})
                     with log.open("a", encoding="utf-8") as f:
                         f.write(json.dumps(logged[-1]) + "\n")
             return len(logged) < steps_total
