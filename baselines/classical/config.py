@@ -149,10 +149,43 @@ RACING_SET = (
         recal_std=0.019538055727617375,
     ),
 )
+# PPO's best sample over the same space (budget 370, 3 episodes per step, seed 0:
+# baselines/rl/results/v2/ppo-370-s0/best.json): better on the test mazes, worse on the named C4 mazes.
+PPO_SPACE_SET = (
+    Gains(
+        kp=0.2125922468690961,
+        kd=0.016135479004012663,
+        kpss=0.05283768154158648,
+        kdss=0.011305128599332626,
+        kps=0.0054841044396325,
+        kds=2.279147921133937e-05,
+        kpr=0.002920308460268048,
+        kdr=0.0020864112575186256,
+    ),
+    AgentConfig(
+        arrive=0.3808746181428433,
+        settled_distance=0.37413427531719207,
+        roll_deg=59.940836280584335,
+        rotated_error_deg=17.671377703252695,
+        reverse_margin_deg=25.319569885730743,
+        arc_radius=1.1072513699531554,
+        arc_power=0.10971529483795166,
+        arc_exit_deg=7.175305275522774,
+        visit_radius=0.33001280575990677,
+        max_correction=0.5703300096094608,
+        recal_std=0.06338779759950476,
+        optimism=0.683111035823822,
+        turn_cost=0.13170406222343445,
+        cycles_per_cell=19,
+        cycles_per_turn=8,
+        return_margin=78,
+    ),
+)
 # Named (gains, structure) sets for ``--gains`` of the runner: "hand", "tuned" (the racing set) and
 # "tuned-gains" (the earlier gains-only SAC set of docs/tuning.md with the original structure).
 PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = {
     "hand": hand_set(),
     "tuned": RACING_SET,
     "tuned-gains": (TUNED_GAINS, AgentConfig()),
+    "ppo-space": PPO_SPACE_SET,
 }
