@@ -73,3 +73,5 @@ MAX_VIEWER_COMMAND_BYTES = 63
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1
 MAP_LINES = 27  # 4 * 7 - 1
+LINE_MAP_COLUMNS = 49  # §8.5.6: (28 / 2 - 2) * 4 + 1, the line years' linelength
+LINE_MAP_LINES = 21  # §8.5.6: (14 / 2 - 2) * 4 + 1, the line years' nlines

@@ -10,47 +10,87 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import LABS_DIR, SHARED_DIR
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ciberrato_gym.formats import Lab, Row, Target, parse_grid, parse_lab
+from ciberrato_gym.formats import Beacon, Lab, Row, Target, Wall, parse_grid, parse_lab
 from ciberrato_gym.scoring.cli import reference_main
 from ciberrato_gym.scoring.control import c1_loop
-from ciberrato_gym.scoring.reference import best_tour, mapping_out, planning_out, reference_map, shortest_closed_tour
+from ciberrato_gym.scoring.reference import (
+    best_tour,
+    mapping_out,
+    planning_out,
+    reference_file,
+    reference_map,
+    shortest_closed_tour,
+)
 
 MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
 START = (3.0, 11.0)
 BLANK = " " * 55
 
 
-def _reference_table(shared_dir: Path) -> list[tuple[str, str, str]]:
-    """(output file, lab, grid) rows of reference-outputs/README.md's table."""
+def _reference_table(shared_dir: Path) -> list[tuple[str, str, str, int]]:
+    """(output file, lab, grid, scoring) rows of reference-outputs/README.md's table."""
     text = (shared_dir / "reference-outputs" / "README.md").read_text()
-    rows = re.findall(r"^\|\s*(\S+\.out)\s*\|\s*labs/(\S+)\s*\|\s*labs/(\S+)\s*\|", text, re.MULTILINE)
+    pattern = r"^\|\s*(\S+\.out)\s*\|\s*labs/(\S+)\s*\|\s*labs/(\S+)\s*\|\s*labs/\S+\s*\|\s*(\d)"
+    rows = [(name, lab, grid, int(mode)) for name, lab, grid, mode in re.findall(pattern, text, re.MULTILINE)]
     assert rows, "the README table was not found"
     return rows
 
 
 def test_every_reference_file_is_byte_identical(shared_dir: Path) -> None:
     rows = _reference_table(shared_dir)
-    listed = {name for name, _, _ in rows}
+    listed = {name for name, _, _, _ in rows}
     on_disk = {p.name for p in (shared_dir / "reference-outputs").glob("*.out")}
     assert listed == on_disk  # no reference output escapes the comparison
-    for name, lab_file, grid_file in rows:
+    assert {mode for *_, mode in rows} == {2, 3, 5, 6}
+    for name, lab_file, grid_file, mode in rows:
         lab = parse_lab(shared_dir / "labs" / lab_file)
-        slot1 = parse_grid(shared_dir / "labs" / grid_file).positions[0]
-        write = planning_out if "planning" in name else mapping_out
+        grid = parse_grid(shared_dir / "labs" / grid_file)
         expected = (shared_dir / "reference-outputs" / name).read_bytes()
-        assert write(lab, (slot1.x, slot1.y)).encode() == expected, name
+        file_name, text = reference_file(mode, lab, grid)
+        assert name.endswith(file_name) and text.encode() == expected, name
 
 
 def test_cli_writes_the_reference_bytes(shared_dir: Path, tmp_path: Path) -> None:
-    for name, lab_file, grid_file in _reference_table(shared_dir):
+    for name, lab_file, grid_file, mode in _reference_table(shared_dir):
         out = tmp_path / name
-        scoring = "3" if "planning" in name else "2"
         argv = ["--lab", str(shared_dir / "labs" / lab_file), "--grid", str(shared_dir / "labs" / grid_file)]
-        assert reference_main([*argv, "--scoring", scoring, "-o", str(out)]) == 0
+        assert reference_main([*argv, "--scoring", str(mode), "-o", str(out)]) == 0
         assert out.read_bytes() == (shared_dir / "reference-outputs" / name).read_bytes(), name
+
+
+def test_labs_giving_identical_files() -> None:
+    # README: the rmi-2324 C3 and C4 labs give the same planning.out; rmi-2223 C2 and C3 the same mapping.out
+    shared_dir = SHARED_DIR
+    labs, grid = shared_dir / "labs", parse_grid(shared_dir / "labs" / "rmi-2324" / "C4-grid.xml")
+    expected = (shared_dir / "reference-outputs" / "rmi-2324-C3-planning.out").read_text()
+    assert reference_file(6, parse_lab(labs / "rmi-2324" / "C4-lab.xml"), grid) == ("planning.out", expected)
+    expected = (shared_dir / "reference-outputs" / "rmi-2223-C2-mapping.out").read_text()
+    grid = parse_grid(labs / "rmi-2223" / "C3-grid.xml")
+    assert reference_file(5, parse_lab(labs / "rmi-2223" / "C3-lab.xml"), grid) == ("mapping.out", expected)
+
+
+def test_beacon_off_the_line_network_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> None:
+    # §8.5.6: --scoring 6 on rmi-2223 C1 aborts; its beacons are at (5, 10), (16, 9) and (9, 6)
+    lab_file, grid_file = LABS_DIR / "rmi-2223" / "C1-lab.xml", LABS_DIR / "rmi-2223" / "C1-grid.xml"
+    with pytest.raises(ValueError, match=r"beacon 0 at \(5, 10\)"):
+        reference_file(6, parse_lab(lab_file), parse_grid(grid_file))
+    assert reference_main(["--lab", str(lab_file), "--grid", str(grid_file), "--scoring", "6"]) == 2
+    err = capsys.readouterr().err
+    assert "beacon 0 at (5, 10)" in err and len(err.strip().splitlines()) == 1
+    assert reference_file(5, parse_lab(lab_file), parse_grid(grid_file))[0] == "mapping.out"  # mode 5 is fine
+
+
+@pytest.mark.parametrize("mode", [0, 1, 4, 7])
+def test_modes_without_a_reference_file(mode: int, capsys: pytest.CaptureFixture[str]) -> None:
+    lab, grid = MAZES / "rmi-2425" / "C4-lab.xml", MAZES / "rmi-2425" / "C4-grid.xml"
+    assert reference_file(mode, parse_lab(lab), START) is None
+    assert reference_main(["--lab", str(lab), "--grid", str(grid), "--scoring", str(mode)]) == 2
+    err = capsys.readouterr().err
+    assert f"--scoring {mode} writes no reference file" in err and len(err.strip().splitlines()) == 1
 
 
 def test_cli_names_a_missing_lab(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -169,3 +209,66 @@ def test_exact_tour_equals_the_first_brute_force_minimum(points: list[tuple[int,
         if best is None or length < best[1]:
             best = (tour, length)
     assert shortest_closed_tour(dist) == best
+
+
+# --- hand-built line labs (§8.5.6) ---------------------------------------------------------------------------
+
+LINE_HALF_WIDTH = 0.1  # the line strips of the official labs are 0.2 wide
+
+
+def _strip(a: tuple[float, float], b: tuple[float, float]) -> Wall:
+    """A painted line (height 0) from a to b, 0.2 wide."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    norm = (dx * dx + dy * dy) ** 0.5
+    nx, ny = -dy / norm * LINE_HALF_WIDTH, dx / norm * LINE_HALF_WIDTH
+    corners = ((a[0] + nx, a[1] + ny), (a[0] - nx, a[1] - ny), (b[0] - nx, b[1] - ny), (b[0] + nx, b[1] + ny))
+    return Wall(corners, 0.0)
+
+
+def _line_lab(lines: list[tuple[tuple[float, float], tuple[float, float]]], beacons: list[tuple[float, float]]) -> Lab:
+    return Lab("line", 28.0, 14.0, tuple(Beacon(x, y) for x, y in beacons), tuple(Target(x, y) for x, y in beacons),
+               tuple(_strip(a, b) for a, b in lines))  # fmt: skip
+
+
+def _blank_line_map(chars: dict[tuple[int, int], str]) -> str:
+    """A 49 × 21 map with ``chars`` at (lx, ly), ly = 0 the bottom line."""
+    rows = [[" "] * 49 for _ in range(21)]
+    for (lx, ly), char in chars.items():
+        rows[20 - ly][lx] = char
+    return "".join("".join(row) + "\n" for row in rows)
+
+
+def test_line_map_of_two_separate_lines_and_the_no_tour_case() -> None:
+    # Start (4, 10): node (4, 10) at (24, 10). A line (4, 10)-(8, 10) and one (16, 4)-(20, 4); beacons at
+    # (4, 10), (8, 10) and (16, 4): the third is on the separate piece, FLT_MAX away, so no tour beats
+    # 2147483647 and the tour line is empty.
+    lab = _line_lab([((4, 10), (8, 10)), ((16, 4), (20, 4))], [(4, 10), (8, 10), (16, 4)])
+    # node (2cx, 2cy) at (2(cx - 2) + 24, 2(cy - 5) + 10): (8, 10) → (28, 10), (16, 4) → (36, 4)
+    lines = {(25, 10): "-", (27, 10): "-", (37, 4): "-", (39, 4): "-"}
+    assert reference_file(5, lab, (4.0, 10.0)) == ("mapping.out", _blank_line_map(lines | {(24, 10): "I"}))
+    digits = {(24, 10): "0", (28, 10): "1", (36, 4): "2"}
+    expected = _blank_line_map(lines | digits) + "\n2147483647.000000\n"
+    assert reference_file(6, lab, (4.0, 10.0)) == ("planning.out", expected)
+
+
+def test_line_map_crossing_diagonals_show_a_backslash_and_cost_2_sqrt_2() -> None:
+    # Diagonals (6, 10)-(8, 12) and (6, 12)-(8, 10) cross in one square: both passes write (25, 11), the
+    # '\\' pass runs last. Beacons (6, 10) and (8, 12): the tour 0 1 0 is two diagonal links, 4√2.
+    lab = _line_lab([((6, 10), (8, 12)), ((6, 12), (8, 10))], [(6, 10), (8, 12)])
+    text = reference_file(6, lab, (6.0, 10.0))[1]
+    assert text == _blank_line_map({(25, 11): "\\", (24, 10): "0", (26, 12): "1"}) + " 0 1 0\n5.656854\n"
+
+
+def test_line_map_with_one_beacon_has_no_tour_lines() -> None:
+    lab = _line_lab([((4, 10), (6, 10))], [(4, 10)])
+    assert reference_file(6, lab, (4.0, 10.0))[1] == _blank_line_map({(25, 10): "-", (24, 10): "0"})
+
+
+def test_line_map_is_centred_on_the_node_below_left_of_the_start() -> None:
+    # §8.5.6: for a start (5, 10) the centre is node (4, 10); a start (5.9, 11.9) gives the same
+    lab = _line_lab([((4, 10), (6, 10))], [(4, 10)])
+    assert (
+        reference_file(5, lab, (5.0, 10.0))
+        == reference_file(5, lab, (5.9, 11.9))
+        == reference_file(5, lab, (4.0, 10.0))
+    )

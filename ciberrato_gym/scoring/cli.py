@@ -1,9 +1,14 @@
 """``ciberrato-gym reference`` (write mapping.out / planning.out) and ``ciberrato-gym score map|path``.
 
-Exit status: 0 when a file was written or a score computed (a path that breaks the rules still
-scores 0, as with the official scripts), 2 for a missing, unreadable or malformed input file.
-The last line of ``score`` is the official scripts' own form: ``mapping score:N`` or
-``Planning score: F``, numbers printed as awk prints them (integers bare, else ``%.6g``).
+``reference`` writes the file ``--scoring 2|3|5|6`` makes the simulator write at Time 0; exit 0, or 2 with
+one line on stderr for a bad input, a mode that writes no file, or a lab the simulator aborts on.
+
+``score`` prints exactly the lines the official awk script prints (standard output) and exits with the
+script's exit status: 0 scored, 1 the path broke a rule (it scores 0), 2 gawk's fatal division by zero.
+``--script`` picks the version (``head``, ``2122``, ``2223``, ``2309``, ``2311``; spec §8.3, §8.5.8); the
+default is ``2311`` for a 49-wide line-year reference and ``head`` otherwise. The project's own diagnostic
+(which step failed) and, with ``-v``, the maximum and the winning shift go to stderr. A missing or
+unreadable file is exit 2 with one line naming it.
 """
 
 from __future__ import annotations
@@ -16,18 +21,18 @@ from ..formats.errors import FormatError
 from ..formats.grid import parse_grid
 from ..formats.lab import parse_lab
 from ..formats.xmlio import load_source as load_bytes
+from .awk import to_string
 from .mapscore import score_map
 from .pathscore import score_path
-from .reference import mapping_out, planning_out
+from .reference import REFERENCE_FILES, reference_file
+from .scripts import SCRIPTS
 
 EXIT_BAD_INPUT = 2
 
 
 def awk_number(value: float) -> str:
     """A number as awk's ``print`` writes it: integral values bare, others with ``%.6g``."""
-    if value == int(value) and abs(value) < 1e16:
-        return str(int(value))
-    return f"{value:.6g}"
+    return to_string(value)
 
 
 def _read_text(path: str) -> str:
@@ -39,7 +44,7 @@ def _read_text(path: str) -> str:
         raise FormatError(label, "is not a UTF-8 text file") from None
 
 
-def _fail(err: Exception) -> int:
+def _fail(err: Exception | str) -> int:
     print(f"ciberrato-gym: {err}", file=sys.stderr)
     return EXIT_BAD_INPUT
 
@@ -53,15 +58,19 @@ def _reference_parser() -> argparse.ArgumentParser:
     parser.add_argument("--grid", required=True, help="grid XML file (the start is slot --slot)")
     parser.add_argument("--slot", type=int, default=1, help="1-based grid slot of the robot (default 1)")
     parser.add_argument(
-        "--scoring", type=int, choices=(2, 3), required=True, help="2: mapping.out, 3: planning.out (as --scoring)"
-    )
+        "--scoring", type=int, required=True,
+        help="2: mapping.out, 3: planning.out (maze years); 5: mapping.out, 6: planning.out (line years)",
+    )  # fmt: skip
     parser.add_argument("-o", "--output", default="-", help="output file (default: standard output)")
     return parser
 
 
 def reference_main(argv: list[str]) -> int:
-    """``ciberrato-gym reference --lab L --grid G --scoring 2|3 -o FILE``."""
+    """``ciberrato-gym reference --lab L --grid G --scoring 2|3|5|6 -o FILE``."""
     args = _reference_parser().parse_args(argv)
+    if args.scoring not in REFERENCE_FILES:
+        modes = ", ".join(str(m) for m in REFERENCE_FILES)
+        return _fail(f"--scoring {args.scoring} writes no reference file (only {modes} do)")
     try:
         lab = parse_lab(args.lab)
         positions = parse_grid(args.grid).positions
@@ -69,8 +78,12 @@ def reference_main(argv: list[str]) -> int:
         return _fail(err)
     if not 1 <= args.slot <= len(positions):
         return _fail(FormatError(args.grid, f"has no slot {args.slot} (it has 1..{len(positions)})"))
-    start = (positions[args.slot - 1].x, positions[args.slot - 1].y)
-    text = mapping_out(lab, start) if args.scoring == 2 else planning_out(lab, start)
+    try:
+        found = reference_file(args.scoring, lab, (positions[args.slot - 1].x, positions[args.slot - 1].y))
+    except ValueError as err:
+        return _fail(f"{args.lab}: {err}")
+    assert found is not None  # every mode of REFERENCE_FILES writes one
+    text = found[1]
     if args.output == "-":
         sys.stdout.write(text)
     else:
@@ -84,44 +97,52 @@ def reference_main(argv: list[str]) -> int:
 def _score_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ciberrato-gym score",
-        description="Score an agent's .map or .path as mapping_score.awk / planning_score.awk do.",
+        description="Score an agent's .map or .path exactly as mapping_score.awk / planning_score.awk do: "
+        "the script's output lines on stdout, its exit status.",
     )
     parser.add_argument("kind", choices=("map", "path"), help="what the agent file is")
     parser.add_argument("reference", help="mapping.out or planning.out (a path needs planning.out)")
     parser.add_argument("agent", help="the agent's .map or .path file")
+    parser.add_argument(
+        "--script", choices=tuple(SCRIPTS), default=None,
+        help="script version: head (2024/25, the default for 55-wide references), 2122 (2021/22), "
+        "2223 (2022/23 line maps), 2309 (2023-09..11), 2311 (2023-11..2024-09, the default for 49-wide ones)",
+    )  # fmt: skip
+    parser.add_argument("-v", "--verbose", action="store_true", help="also print the maximum, shift, robDist")
     return parser
 
 
-def _score_map(reference: str, agent: str) -> None:
-    result = score_map(reference, agent)
-    for warning in result.warnings:
-        print(f"warning: {warning}", file=sys.stderr)
-    print(f"score: {awk_number(result.score)} (shift {result.shift[0]:+d} rows, {result.shift[1]:+d} columns)")
-    print(f"max: {result.max}")
-    print(f"mapping score:{awk_number(result.score)}")
+def _print_lines(lines: list[str]) -> None:
+    for line in lines:
+        print(line)
 
 
-def _score_path(reference: str, agent: str, reference_path: str, agent_path: str) -> None:
-    result = score_path(reference, agent, reference_path)
-    if result.malformed:
-        raise FormatError(agent_path, result.error or "malformed path file")
+def _score_map(reference: str, agent: str, args: argparse.Namespace) -> int:
+    result = score_map(reference, agent, args.script)
+    _print_lines(result.lines)
+    if args.verbose:
+        di, dj = result.shift
+        print(f"ciberrato-gym: script {result.script}, max {result.max}, shift di {di:+d} dj {dj:+d}", file=sys.stderr)
+    return result.exit_status
+
+
+def _score_path(reference: str, agent: str, args: argparse.Namespace) -> int:
+    result = score_path(reference, agent, script=args.script)
+    _print_lines(result.lines)
     if result.error:
-        print(f"{agent_path}: {result.error}", file=sys.stderr)
-    print(f"score: {awk_number(result.score)} (visited {result.visited}, length {awk_number(result.length)})")
-    print(f"max: {awk_number(result.max)}")
-    print(f"Planning score: {awk_number(result.score)}")
+        print(f"ciberrato-gym: {args.agent}: {result.error}", file=sys.stderr)
+    if args.verbose:
+        print(f"ciberrato-gym: script {result.script}, robDist {to_string(result.length)}, "
+              f"visited {' '.join(result.visited) or '-'}", file=sys.stderr)  # fmt: skip
+    return result.exit_status
 
 
 def score_main(argv: list[str]) -> int:
-    """``ciberrato-gym score map|path REFERENCE AGENT_FILE``."""
+    """``ciberrato-gym score map|path REFERENCE AGENT_FILE [--script NAME]``: the script's lines and status."""
     args = _score_parser().parse_args(argv)
     try:
         reference = _read_text(args.reference)
         agent = _read_text(args.agent)
-        if args.kind == "map":
-            _score_map(reference, agent)
-        else:
-            _score_path(reference, agent, args.reference, args.agent)
     except FormatError as err:
         return _fail(err)
-    return 0
+    return _score_map(reference, agent, args) if args.kind == "map" else _score_path(reference, agent, args)
