@@ -1,21 +1,17 @@
 """The versions of the official scoring scripts, and which one scores a given reference file (spec §8.3, §8.5.8).
 
 ``mapping_score.awk`` kept its logic from 2021-12 on; only the map size changed for the line years.
-``planning_score.awk`` changed more. The versions, by the ``iris-ua/ciberRatoTools`` commit that made them:
+``planning_score.awk`` changed more. The versions, named by when they were used (iris-ua commits):
 
-========  ========  ===========================  ==========  ===============================================
-name      commit    used                         map         path rules
-========  ========  ===========================  ==========  ===============================================
-``head``  0e69ad1   2024-09-19 →, the maze years  55 × 27     midpoint must be ``X``; robDist = Σ step lengths,
-                    2024/25 (and HEAD)                       0 scores 0; score capped at the visited fraction
-``2122``  e3a1f79   2021/22                      55 × 27     midpoint ``X``; robDist = 2·steps floored at
-                                                             bestDist; no cap; no early-exit guard
-``2223``  cf2ce28   2022-09-29 → 2023-09-22       49 × 21     midpoint not a space; robDist = 2·steps floored
-                                                             at bestDist; no cap
-``2309``  64de037   2023-09-22 → 2023-11-10       49 × 21     midpoint not a space; Σ step lengths, no floor,
-                                                             no cap; one point divides by zero
-``2311``  e533b73   2023-11-10 → 2024-09-19       49 × 21     midpoint not a space; otherwise as ``head``
-========  ========  ===========================  ==========  ===============================================
+* ``head`` (0e69ad1, 2024-09-19 on: 2024/25 and today): 55 × 27; the midpoint must be ``X``; robDist is
+  the sum of step lengths, 0 scores 0; the score is capped at the visited fraction.
+* ``2122`` (e3a1f79, 2021/22): 55 × 27; midpoint ``X``; robDist = 2·steps floored at bestDist; no cap;
+  no early-exit guard (the END block runs after an error).
+* ``2223`` (cf2ce28, 2022-09-29 → 2023-09-22): 49 × 21; the midpoint must not be a space; robDist =
+  2·steps floored at bestDist; no cap.
+* ``2309`` (64de037, 2023-09-22 → 2023-11-10): 49 × 21; not a space; sum of step lengths with no floor,
+  no zero guard (a one-point path divides by zero) and no cap.
+* ``2311`` (e533b73, 2023-11-10 → 2024-09-19): 49 × 21; not a space; otherwise as ``head``.
 
 Without a name, :func:`choose_script` picks ``2311`` for a reference whose map lines are 49 characters wide
 (a line-year ``mapping.out`` / ``planning.out``) and ``head`` otherwise.
