@@ -23,5 +23,6 @@ from .scripts import SCRIPTS, choose_script
 
 __all__ = [
     "SCRIPTS", "ControlScorer", "MapCanvas", "MapScore", "PathScore", "best_tour", "c1_loop", "choose_script",
-    "format_path", "make_scorer", "mapping_out", "planning_out", "reference_file", "reference_map", "score_map", "score_path",
+    "format_path", "make_scorer", "mapping_out", "planning_out", "reference_file", "reference_map", "score_map",
+    "score_path",
 ]  # fmt: skip
