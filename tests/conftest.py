@@ -1,14 +1,26 @@
 """Shared fixtures and small helpers for the core's tests.
 
-Expected values in the tests are derived by hand from spec/ciberrato-model.md or taken from the
-reference data of the real simulator (../shared); never from the code under test. Helpers here
-only build inputs (labs, grids, simulators) and do plain geometry the tests check against.
+Expected values in the tests are derived by hand from docs/spec.md or taken from the reference data
+of the real simulator; never from the code under test. Helpers here only build inputs (labs, grids,
+simulators) and do plain geometry the tests check against.
+
+The reference data (see ``reference/*/README.md``) is the repository's own copy: the official labs
+in ``ciberrato_gym/mazes/`` and ``reference/{reference-traces,reference-outputs,reference-logs}/``.
+A team data folder ``../shared`` beside the clone, when present, is read too: its files are added
+to the repository's, or override them, by relative path, so newer data there is tested as well.
+Both are merged into one read-only view (a folder of links, :data:`REFERENCE_DIR`) with the layout
+``labs/``, ``reference-traces/``, ``reference-outputs/``, ``reference-logs/``; every helper below
+points into it. Nothing skips for missing data: ``tests/test_reference_data.py`` fails if a data
+set is absent, and an empty parametrization fails the collection (``empty_parameter_set_mark``).
 """
 
 from __future__ import annotations
 
+import atexit
 import math
 import os
+import shutil
+import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -20,33 +32,114 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 from ciberrato_gym.formats import Grid, Lab, Position, SimParams, parse_lab  # noqa: E402
 from ciberrato_gym.physics import Action, Simulator  # noqa: E402
 
-SHARED_DIR = Path(__file__).resolve().parents[1].parent / "shared"
-DATA_DIR = Path(__file__).resolve().parent / "data"
-LABS_DIR = SHARED_DIR / "labs"
-TRACES_DIR = SHARED_DIR / "reference-traces"
-REFERENCE_LOG = SHARED_DIR / "reference-outputs" / "rmi-2425-C4-short.log"
+REPO_DIR = Path(__file__).resolve().parents[1]
+DATA_DIR = Path(__file__).resolve().parent / "data"  # the tests' own small inputs
+TEAM_SHARED_DIR = REPO_DIR.parent / "shared"  # optional extra data; never the only source
 
-# Skips only when the shared reference folder is absent (CI has it).
-requires_shared = pytest.mark.skipif(not SHARED_DIR.is_dir(), reason=f"shared reference data not found at {SHARED_DIR}")
+# Where each data set of the view comes from in the repository (the view's sub-folder → repo folder).
+REPO_DATA_SETS = {
+    "labs": REPO_DIR / "ciberrato_gym" / "mazes",
+    "reference-traces": REPO_DIR / "reference" / "reference-traces",
+    "reference-outputs": REPO_DIR / "reference" / "reference-outputs",
+    "reference-logs": REPO_DIR / "reference" / "reference-logs",
+}
+NOT_REFERENCE_DATA = {"labs": ("generated",)}  # the mazes folder also ships our own generated mazes
+# Folders named differently in the team folder: its relative path → the repository's (same bytes).
+RENAMED = {"labs/seed-c4-mazes": "labs/seed-c4"}
+
+
+def _data_files(root: Path, excluded: Iterable[str] = ()) -> dict[str, Path]:
+    """Relative path → file, for every file under ``root`` outside the ``excluded`` top folders."""
+    if not root.is_dir():
+        return {}
+    files = {}
+    for path in root.rglob("*"):
+        rel = path.relative_to(root)
+        if path.is_file() and rel.parts[0] not in excluded and "__pycache__" not in rel.parts:
+            files[rel.as_posix()] = path
+    return files
+
+
+def _renamed(rel: str) -> str:
+    for old, new in RENAMED.items():
+        if rel.startswith(old + "/"):
+            return new + rel[len(old) :]
+    return rel
+
+
+def merged_sources(shared: Path | None = TEAM_SHARED_DIR) -> dict[str, Path]:
+    """The view's contents, relative path → real file: the repository's, then the team folder's on top."""
+    files: dict[str, Path] = {}
+    for name, folder in REPO_DATA_SETS.items():
+        excluded = NOT_REFERENCE_DATA.get(name, ())
+        files.update({f"{name}/{rel}": path for rel, path in _data_files(folder, excluded).items()})
+    if shared is not None:
+        for name in REPO_DATA_SETS:
+            for rel, path in _data_files(shared / name).items():
+                files[_renamed(f"{name}/{rel}")] = path
+    return files
+
+
+def _link(target: Path, link: Path) -> None:
+    try:
+        link.symlink_to(target, target_is_directory=target.is_dir())
+    except OSError:  # no symlinks (e.g. Windows without the privilege): copy instead
+        (shutil.copytree if target.is_dir() else shutil.copy2)(target, link)
+
+
+def build_reference_view(sources: dict[str, Path]) -> Path:
+    """A temporary folder of links with the layout of the data sets; removed when the process exits."""
+    root = Path(tempfile.mkdtemp(prefix="ciberrato-reference-"))
+    atexit.register(shutil.rmtree, root, ignore_errors=True)
+    for rel, path in sorted(sources.items()):
+        link = root / rel
+        link.parent.mkdir(parents=True, exist_ok=True)
+        _link(path.resolve(), link)
+    for old, new in RENAMED.items():  # the team folder's names resolve too (they appear in its READMEs)
+        if (root / new).is_dir() and not (root / old).exists():
+            _link(root / new, root / old)
+    return root
+
+
+REFERENCE_DIR = build_reference_view(merged_sources(TEAM_SHARED_DIR if TEAM_SHARED_DIR.is_dir() else None))
+LABS_DIR = REFERENCE_DIR / "labs"  # the official labs, grids and configs (ciberrato_gym/mazes)
+TRACES_DIR = REFERENCE_DIR / "reference-traces"
+OUTPUTS_DIR = REFERENCE_DIR / "reference-outputs"
+LOGS_DIR = REFERENCE_DIR / "reference-logs"
+REFERENCE_LOG = OUTPUTS_DIR / "rmi-2425-C4-short.log"
+SHARED_DIR = REFERENCE_DIR  # the historical name: the folder with labs/, reference-traces/, …
 
 GLIBC_GPS_OFFSET = (840.188, 394.383)  # §5.4 / §14: what a fresh glibc process draws
 
 
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
-    if not SHARED_DIR.is_dir():
-        pytest.skip(f"shared reference data not found at {SHARED_DIR}")
-    return SHARED_DIR
+    """The reference-data view (the historical name of :data:`REFERENCE_DIR`)."""
+    return REFERENCE_DIR
 
 
 def shared_files(pattern: str) -> list[Path]:
-    """Files of the shared folder matching a glob (empty when the folder is absent)."""
-    return sorted(SHARED_DIR.glob(pattern)) if SHARED_DIR.is_dir() else []
+    """Files of the reference-data view matching a glob, e.g. ``reference-traces/*_nonoise.jsonl``.
+
+    Folders reachable only under a second name (:data:`RENAMED`) are listed once, under the
+    repository's name.
+    """
+    aliases = {Path(old) for old in RENAMED}
+    found = (p for p in REFERENCE_DIR.glob(pattern) if p.is_file())
+    return sorted(p for p in found if not any(a in p.relative_to(REFERENCE_DIR).parents for a in aliases))
+
+
+reference_files = shared_files  # a clearer name for new tests
 
 
 def file_id(path: Path) -> str:
-    """A readable parametrize id: the path relative to the shared folder."""
-    return str(path.relative_to(SHARED_DIR))
+    """A readable parametrize id: the path relative to the reference-data view (``labs/rmi-2425/C4-lab.xml``)."""
+    return Path(path).relative_to(REFERENCE_DIR).as_posix()
+
+
+def source_of(path: Path) -> Path:
+    """The real file behind a path of the view (in the repository or in the team folder)."""
+    return Path(path).resolve()
 
 
 # --- building inputs ---------------------------------------------------------------------------

@@ -9,7 +9,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import GLIBC_GPS_OFFSET, LABS_DIR, TRACES_DIR, requires_shared
+from conftest import GLIBC_GPS_OFFSET, LABS_DIR, TRACES_DIR
 from gymnasium.utils.env_checker import check_env
 
 from ciberrato_gym.envs import CiberRatoEnv
@@ -131,7 +131,6 @@ def trace_records(name):
     return json.loads(lines[0]), [json.loads(line) for line in lines[1:] if line.strip()]
 
 
-@requires_shared
 @pytest.mark.parametrize("name", ["c4-2425_r1_nonoise.jsonl", "c4-2425_s1_nonoise.jsonl"])
 def test_noise_free_env_reproduces_the_trace_and_agrees_with_the_simulator(name):
     header, records = trace_records(name)

@@ -14,7 +14,6 @@ from conftest import (
     lab_xml,
     make_lab,
     rect,
-    requires_shared,
     row_walls,
     shared_files,
     signed_area,
@@ -65,7 +64,6 @@ def dashes(*cells: int, n: int = 41) -> str:
 # --- every official file parses --------------------------------------------------------------------
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_every_shared_lab_parses_with_arena_and_targets(path):
     lab = parse_lab(path)
@@ -76,7 +74,6 @@ def test_every_shared_lab_parses_with_arena_and_targets(path):
         assert (beacon.x, beacon.y) == (target.x, target.y)
 
 
-@requires_shared
 @pytest.mark.parametrize("path", GRID_FILES, ids=file_id)
 def test_every_shared_grid_parses_despite_its_stray_text(path):
     text = path.read_text()
@@ -87,7 +84,6 @@ def test_every_shared_grid_parses_despite_its_stray_text(path):
         assert 0 < p.x < 28 and 0 < p.y < 14
 
 
-@requires_shared
 @pytest.mark.parametrize("path", CONFIG_FILES, ids=file_id)
 def test_every_shared_config_parses_with_the_common_values_of_6_2(path):
     p = parse_params(path)
@@ -98,16 +94,12 @@ def test_every_shared_config_parses_with_the_common_values_of_6_2(path):
 
 
 def test_the_shared_globs_found_the_official_files():
-    if LAB_FILES or GRID_FILES or CONFIG_FILES:
-        assert len(LAB_FILES) >= 25 and len(GRID_FILES) >= 15 and len(CONFIG_FILES) >= 15
-    else:
-        pytest.skip("shared reference data not found")
+    assert len(LAB_FILES) >= 25 and len(GRID_FILES) >= 15 and len(CONFIG_FILES) >= 15
 
 
 # --- §6.2 per-challenge configuration values -------------------------------------------------------
 
 
-@requires_shared
 @pytest.mark.parametrize(
     ("config", "sim_time", "compass_noise", "gps", "compass", "beacon", "aperture", "wall_penalty"),
     [
@@ -343,7 +335,6 @@ def test_grid_to_xml_is_byte_equal_to_the_log_grid(log_text):
     assert grid_to_xml(grid) == log_block(log_text, "<Grid>", "</Grid>")
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_compact_lab_xml_round_trips_exactly(path):
     lab = parse_lab(path)
@@ -352,7 +343,6 @@ def test_compact_lab_xml_round_trips_exactly(path):
     assert (again.beacons, again.targets, again.name) == (lab.beacons, lab.targets, lab.name)
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_expanded_lab_xml_round_trips_to_the_same_walls(path):
     """The expanded form writes %g (6 significant digits, as the simulator's log does), so the

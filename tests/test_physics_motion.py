@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import LABS_DIR, drive, make_lab, make_sim, pose, quiet, rect, requires_shared, wall_xml
+from conftest import LABS_DIR, drive, make_lab, make_sim, pose, quiet, rect, wall_xml
 
 from ciberrato_gym.formats import parse_grid, parse_lab
 from ciberrato_gym.physics import Action, RegistrationError, Simulator
@@ -317,7 +317,6 @@ def golden_run(shared_dir):
     return rows
 
 
-@requires_shared
 @pytest.mark.parametrize("t", sorted(GOLDEN_14))
 def test_golden_vectors_of_14(golden_run, t):
     x, y, d, ir, compass, beacon, ground, collision = GOLDEN_14[t]
@@ -329,12 +328,10 @@ def test_golden_vectors_of_14(golden_run, t):
     assert (m.compass, m.beacons[0], m.ground, m.collision) == (compass, beacon, ground, collision)
 
 
-@requires_shared
 def test_golden_gps_at_t0_includes_the_offset(golden_run):
     assert golden_run[0][1].gps == pytest.approx((843.2, 405.4), abs=1e-9)
 
 
-@requires_shared
 def test_golden_run_counts_the_top_border_collision_once(golden_run):
     assert [t for t, (_, m) in golden_run.items() if m.collision] == [35]
 

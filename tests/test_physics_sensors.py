@@ -18,7 +18,6 @@ from conftest import (
     make_sim,
     quiet,
     rect,
-    requires_shared,
     round_tenth,
     wall_xml,
 )
@@ -401,7 +400,6 @@ def test_gps_rounding_is_floor_of_ten_v_plus_half_over_ten(x, offset, expected):
     assert reading(EMPTY, x, 5, 0, gps_offset=(offset, 0.0)).gps[0] == pytest.approx(expected, abs=1e-9)
 
 
-@requires_shared
 def test_line_sensor_noise_flips_elements_even_in_a_lab_without_lines():
     lab, grid = parse_lab(LABS_DIR / "rmi-2425/C4-lab.xml"), parse_grid(LABS_DIR / "rmi-2425/C4-grid.xml")
     params = parse_params(LABS_DIR / "rmi-2425/C4-config.xml")

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import LABS_DIR, TRACES_DIR, requires_shared, shared_files
+from conftest import LABS_DIR, TRACES_DIR, shared_files
 
 from ciberrato_gym.replay import main
 from ciberrato_gym.trace import TRACE_FORMAT, read_trace
@@ -32,12 +32,10 @@ def copy_trace(src, dst_dir, edit=None):
     return dst
 
 
-@requires_shared
 def test_the_reference_traces_are_present():
     assert len(NOISE_FREE) == 5 and len(NOISY) == 1
 
 
-@requires_shared
 @pytest.mark.parametrize("path", NOISE_FREE, ids=lambda p: p.name)
 def test_noise_free_trace_replays_with_zero_mismatches(path, capsys):
     assert check(path) == 0
@@ -47,7 +45,6 @@ def test_noise_free_trace_replays_with_zero_mismatches(path, capsys):
     assert compared == len(read_trace(path).records) > 300
 
 
-@requires_shared
 @pytest.mark.parametrize("path", NOISY, ids=lambda p: p.name)
 def test_noisy_trace_passes_the_statistics(path, capsys):
     assert check(path, "--seed", "1") == 0
@@ -56,7 +53,6 @@ def test_noisy_trace_passes_the_statistics(path, capsys):
         assert name in out
 
 
-@requires_shared
 @pytest.mark.parametrize("path", NOISE_FREE[:1] + NOISY, ids=lambda p: p.name)
 def test_output_trace_rereads_as_the_same_format(path, tmp_path):
     out = tmp_path / "replayed.jsonl"
@@ -71,7 +67,6 @@ def test_output_trace_rereads_as_the_same_format(path, tmp_path):
         assert "raw" not in rec
 
 
-@requires_shared
 def test_replayed_noise_free_output_checks_against_itself(tmp_path):
     src = NOISE_FREE[0]
     out = tmp_path / "replayed.jsonl"
@@ -93,7 +88,6 @@ def flip_collision(records):
     records[10]["measures"]["collision"] = not records[10]["measures"]["collision"]
 
 
-@requires_shared
 @pytest.mark.parametrize("edit", [shift_pose, change_ir, flip_collision], ids=lambda f: f.__name__)
 def test_doctored_trace_fails_the_check(edit, tmp_path, capsys):
     doctored = copy_trace(NOISE_FREE[0], tmp_path, edit)
@@ -101,12 +95,10 @@ def test_doctored_trace_fails_the_check(edit, tmp_path, capsys):
     assert "total mismatches: 1" in capsys.readouterr().out
 
 
-@requires_shared
 def test_unmodified_copy_passes_so_the_doctoring_is_what_fails(tmp_path):
     assert check(copy_trace(NOISE_FREE[0], tmp_path)) == 0
 
 
-@requires_shared
 def test_module_entry_point_exits_non_zero_on_a_doctored_trace(tmp_path):
     doctored = copy_trace(NOISE_FREE[-1], tmp_path, shift_pose)
     cmd = [sys.executable, "-m", "ciberrato_gym.replay", str(doctored), "--labs", str(LABS_DIR), "--check"]

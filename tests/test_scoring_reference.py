@@ -1,6 +1,6 @@
 """mapping.out / planning.out against the real simulator's files (spec §8.2–8.3) and hand-built labs.
 
-The real files come from ../shared through conftest's ``shared_dir`` fixture (skips only if it is absent).
+The real files are the shipped reference data (reference/reference-outputs), through conftest's ``shared_dir``.
 """
 
 from __future__ import annotations

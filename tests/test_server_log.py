@@ -1,5 +1,5 @@
 """The ``--log`` file (spec §10) and the scoring files (§7.4) the server writes, checked against
-the real simulator's outputs in ../shared/reference-outputs."""
+the real simulator's outputs in reference/reference-outputs."""
 
 from __future__ import annotations
 
