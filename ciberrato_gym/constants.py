@@ -1,6 +1,6 @@
 """Every number of the CiberRato specification, in one place, named as the spec names it.
 
-Sections refer to ``spec/ciberrato-model.md``. Lengths are in robot diameters (units),
+Sections refer to ``docs/spec.md``. Lengths are in robot diameters (units),
 angles in radians unless the name says ``_DEG``, time in cycles unless it says ``_MS``.
 """
 

@@ -1,0 +1,209 @@
+"""The README's fidelity table, rebuilt from the shipped reference traces: ``python -m ciberrato_gym.fidelity``.
+
+Replays every ``*.jsonl`` trace of ``reference/reference-traces`` (runs of the official simulator,
+see its README) through :mod:`ciberrato_gym.replay` and prints a markdown table: per trace the
+records, the fields compared and the mismatches beyond the traces' tolerances (noise-free
+parameters), or the Kolmogorov–Smirnov statistics (noisy parameters; they need scipy, the ``dev``
+extra, and are reported as skipped with a message without it). A closing paragraph counts the
+readings that differ by one quantum at a rounding boundary. Exit status 0 when every trace is
+within tolerance, 1 otherwise, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from .formats import FormatError
+from .replay import STAT_ALPHA, load_setup, noise_statistics, replay
+from .resources import labs_dir
+from .trace import compare_records, read_trace
+
+DEFAULT_IR_ANGLES = (0.0, 60.0, -60.0, 180.0)
+READINGS = ("ir", "compass", "beacons", "gps", "ground")  # the sensor values counted as readings
+_LABELS = {"ir": "IR", "gps": "GPS", "next_pose": "next pose", "next_score": "next score"}
+_ALIASES = {"score": "next_score"}  # a comparison field name → the trace field it checks
+_NOT_FIELDS = {"time", "cmd", "raw"}
+
+
+def default_traces_dir() -> Path:
+    """``reference/reference-traces`` of the repository this package lives in (else of the cwd)."""
+    beside = Path(__file__).resolve().parents[1] / "reference" / "reference-traces"
+    return beside if beside.is_dir() else Path("reference") / "reference-traces"
+
+
+@dataclass
+class TraceResult:
+    """What one trace's replay gave."""
+
+    name: str
+    lab: str
+    records: int
+    notes: list[str] = field(default_factory=list)
+    compared: list[str] = field(default_factory=list)  # comparison fields, e.g. "ir[0]"
+    not_compared: list[str] = field(default_factory=list)  # trace fields no comparison covers
+    mismatches: int | None = None  # None: a noisy trace (statistics instead)
+    readings: int = 0
+    off_by_one_quantum: int = 0
+    stats: dict[str, dict[str, float]] | None = None
+    stats_error: str | None = None
+
+    @property
+    def passed(self) -> bool:
+        if self.mismatches is not None:
+            return self.mismatches == 0
+        return self.stats is not None and min(s["ks_p"] for s in self.stats.values()) >= STAT_ALPHA
+
+
+def _base(name: str) -> str:
+    return name.split("[", 1)[0]
+
+
+def _trace_fields(records: list[dict[str, Any]]) -> list[str]:
+    """The fields a trace records (top level and measures), in first-seen order."""
+    seen: dict[str, None] = {}
+    for rec in records:
+        for key in rec:
+            if key not in _NOT_FIELDS and key != "measures":
+                seen.setdefault(key, None)
+        for key in rec.get("measures", {}):
+            seen.setdefault(key, None)
+    return list(seen)
+
+
+def _readings(ref: list[dict[str, Any]], ours: list[dict[str, Any]]) -> tuple[int, int]:
+    """(sensor readings compared, readings that are not equal) over the noise-free records."""
+    total = differ = 0
+    for r, o in zip(ref, ours):
+        rm, om = r["measures"], o["measures"]
+        for key in READINGS:
+            if rm.get(key) is None:
+                continue
+            pairs = zip(rm[key], om[key]) if isinstance(rm[key], list) else [(rm[key], om.get(key))]
+            for a, b in pairs:
+                total += 1
+                differ += a != b
+    return total, differ
+
+
+def evaluate(path: Path, labs: Path, seed: int = 0) -> TraceResult:
+    """Replay one trace and compare it (noise-free) or test its statistics (noisy)."""
+    trace = read_trace(path)
+    setup = load_setup(trace, path, labs)
+    lab = str(trace.header.get("lab", "?")).removesuffix("-lab.xml").removesuffix(".xml")
+    result = TraceResult(path.stem, lab, len(trace.records))
+    if tuple(setup.ir_angles_deg) != DEFAULT_IR_ANGLES:
+        result.notes.append("IR at " + "/".join(f"{a:g}".replace("-", "−") for a in setup.ir_angles_deg))
+    ours = replay(trace, setup, seed)
+    if setup.noisy:
+        result.notes.append(f"noise of {trace.header.get('param', '?')}")
+        try:
+            result.stats = noise_statistics(trace.records, ours)
+        except ModuleNotFoundError as err:
+            result.stats_error = f"statistics skipped: {err.name} is not installed (pip install scipy)"
+        return result
+    cmp = compare_records(trace.records, ours)
+    result.compared = list(cmp.mismatches)
+    result.mismatches = cmp.total
+    covered = {_ALIASES.get(_base(name), _base(name)) for name in result.compared}
+    result.not_compared = [f for f in _trace_fields(trace.records) if f not in covered]
+    result.readings, result.off_by_one_quantum = _readings(trace.records, ours)
+    return result
+
+
+def _label(name: str) -> str:
+    return _LABELS.get(name, name.replace("_", " "))
+
+
+def compact_fields(names: Iterable[str]) -> str:
+    """``pose, next_pose, ir[0] … ir[3], gps[0], gps[1]`` → ``pose, next pose, IR×4, GPS``."""
+    counts: dict[str, int] = {}
+    for name in names:
+        counts[_base(name)] = counts.get(_base(name), 0) + 1
+    return ", ".join(_label(b) + (f"×{n}" if n > 1 and b != "gps" else "") for b, n in counts.items())
+
+
+def _statistics_cell(r: TraceResult) -> str:
+    if r.stats is None:
+        return r.stats_error or "statistics not computed"
+    s = r.stats
+    ir = [v for k, v in s.items() if k.startswith("ir[")]
+    worst = min(v["ks_p"] for v in s.values())
+    compass, motor = s["compass error at rest"], s["motor ratio"]
+    verdict = "" if r.passed else f" (below α = {STAT_ALPHA}: FAILS)"
+    return (
+        f"KS p ≥ {worst:.2f}{verdict} for IR at rest ({len(ir)} sensors), compass error at rest "
+        f"(σ {compass['ref_std']:.2f}° vs ours {compass['our_std']:.2f}°) and motor noise ratios "
+        f"(σ {100 * motor['ref_std']:.2f} % vs ours {100 * motor['our_std']:.2f} %)"
+    )
+
+
+def markdown_table(results: Iterable[TraceResult]) -> str:
+    """The fidelity table, one row per trace."""
+    lines = ["| trace | lab | records | compared | mismatches |", "|---|---|---|---|---|"]
+    for r in results:
+        name = r.name + (f" ({', '.join(r.notes)})" if r.notes else "")
+        if r.mismatches is None:
+            compared, outcome = "statistics", _statistics_cell(r)
+        else:
+            compared = compact_fields(r.compared)
+            if r.not_compared:
+                compared += f" (not compared: {', '.join(_label(f) for f in r.not_compared)})"
+            outcome = f"**{r.mismatches}**"
+        lines.append(f"| {name} | {r.lab} | {r.records} | {compared} | {outcome} |")
+    return "\n".join(lines) + "\n"
+
+
+def summary(results: Iterable[TraceResult]) -> str:
+    """The paragraph on one-quantum differences at rounding boundaries."""
+    exact = [r for r in results if r.mismatches is not None]
+    readings = sum(r.readings for r in exact)
+    differ = sum(r.off_by_one_quantum for r in exact)
+    return (
+        f"Of the {readings:,} sensor readings (IR, compass, beacons, GPS, ground) compared in the "
+        f"{len(exact)} noise-free traces, {differ} differ by one quantum, each within the tolerance "
+        "of the traces' README (the unquantized value within 1e-3 of a rounding boundary, since "
+        "poses are printed to 6 digits).\n"
+    )
+
+
+def trace_files(folder: Path) -> list[Path]:
+    files = sorted(folder.glob("*.jsonl"))
+    if not files:
+        hint = "they ship with the repository, not the wheel; pass --traces DIR"
+        raise FormatError(str(folder), f"no reference traces (*.jsonl) in this folder ({hint})")
+    return files
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.fidelity", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--traces", type=Path, default=None,
+                    help="folder of ciberrato-trace/1 files (default: reference/reference-traces)")  # fmt: skip
+    ap.add_argument("--labs", type=Path, default=None,
+                    help="folder the headers' lab/grid paths are relative to (default: the shipped mazes)")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=0, help="noise seed of the noisy traces' replay (default 0)")
+    args = ap.parse_args(argv)
+    labs = args.labs if args.labs is not None else labs_dir()
+    try:
+        paths = trace_files(args.traces if args.traces is not None else default_traces_dir())
+        bar = tqdm(paths, desc="replaying", unit="trace", file=sys.stderr, disable=not sys.stderr.isatty())
+        results = [evaluate(path, labs, args.seed) for path in bar]
+    except FormatError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    for r in results:
+        if r.stats_error:
+            print(f"note: {r.name}: {r.stats_error}", file=sys.stderr)
+    print(markdown_table(results))
+    print(summary(results), end="")
+    return 0 if all(r.passed or r.stats_error for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
