@@ -1,7 +1,7 @@
 """The path scorer against planning_score.awk: every row of the verified tables of spec §8.3 and §8.5.8.
 
 The §8.3 rows run on the crafted 27 × 55 planning.out the spec describes (built here from its text);
-the §8.5.8 rows on the official rmi-2324 C3-min planning.out of ../shared/reference-outputs.
+the §8.5.8 rows on the official rmi-2324 C3-min planning.out of reference/reference-outputs.
 """
 
 from __future__ import annotations
