@@ -20,6 +20,7 @@ from .constants import CELL_SIZE, WALL_DEFAULT_HEIGHT
 from .formats.errors import FormatError
 from .formats.grid import Grid, Position, grid_to_xml
 from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
+from .linegen import generate_line_lab
 from .resources import labs_dir
 from .scoring.cells import DIRECTIONS, cell_centre
 
@@ -144,8 +145,12 @@ def benchmark_set(split: str) -> list[Path]:
     return [benchmark_file(seed, "lab") for seed in BENCHMARK_SPLITS[split]]
 
 
-def write_maze(seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float) -> None:
-    lab, grid = generate_lab(seed, beacons, loops)
+def write_maze(
+    seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float, line: dict[str, float] | None = None
+) -> None:
+    """Write a wall maze, or with ``line`` (keyword arguments of
+    :func:`~ciberrato_gym.linegen.generate_line_lab`) a line-following lab."""
+    lab, grid = generate_lab(seed, beacons, loops) if line is None else generate_line_lab(seed, beacons, **line)
     lab_path.write_text(lab_to_xml(lab), encoding="utf-8")
     grid_path.write_text(grid_to_xml(grid), encoding="utf-8")
 
@@ -198,6 +203,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, help="random seed (same seed, same files)")
     parser.add_argument("--beacons", type=int, default=4, help=f"targets and beacons, 1..{MAX_BEACONS} (default 4)")
     parser.add_argument("--loops", type=float, default=0.0, help="fraction of tree walls removed, 0..1 (default 0)")
+    parser.add_argument("--line", action="store_true", help="a line-following lab (the 2022/23, 2023/24 kind) instead")
+    parser.add_argument("--squares", type=int, default=20, help="--line: 2x2 squares inside the loop (default 20)")
+    parser.add_argument(
+        "--diagonals", type=float, default=0.5, help="--line: fraction of corners cut at 45 deg, 0 for mode 4 (0.5)"
+    )
     parser.add_argument("-o", "--output", type=Path, help="lab XML file to write")
     parser.add_argument("--grid-out", type=Path, help="grid XML file (default: next to -o, '-lab' -> '-grid')")
     parser.add_argument("--benchmark", type=Path, metavar="DIR", help="write the whole benchmark set into DIR instead")
@@ -211,7 +221,7 @@ def default_grid_path(lab_path: Path) -> Path:
 
 
 def main(argv: list[str]) -> int:
-    """``ciberrato-gym generate --seed N --beacons K [--loops P] -o lab.xml [--grid-out grid.xml]``."""
+    """``ciberrato-gym generate --seed N --beacons K [--loops P | --line [--squares S] [--diagonals D]] -o lab.xml``."""
     parser = _parser()
     args = parser.parse_args(argv)
     if args.benchmark is not None:
@@ -221,7 +231,8 @@ def main(argv: list[str]) -> int:
         parser.error("--seed and -o are required (or --benchmark DIR)")
     grid_path = args.grid_out or default_grid_path(args.output)
     try:
-        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops)
+        line = {"squares": args.squares, "diagonals": args.diagonals} if args.line else None
+        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops, line)
     except ValueError as err:
         parser.error(str(err))
     except OSError as err:
