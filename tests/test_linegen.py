@@ -95,3 +95,21 @@ def test_generate_line_writes_a_lab_and_grid_that_parse(tmp_path):
     grid = parse_grid((tmp_path / "line-grid.xml").read_text())
     assert lab_to_xml(lab) == lab_to_xml(generate_line_lab(5, 3, diagonals=0)[0])
     assert (grid.positions[0].x, grid.positions[0].y) == (lab.beacons[0].x, lab.beacons[0].y)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_official_loop_walks_follow_the_whole_line(seed):
+    """Modes 4 and 7 take the generated line as their loop (§8.5.3, §8.5.4): mode 4 walks 1-unit
+    cells (2 per 2-unit line, no diagonals), mode 7 0.5-unit points (4 per line, diagonals too);
+    and the mode-6 planning.out can be written (every beacon is on the network, §8.5.6)."""
+    from ciberrato_gym.scoring.line_control import loop_2022, loop_2023
+    from ciberrato_gym.scoring.reference import reference_file
+
+    for diagonals, walk, per_line in ((0.0, loop_2022, 2), (0.5, loop_2023, 4)):
+        lab, grid = generate_line_lab(seed, diagonals=diagonals)
+        lab = parse_lab(lab_to_xml(lab))
+        world = World(lab)
+        lines = sum(len(v) for v in _network(world).values()) // 2
+        start = (grid.positions[0].x, grid.positions[0].y)
+        assert len(walk(world, start)) == per_line * lines
+        assert reference_file(6, lab, grid) is not None
