@@ -17,6 +17,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "score": ("ciberrato_gym.scoring.cli", "score_main", "score an agent's .map or .path file officially"),
     "generate": ("ciberrato_gym.mazegen", "main", "generate a random 14x7 wall maze (lab + grid)"),
     "serve": ("ciberrato_gym.server.cli", "main", "a drop-in CiberRato simulator over UDP"),
+    "view": ("ciberrato_gym.web.cli", "main", "replay a log or trace, or watch a live run, in a web browser"),
 }
 
 

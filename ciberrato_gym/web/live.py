@@ -1,0 +1,259 @@
+"""Attach to a running simulator as a Viewer (spec §9.5) and keep the state the page shows.
+
+:class:`LiveHub` registers with ``<View/>`` at the simulator's public port, sends ``<LabReq/>``
+and ``<GridReq/>`` to the port the Reply came from (§9.1), and then folds the per-cycle
+``<Robot …><Position/></Robot>`` datagrams into the latest state and a trail per robot. It
+forwards the page's Start and Stop as ``<Start/>`` and ``<Stop/>``, so it works against
+``ciberrato-gym serve`` and the official simulator alike. If the simulator goes silent it
+registers again, which also picks up a restarted simulator.
+
+Pages are fed by :meth:`LiveHub.feed`: each browser gets the newest state at most once per
+``min_interval`` (every cycle in realtime mode, about 30 frames/s when a sync-mode run goes
+faster), and the trail points it has not seen yet, so throttling never loses trail.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import ipaddress
+import socket
+import time
+import xml.etree.ElementTree as ET
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..constants import DEFAULT_PORT
+from ..formats import FormatError, parse_grid, parse_lab, parse_params
+from ..formats.params import SimParams
+from .scene import grid_json, lab_json, robot_state
+
+MAX_FPS = 30.0  # pushes per second to one page when the simulator runs faster (sync mode)
+RETRY_S = 1.0  # re-send <View/> (or the Lab/Grid requests) this often until answered
+SILENT_S = 3.0  # no datagram for this long: the simulator is gone, register again
+MAX_TRAIL = 200_000  # points kept per robot
+RECV_LIMIT = 65_535
+
+
+def parse_target(text: str) -> tuple[str, int]:
+    """``[HOST:]PORT`` (or ``HOST`` alone: port 6000) as (host, port); ValueError names the fault."""
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        host, port = (text, str(DEFAULT_PORT)) if not text.isdigit() else ("127.0.0.1", text)
+    host = host.strip("[]") or "127.0.0.1"
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{text!r}: the port must be a number 1..65535")
+    return host, int(port)
+
+
+@dataclass
+class _Page:
+    """One browser's feed: a wake-up event and how much of each trail it has been sent."""
+
+    event: asyncio.Event = field(default_factory=asyncio.Event)
+    epoch: int = -1
+    sent: dict[int, int] = field(default_factory=dict)
+
+
+class _Protocol(asyncio.DatagramProtocol):
+    def __init__(self, hub: LiveHub) -> None:
+        self.hub = hub
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        self.hub.datagram(data, addr)
+
+    def error_received(self, exc: Exception) -> None:  # ICMP port unreachable: nobody listens yet
+        self.hub.set_status(f"no simulator at {self.hub.target[0]}:{self.hub.target[1]} yet ({exc.strerror})")
+
+
+class LiveHub:
+    """The live run as the page sees it; all methods run on one asyncio loop."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.target = (host, port)
+        self.peer: tuple[str, int] | None = None  # the simulator's private port for this viewer
+        self.params: SimParams | None = None
+        self.lab: dict[str, Any] | None = None
+        self.grid: list[dict[str, float]] | None = None
+        self.robots: dict[int, dict[str, Any]] = {}
+        self.trails: dict[int, list[list[float]]] = {}
+        self.time = 0
+        self.status = f"connecting to the simulator at {host}:{port}"
+        self.connected = False
+        self.epoch = 0  # bumped when the scene changes or the run restarts: pages start over
+        self.pages: set[_Page] = set()
+        self.cycles = 0  # cycles seen (for tests and the status line)
+        self._transport: asyncio.DatagramTransport | None = None
+        self._last_heard = 0.0
+        self._task: asyncio.Task | None = None
+
+    # --- the UDP side ---------------------------------------------------------------------
+
+    async def start(self) -> None:
+        loop = asyncio.get_running_loop()
+        host, port = self.target
+        info = await loop.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
+        self.target = info[0][4][:2]
+        local = "127.0.0.1" if ipaddress.ip_address(self.target[0]).is_loopback else "0.0.0.0"
+        self._transport, _ = await loop.create_datagram_endpoint(lambda: _Protocol(self), local_addr=(local, 0))
+        self._task = asyncio.ensure_future(self._keep_attached())
+
+    def close(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+        if self._transport is not None:
+            self._transport.close()
+
+    async def _keep_attached(self) -> None:
+        """Register until answered, fetch lab and grid, and register again after a silence."""
+        while True:
+            silent = time.monotonic() - self._last_heard > SILENT_S
+            if self.peer is None or silent:
+                if self.connected and silent:
+                    self.set_status("the simulator stopped sending; waiting for it to come back", connected=False)
+                self.peer = None
+                self._send("<View/>", self.target)
+            elif self.lab is None:
+                self._send("<LabReq/>", self.peer)
+            elif self.grid is None:
+                self._send("<GridReq/>", self.peer)
+            await asyncio.sleep(RETRY_S if self.peer is None or self.lab is None or self.grid is None else 0.5)
+
+    def _send(self, text: str, addr: tuple[str, int]) -> None:
+        if self._transport is not None:
+            with contextlib.suppress(OSError):
+                self._transport.sendto(text.encode() + b"\0", addr)
+
+    def command(self, kind: str) -> str | None:
+        """Send the page's ``start`` or ``stop``; returns why it could not be sent."""
+        tags = {"start": "<Start/>", "stop": "<Stop/>"}
+        if kind not in tags:
+            return f"unknown command {kind!r}"
+        if self.peer is None:
+            return "not connected to a simulator"
+        self._send(tags[kind], self.peer)
+        return None
+
+    def datagram(self, data: bytes, addr: tuple[str, int]) -> None:
+        try:
+            root = ET.fromstring(data.rstrip(b"\0")[:RECV_LIMIT])
+        except ET.ParseError:
+            return  # not ours to judge: a viewer ignores what it cannot read
+        handler = self._handlers.get(root.tag)
+        if handler is not None:
+            self._last_heard = time.monotonic()
+            try:
+                handler(self, root, addr)
+            except (FormatError, ValueError) as err:
+                self.set_status(f"ignored a bad <{root.tag}> from the simulator: {err}")
+
+    def _on_reply(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        if root.get("Status") != "Ok":
+            self.set_status("the simulator refused the viewer (too many viewers?)", connected=False)
+            return
+        if self.peer == addr:
+            return
+        params = root.find("Parameters")
+        self.params = parse_params(ET.tostring(params)) if params is not None else SimParams()
+        self.peer = addr
+        self.lab = self.grid = None
+        self._send("<LabReq/>", addr)
+        self._send("<GridReq/>", addr)
+        self.set_status(f"attached to the simulator at {self.target[0]}:{self.target[1]}", connected=True)
+
+    def _on_lab(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        self.lab = lab_json(parse_lab(ET.tostring(root), "the simulator's <Lab>"))
+        self._restart()
+
+    def _on_grid(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        self.grid = grid_json(parse_grid(ET.tostring(root), "the simulator's <Grid>"))
+        self._restart()
+
+    def _on_restart(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        self.robots.clear()
+        self._restart()
+
+    def _on_robot(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        state = robot_state(root, root.find("Position"), root)
+        self.time = int(root.get("Time", "0"))
+        self.robots[state["id"]] = state
+        trail = self.trails.setdefault(state["id"], [])
+        point = [state["x"], state["y"]]
+        if (not trail or trail[-1] != point) and len(trail) < MAX_TRAIL:
+            trail.append(point)
+        self.cycles += 1
+        self._wake()
+
+    _handlers: dict[str, Callable[[LiveHub, ET.Element, tuple[str, int]], None]] = {
+        "Reply": _on_reply,
+        "Lab": _on_lab,
+        "Grid": _on_grid,
+        "Restart": _on_restart,
+        "Robot": _on_robot,
+    }
+
+    def set_status(self, text: str, connected: bool | None = None) -> None:
+        self.status = text
+        if connected is not None:
+            self.connected = connected
+        self._wake()
+
+    def _restart(self) -> None:
+        self.trails.clear()
+        self.epoch += 1
+        self._wake()
+
+    def _wake(self) -> None:
+        for page in self.pages:
+            page.event.set()
+
+    # --- the page side ----------------------------------------------------------------------
+
+    @property
+    def min_interval(self) -> float:
+        """Seconds between two pushes: one cycle (realtime) but not faster than MAX_FPS."""
+        cycle = (self.params.cycle_time if self.params else 50) / 1000.0
+        return min(1.0 / MAX_FPS, 0.9 * cycle)
+
+    def scene(self) -> dict[str, Any] | None:
+        if self.lab is None:
+            return None
+        p = self.params or SimParams()
+        return {"lab": self.lab, "grid": self.grid or [], "simTime": p.sim_time, "cycleTime": p.cycle_time}
+
+    def message(self, page: _Page) -> dict[str, Any]:
+        """What ``page`` has not seen: everything after a restart, else the news."""
+        fresh = page.epoch != self.epoch
+        if fresh:
+            page.epoch, page.sent = self.epoch, {}
+        trail = {}
+        for rid, points in self.trails.items():
+            start = page.sent.get(rid, 0)
+            if len(points) > start:
+                trail[rid] = points[start:]
+                page.sent[rid] = len(points)
+        msg = {
+            "type": "init" if fresh else "update",
+            "status": self.status,
+            "connected": self.connected,
+            "t": self.time,
+            "robots": [self.robots[k] for k in sorted(self.robots)],
+            "trail": trail,
+        }
+        if fresh:
+            msg["scene"] = self.scene()
+        return msg
+
+    async def feed(self, send: Callable[[dict[str, Any]], Awaitable[None]]) -> None:
+        """Push updates to one page through ``send`` until it fails (the page went away)."""
+        page = _Page()
+        self.pages.add(page)
+        try:
+            while True:
+                page.event.clear()
+                await send(self.message(page))
+                await asyncio.sleep(self.min_interval)
+                await page.event.wait()
+        finally:
+            self.pages.discard(page)
