@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--glibc-gps", action="store_true", help="the offset a fresh glibc simulator draws (840.188, 394.383)"
     )
     ours.add_argument("--quiet", action="store_true", help="no warnings on stderr")
+    ours.add_argument(
+        "--web", type=int, nargs="?", const=8000, metavar="PORT", help="watch the run in a browser (8000; web extra)"
+    )
     return ap
 
 
@@ -148,6 +151,16 @@ def main(argv: list[str] | None = None) -> int:
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     where = f"{config.host}:{server.port}"
     print(f"ciberrato-gym serve: listening on {where} ({how}, {start})", file=sys.stderr, flush=True)
+    if args.web is not None:
+        try:
+            from ..web.app import attach_background  # the optional web extra: imported only here
+
+            url = attach_background(config.host, server.port, args.web).viewer.url
+        except (ImportError, OSError) as err:
+            server.close()
+            print(f"ciberrato-gym serve: --web {args.web}: {err}", file=sys.stderr)
+            return 2
+        print(f"ciberrato-gym serve: viewer at {url}", file=sys.stderr, flush=True)
     try:
         return server.run()
     except KeyboardInterrupt:

@@ -11,19 +11,26 @@ from __future__ import annotations
 
 import asyncio
 import json
+import sys
 import threading
 from pathlib import Path
 from typing import Any
 
-from aiohttp import WSMsgType, web
-
+from . import EXTRA_MISSING
 from .live import LiveHub
+
+try:
+    from aiohttp import WSCloseCode, WSMsgType, web
+except ImportError as err:  # the optional extra is not installed: say which one
+    raise ImportError(EXTRA_MISSING) from err
 
 STATIC = Path(__file__).resolve().parent / "static"
 PAGES = {"app.js": "text/javascript", "style.css": "text/css", "index.html": "text/html"}
 RUN_KEY = web.AppKey("run", bytes)
 HUB_KEY = web.AppKey("hub", LiveHub)
 HOSTS_KEY = web.AppKey("hosts", set)
+SOCKETS_KEY = web.AppKey("sockets", set)
+SHUTDOWN_S = 2.0  # grace for open requests when the viewer stops
 
 
 def error_payload(message: str, source: str = "") -> dict[str, Any]:
@@ -35,6 +42,8 @@ def make_app(replay: dict[str, Any] | None = None, hub: LiveHub | None = None) -
     """A replay app for a run payload (``Run.to_json()``) or a live app around ``hub``."""
     app = web.Application(middlewares=[_host_guard])
     app[HOSTS_KEY] = set()
+    app[SOCKETS_KEY] = set()
+    app.on_shutdown.append(_close_sockets)
     if hub is not None:
         app[HUB_KEY] = hub
         app.router.add_get("/ws", _socket)
@@ -88,7 +97,9 @@ async def _socket(request: web.Request) -> web.StreamResponse:
     hub = request.app[HUB_KEY]
     ws = web.WebSocketResponse(heartbeat=20)
     await ws.prepare(request)
+    request.app[SOCKETS_KEY].add(ws)
     pusher = asyncio.ensure_future(hub.feed(ws.send_json))
+    pusher.add_done_callback(lambda task: _report(task, ws))
     try:
         async for msg in ws:
             if msg.type != WSMsgType.TEXT:
@@ -102,7 +113,23 @@ async def _socket(request: web.Request) -> web.StreamResponse:
                 await ws.send_json({"type": "notice", "text": problem})
     finally:
         pusher.cancel()
+        request.app[SOCKETS_KEY].discard(ws)
     return ws
+
+
+async def _close_sockets(app: web.Application) -> None:
+    for ws in list(app[SOCKETS_KEY]):
+        await ws.close(code=WSCloseCode.GOING_AWAY, message=b"viewer stopped")
+
+
+def _report(task: asyncio.Task, ws: web.WebSocketResponse) -> None:
+    """A feed that ended on its own (the page went away, or a bug): say why, close the socket."""
+    if task.cancelled():
+        return
+    err = task.exception()
+    if err is not None and not isinstance(err, ConnectionError):
+        print(f"ciberrato-gym view: live feed failed: {err!r}", file=sys.stderr)
+    asyncio.ensure_future(ws.close())
 
 
 # --- running it ---------------------------------------------------------------------------
@@ -120,7 +147,7 @@ class WebViewer:
         hub = self.app.get(HUB_KEY)
         if hub is not None:
             await hub.start()
-        self._runner = web.AppRunner(self.app, access_log=None, handle_signals=False)
+        self._runner = web.AppRunner(self.app, access_log=None, handle_signals=False, shutdown_timeout=SHUTDOWN_S)
         await self._runner.setup()
         site = web.TCPSite(self._runner, self.host, self.port)
         try:
@@ -131,7 +158,7 @@ class WebViewer:
         sock = site._server.sockets[0]  # type: ignore[union-attr]  # the real port when asked for 0
         self.port = sock.getsockname()[1]
         shown = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
-        self.app[HOSTS_KEY] = _allowed_hosts(self.host, self.port)
+        self.app[HOSTS_KEY].update(_allowed_hosts(self.host, self.port))
         self.url = f"http://{shown}:{self.port}/"
         return self.url
 

@@ -13,8 +13,6 @@ import sys
 import webbrowser
 from typing import Any
 
-from . import EXTRA_MISSING
-
 DEFAULT_WEB_PORT = 8000
 PROG = "ciberrato-gym view"
 
@@ -48,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(f"--port {args.port}: not a port number")
     try:
         from .app import make_app
-    except ImportError:
-        return _fail(EXTRA_MISSING)
+    except ImportError as err:
+        return _fail(str(err))
     app = _live_app(args.live, make_app) if args.live else _replay_app(args.run, make_app)
     if isinstance(app, int):
         return app

@@ -3,7 +3,8 @@
 :class:`LiveHub` registers with ``<View/>`` at the simulator's public port, sends ``<LabReq/>``
 and ``<GridReq/>`` to the port the Reply came from (§9.1), and then folds the per-cycle
 ``<Robot …><Position/></Robot>`` datagrams into the latest state and a trail per robot. It
-forwards the page's Start and Stop as ``<Start/>`` and ``<Stop/>``, so it works against
+adds the noise-free IR readings at each pose (the Viewer protocol carries none; §5.2 with
+the default sensor angles), and forwards the page's Start and Stop as ``<Start/>`` and ``<Stop/>``, so it works against
 ``ciberrato-gym serve`` and the official simulator alike. If the simulator goes silent it
 registers again, which also picks up a restarted simulator.
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import ipaddress
+import math
 import socket
 import time
 import xml.etree.ElementTree as ET
@@ -24,9 +26,11 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..constants import DEFAULT_PORT
+from ..constants import DEFAULT_PORT, IR_DEFAULT_ANGLES_DEG, IR_SATURATION_DISTANCE, IR_SATURATION_VALUE
 from ..formats import FormatError, parse_grid, parse_lab, parse_params
 from ..formats.params import SimParams
+from ..physics.sensors import ir_distances
+from ..physics.world import World
 from .scene import grid_json, lab_json, robot_state
 
 MAX_FPS = 30.0  # pushes per second to one page when the simulator runs faster (sync mode)
@@ -47,7 +51,7 @@ def parse_target(text: str) -> tuple[str, int]:
     return host, int(port)
 
 
-@dataclass
+@dataclass(eq=False)  # hashed by identity: pages live in a set
 class _Page:
     """One browser's feed: a wake-up event and how much of each trail it has been sent."""
 
@@ -75,6 +79,7 @@ class LiveHub:
         self.peer: tuple[str, int] | None = None  # the simulator's private port for this viewer
         self.params: SimParams | None = None
         self.lab: dict[str, Any] | None = None
+        self.world: World | None = None  # for the IR rays drawn at live poses
         self.grid: list[dict[str, float]] | None = None
         self.robots: dict[int, dict[str, Any]] = {}
         self.trails: dict[int, list[list[float]]] = {}
@@ -163,7 +168,8 @@ class LiveHub:
         self.set_status(f"attached to the simulator at {self.target[0]}:{self.target[1]}", connected=True)
 
     def _on_lab(self, root: ET.Element, addr: tuple[str, int]) -> None:
-        self.lab = lab_json(parse_lab(ET.tostring(root), "the simulator's <Lab>"))
+        lab = parse_lab(ET.tostring(root), "the simulator's <Lab>")
+        self.lab, self.world = lab_json(lab), World(lab)
         self._restart()
 
     def _on_grid(self, root: ET.Element, addr: tuple[str, int]) -> None:
@@ -238,12 +244,25 @@ class LiveHub:
             "status": self.status,
             "connected": self.connected,
             "t": self.time,
-            "robots": [self.robots[k] for k in sorted(self.robots)],
+            "robots": self._with_ir([self.robots[k] for k in sorted(self.robots)]),
             "trail": trail,
         }
         if fresh:
             msg["scene"] = self.scene()
         return msg
+
+    def _with_ir(self, robots: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """Copies of the robot states with the ideal IR values 1/d at their poses (§5.2)."""
+        if self.world is None:
+            return robots
+        angles = [math.radians(a) for a in IR_DEFAULT_ANGLES_DEG]
+        out = []
+        for r in robots:
+            others = [(o["x"], o["y"]) for o in robots if o is not r]
+            dists = ir_distances(self.world, r["x"], r["y"], math.radians(r["dir"]), angles, others)
+            ir = [IR_SATURATION_VALUE if d <= IR_SATURATION_DISTANCE else 1.0 / d for d in dists]
+            out.append({**r, "ir": ir})
+        return out
 
     async def feed(self, send: Callable[[dict[str, Any]], Awaitable[None]]) -> None:
         """Push updates to one page through ``send`` until it fails (the page went away)."""

@@ -103,6 +103,8 @@ def read_log(path: str | Path) -> Run:
                     reader.event(kind, el)
         parser.close()
     except ET.ParseError as err:
+        if reader.root is None:
+            raise FormatError(label, f"not a CiberRato log: not well-formed XML ({err})") from None
         reader.salvage()
         error = _describe(err, reader)
     except FormatError as err:
@@ -110,7 +112,7 @@ def read_log(path: str | Path) -> Run:
             raise
         error = f"{err}{_upto(reader)}"
     if reader.lab is None:
-        raise FormatError(label, error or "no <Lab> in the log header")
+        raise FormatError(label, "no <Lab> in the log header" + (f"; {error}" if error else ""))
     params = reader.params or SimParams()
     return Run(
         source=label,
