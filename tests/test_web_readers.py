@@ -153,7 +153,17 @@ def _view(*args: str) -> subprocess.CompletedProcess:
                           cwd=ROOT, timeout=60)  # fmt: skip
 
 
-@pytest.mark.parametrize("args", [("missing.log",), ("--live", "x:99999"), (), (str(OFFICIAL_LOG), "--live", "6000")])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("missing.log",),
+        (".",),
+        ("--live", "x:99999"),
+        ("--live", "nosuchhost.invalid:6000"),
+        (),
+        (str(OFFICIAL_LOG), "--live", "6000"),
+    ],
+)
 def test_view_refuses_in_one_line(args: tuple[str, ...]) -> None:
     done = _view(*args)
     assert done.returncode == 2
@@ -228,5 +238,14 @@ def test_serve_web_serves_the_live_page() -> None:
         assert run["mode"] == "live" and run["scene"]["lab"]["name"] == "RMI-2425 C4 Lab"
         assert run["scene"]["simTime"] == 5000  # the C4 preset's SimTime
     finally:
-        proc.kill()
+        proc.kill()  # however the server ends, its viewer process follows
         proc.wait(10)
+    end = time.monotonic() + 10
+    while time.monotonic() < end:
+        try:
+            urllib.request.urlopen(url, timeout=1).close()
+        except OSError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("the viewer process outlived its server")

@@ -153,10 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"ciberrato-gym serve: listening on {where} ({how}, {start})", file=sys.stderr, flush=True)
     if args.web is not None:
         try:
-            from ..web.app import attach_background  # the optional web extra: imported only here
+            from ..web.spawn import ViewerProcess  # a child process: the cycle loop keeps its core
 
-            url = attach_background(config.host, server.port, args.web).viewer.url
-        except (ImportError, OSError) as err:
+            url = ViewerProcess(config.host, server.port, args.web).url
+        except (RuntimeError, OSError) as err:
             server.close()
             print(f"ciberrato-gym serve: --web {args.web}: {err}", file=sys.stderr)
             return 2

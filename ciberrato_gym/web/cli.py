@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import socket
 import sys
+import threading
 import webbrowser
 from typing import Any
 
@@ -30,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1: this machine only)")
     ap.add_argument("--open", action="store_true", help="open the page in the default web browser")
+    ap.add_argument("--exit-with-stdin", action="store_true", help=argparse.SUPPRESS)  # serve --web's child
     return ap
 
 
@@ -84,6 +87,10 @@ def _live_app(target: str, make_app: Any) -> Any:
         host, port = parse_target(target)
     except ValueError as err:
         return _fail(f"--live {err}")
+    try:
+        socket.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
+    except OSError:
+        return _fail(f"--live {target}: unknown host {host!r}")
     return make_app(hub=LiveHub(host, port))
 
 
@@ -96,7 +103,21 @@ async def _serve(app: Any, args: argparse.Namespace) -> None:
     print(f"{PROG}: serving {args.run or 'the live run at ' + args.live} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     if args.open:
         webbrowser.open(url)
+    done = asyncio.Event()
+    if args.exit_with_stdin:
+        _on_stdin_eof(lambda: asyncio.get_running_loop().call_soon_threadsafe(done.set))
     try:
-        await asyncio.Event().wait()
+        await done.wait()
     finally:
         await viewer.stop()
+
+
+def _on_stdin_eof(callback: Any) -> None:
+    """Call ``callback`` (from a daemon thread) when stdin closes: the parent has gone."""
+    loop = asyncio.get_running_loop()
+
+    def watch() -> None:
+        sys.stdin.buffer.read()
+        loop.call_soon_threadsafe(callback)
+
+    threading.Thread(target=watch, name="stdin-watch", daemon=True).start()

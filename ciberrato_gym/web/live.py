@@ -38,6 +38,7 @@ RETRY_S = 1.0  # re-send <View/> (or the Lab/Grid requests) this often until ans
 SILENT_S = 3.0  # no datagram for this long: the simulator is gone, register again
 MAX_TRAIL = 200_000  # points kept per robot
 RECV_LIMIT = 65_535
+RECV_BUFFER = 4 << 20  # bytes asked for (the kernel caps it at net.core.rmem_max)
 
 
 def parse_target(text: str) -> tuple[str, int]:
@@ -102,6 +103,8 @@ class LiveHub:
         self.target = info[0][4][:2]
         local = "127.0.0.1" if ipaddress.ip_address(self.target[0]).is_loopback else "0.0.0.0"
         self._transport, _ = await loop.create_datagram_endpoint(lambda: _Protocol(self), local_addr=(local, 0))
+        with contextlib.suppress(OSError):  # room for the cycles of a sync run while the loop is busy
+            self._transport.get_extra_info("socket").setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
         self._task = asyncio.ensure_future(self._keep_attached())
 
     def close(self) -> None:

@@ -111,7 +111,7 @@
     for (const w of lab.walls) {
       polygon(w.corners);
       if (w.height <= 0) {
-        ctx.fillStyle = "#3b5bdb"; // a painted line (§7.2): seen only by the line sensor
+        ctx.fillStyle = "#12b886"; // a painted line (§7.2): seen only by the line sensor
       } else {
         ctx.fillStyle = wallColor(w.height);
       }
