@@ -21,7 +21,7 @@ from .formats.errors import FormatError
 from .formats.grid import Grid, Position, grid_to_xml
 from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
 from .linegen import generate_line_lab
-from .resources import labs_dir
+from .resources import labs_dir, official_challenges
 from .scoring.cells import DIRECTIONS, cell_centre
 
 MAZE_COLUMNS = 14
@@ -169,25 +169,37 @@ def write_benchmark_set(folder: Path) -> list[Path]:
 
 # --- the official and seed mazes by name ---------------------------------------------------------------
 
-_OFFICIAL = {"rmi-2425": ("C1", "C2", "C3", "C4"), "rmi-2122": ("C1", "C4")}
+_NAMED_YEARS = ("rmi-2425", "rmi-2122", "rmi-2223", "rmi-2324")  # the 2021/22 C2/C3 are not named: C4 suffices
+_NAMED_2122 = ("C1", "C4")
 _SEED_MAZES = 4
 
 
 def named_mazes() -> dict[str, Path]:
     """Shipped official labs by name.
 
-    ``rmi-2425-C1`` … ``rmi-2425-C4``, ``rmi-2122-C1``, ``rmi-2122-C4`` and the four seed C4
-    mazes ``seed-1`` … ``seed-4``; :func:`grid_for` gives each one's grid.
+    ``rmi-2425-C1`` … ``rmi-2425-C4``, ``rmi-2122-C1``, ``rmi-2122-C4``, every line-year
+    challenge (``rmi-2223-C1`` … ``rmi-2223-C4XL``, ``rmi-2324-C1`` … ``rmi-2324-C4``, with
+    ``C1a``, ``C2a`` and the ``-min`` variants) and the four seed C4 mazes ``seed-1`` …
+    ``seed-4``; :func:`grid_for` gives each one's grid, ``resources.challenge`` its config and mode.
     """
+    names = {
+        key: c.paths()[0]
+        for key, c in official_challenges().items()
+        if c.year in _NAMED_YEARS and (c.year != "rmi-2122" or c.name in _NAMED_2122)
+    }
     root = labs_dir()
-    names = {f"{year}-{c}": root / year / f"{c}-lab.xml" for year, cs in _OFFICIAL.items() for c in cs}
     names.update({f"seed-{k}": root / "seed-c4" / f"C4_maze_{k}.xml" for k in range(1, _SEED_MAZES + 1)})
     return names
 
 
 def grid_for(lab_path: Path) -> Path:
-    """The grid file that goes with a shipped lab (the seed mazes use the 2024/25 C4 grid)."""
+    """The grid file that goes with a lab: an official challenge's own (C1a and the ``-min`` labs
+    share their challenge's), the 2024/25 C4 grid for the seed mazes, else ``<name>-grid.xml``."""
     lab_path = Path(lab_path)
+    for c in official_challenges().values():
+        lab, grid, _ = c.paths()
+        if lab_path.resolve() == lab.resolve():
+            return grid
     if lab_path.parent.name == "seed-c4":
         return labs_dir() / "rmi-2425" / "C4-grid.xml"
     if not lab_path.name.endswith("-lab.xml"):

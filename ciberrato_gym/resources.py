@@ -1,7 +1,10 @@
-"""Where the shipped mazes and presets live (inside the package, so a fresh install has them)."""
+"""Where the shipped mazes and presets live (inside the package, so a fresh install has them), and
+the official challenges of every year: which lab, grid and config each used, under which scoring
+mode (spec §8.5.1)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent / "mazes"
@@ -15,11 +18,88 @@ def labs_dir() -> Path:
 DEFAULT_YEAR, DEFAULT_CHALLENGE = "rmi-2425", "C4"  # what every command uses unless told otherwise
 
 
-def preset(year: str = DEFAULT_YEAR, challenge: str = DEFAULT_CHALLENGE) -> tuple[Path, Path, Path]:
+@dataclass(frozen=True)
+class Challenge:
+    """One official challenge: its files (relative to :func:`labs_dir`) and ``--scoring`` mode."""
+
+    year: str
+    name: str
+    lab: str
+    grid: str
+    config: str
+    scoring: int
+
+    @property
+    def key(self) -> str:
+        """``rmi-2324-C1a``: the year and the challenge, the name of :func:`official_challenges`."""
+        return f"{self.year}-{self.name}"
+
+    def paths(self) -> tuple[Path, Path, Path]:
+        return _ROOT / self.lab, _ROOT / self.grid, _ROOT / self.config
+
+
+def _standard(year: str, name: str, scoring: int, lab: str = "", config: str = "") -> Challenge:
+    """A challenge whose files follow the official ``CN-lab.xml`` / ``-grid`` / ``-config`` names,
+    except a variant's own lab or config file (C1a, the ``-min`` labs)."""
+    base = name.split("-")[0].removesuffix("a")
+    return Challenge(
+        year,
+        name,
+        f"{year}/{lab or f'{name}-lab.xml'}",
+        f"{year}/{base}-grid.xml",
+        f"{year}/{config or f'{base}-config.xml'}",
+        scoring,
+    )
+
+
+# The start scripts' modes (§8.5.1). The -min variants and C1a/C2a take the base challenge's grid.
+_CHALLENGES: tuple[Challenge, ...] = (
+    _standard("rmi-2122", "C1", 1),
+    _standard("rmi-2122", "C2", 2),
+    _standard("rmi-2122", "C3", 3),
+    _standard("rmi-2122", "C4", 3),
+    _standard("rmi-2223", "C1", 4),
+    _standard("rmi-2223", "C2", 5),
+    Challenge("rmi-2223", "C2a", "rmi-2223/C2a-lab.xml", "rmi-2223/C2a-grid.xml", "rmi-2223/C2a-config.xml", 5),
+    _standard("rmi-2223", "C3", 6),
+    _standard("rmi-2223", "C4", 6),
+    Challenge("rmi-2223", "C4XL", "rmi-2223/C4XL-lab.xml", "rmi-2223/C4XL-grid.xml", "rmi-2223/C4XL-config.xml", 6),
+    _standard("rmi-2324", "C1", 7),
+    _standard("rmi-2324", "C1a", 7, lab="C1a-lab.xml"),
+    _standard("rmi-2324", "C2", 5),
+    _standard("rmi-2324", "C2-min", 5, lab="C2-lab-min.xml", config="C2-config-min.xml"),
+    _standard("rmi-2324", "C3", 6),
+    _standard("rmi-2324", "C3-min", 6, lab="C3-lab-min.xml", config="C3-config-min.xml"),
+    _standard("rmi-2324", "C4", 6),
+    _standard("rmi-2425", "C1", 1),
+    _standard("rmi-2425", "C2", 2),
+    _standard("rmi-2425", "C3", 3),
+    _standard("rmi-2425", "C4", 3),
+)
+
+
+def official_challenges() -> dict[str, Challenge]:
+    """Every official challenge shipped, by ``year-name`` (``rmi-2223-C4XL``, ``rmi-2324-C2-min`` …)."""
+    return {c.key: c for c in _CHALLENGES}
+
+
+def challenge(year: str = DEFAULT_YEAR, name: str = DEFAULT_CHALLENGE) -> Challenge:
+    """The official challenge ``name`` of ``year``; a clear error naming the known ones otherwise."""
+    known = official_challenges()
+    try:
+        return known[f"{year}-{name}"]
+    except KeyError:
+        names = ", ".join(c.name for c in _CHALLENGES if c.year == year) or "none"
+        years = ", ".join(sorted({c.year for c in _CHALLENGES}))
+        raise FileNotFoundError(
+            f"no shipped challenge {year}/{name} (that year has: {names}; years: {years})"
+        ) from None
+
+
+def preset(year: str = DEFAULT_YEAR, name: str = DEFAULT_CHALLENGE) -> tuple[Path, Path, Path]:
     """(lab, grid, config) of an official challenge; by default the RMI 2024/25 C4 files."""
-    folder = _ROOT / year
-    paths = tuple(folder / f"{challenge}-{kind}.xml" for kind in ("lab", "grid", "config"))
+    paths = challenge(year, name).paths()
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
-        raise FileNotFoundError(f"no shipped preset {year}/{challenge}: missing {', '.join(missing)}")
-    return paths  # type: ignore[return-value]
+        raise FileNotFoundError(f"shipped challenge {year}/{name} is incomplete: missing {', '.join(missing)}")
+    return paths

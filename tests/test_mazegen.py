@@ -105,15 +105,45 @@ def test_shipped_benchmark_set_is_what_the_generator_makes() -> None:
         benchmark_set("valid")
 
 
+# The line years' challenges as the start scripts ran them (spec §8.5.1).
+LINE_YEAR_MODES = {
+    "rmi-2223-C1": 4, "rmi-2223-C2": 5, "rmi-2223-C2a": 5, "rmi-2223-C3": 6, "rmi-2223-C4": 6, "rmi-2223-C4XL": 6,
+    "rmi-2324-C1": 7, "rmi-2324-C1a": 7, "rmi-2324-C2": 5, "rmi-2324-C2-min": 5, "rmi-2324-C3": 6,
+    "rmi-2324-C3-min": 6, "rmi-2324-C4": 6,
+}  # fmt: skip
+
+
 def test_named_mazes_exist_with_their_grids() -> None:
     names = named_mazes()
     expected = {f"rmi-2425-C{k}" for k in range(1, 5)} | {"rmi-2122-C1", "rmi-2122-C4"}
-    assert set(names) == expected | {f"seed-{k}" for k in range(1, 5)}
+    assert set(names) == expected | {f"seed-{k}" for k in range(1, 5)} | set(LINE_YEAR_MODES)
     for name, path in names.items():
+        if name in LINE_YEAR_MODES:
+            continue
         lab, grid = parse_lab(path), parse_grid(grid_for(path))
         assert lab.targets and (grid.positions[0].x, grid.positions[0].y) == (3, 11), name
     assert grid_for(names["seed-2"]) == grid_for(names["rmi-2425-C4"])
     assert grid_for(names["rmi-2122-C4"]).parent.name == "rmi-2122"
+
+
+def test_the_line_years_are_named_with_their_files_and_modes() -> None:
+    from ciberrato_gym.formats import parse_params
+    from ciberrato_gym.resources import challenge
+
+    names = named_mazes()
+    for name, mode in LINE_YEAR_MODES.items():
+        year, short = name[:8], name[9:]
+        c = challenge(year, short)
+        lab_path, grid_path, config_path = c.paths()
+        assert names[name] == lab_path and grid_for(lab_path) == grid_path and c.scoring == mode
+        lab = parse_lab(lab_path)
+        assert all(w.height <= 0 for w in lab.walls[1:]), name  # painted lines only (§7.2)
+        start = parse_grid(grid_path).positions[0]
+        assert start.x % 2 == 0 and start.y % 2 == 0 or name == "rmi-2223-C1", name  # on the line network
+        parse_params(config_path)
+    # C1a and the -min labs reuse their challenge's grid (§8.5.1)
+    assert grid_for(names["rmi-2324-C1a"]) == grid_for(names["rmi-2324-C1"])
+    assert grid_for(names["rmi-2324-C3-min"]) == grid_for(names["rmi-2324-C3"])
 
 
 def test_cli_writes_lab_and_grid(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
