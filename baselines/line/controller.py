@@ -30,9 +30,10 @@ import numpy as np
 
 from ciberrato_gym.constants import LINE_SENSOR_AHEAD, MAX_POWER
 
-from .sensor import BitFilter, LineReading, line_position
+from .sensor import OFFSETS, BitFilter, LineReading, line_position
 
 RIGHT, LEFT = -1, 1  # turn signs: counter-clockwise (left) is positive, as the compass (§3.3)
+SIDE_DECAY = 0.7  # per cycle: the side evidence of a reading fades over a few cycles
 MAX_JUNCTION_TURN = 150.0  # degrees; the sharpest branch a loop can take is 135° (§8.5.4)
 
 
@@ -130,14 +131,23 @@ class LineFollower:
         self.travelled = 0.0  # dead-reckoned distance, units
         self.last_error = 0.0
         self.last_side = RIGHT
+        self.side_evidence = 0.0  # > 0: the line was last seen left of the axis
         self.turn_side = RIGHT
         self.turn_from = 0.0
         self.stats = {"turns": 0, "junctions": 0, "searches": 0}
+        self.raw = line_position([False] * 7)
 
     def act(self, obs: dict, info: dict | None = None) -> np.ndarray:
         raw = [bool(b) for b in obs["line"]]
         reading = line_position(self.filter(raw))
-        self.corner.note(line_position(raw), self.travelled, self.heading)
+        self.raw = line_position(raw)
+        self.corner.note(self.raw, self.travelled, self.heading)
+        if self.mode is Mode.FOLLOW:
+            # Which side the line was last seen on: the sum of the lit offsets of the raw bits,
+            # fading. A real line (2–3 elements) outweighs a lone flipped element, and the
+            # reading is not delayed by the bit filter, whose lag can hide the last glimpse of a
+            # corner before the line is lost.
+            self.side_evidence = SIDE_DECAY * self.side_evidence + sum(o for o, b in zip(OFFSETS, raw) if b)
         left, right = self._command(reading)
         self._dead_reckon(left, right)
         action = np.zeros(self.n_actions, dtype=np.float32)
@@ -156,15 +166,12 @@ class LineFollower:
     def _follow(self, reading: LineReading) -> tuple[float, float]:
         g = self.gains
         if not reading.seen:
-            side = self.corner.side
-            return self._start_turn(side if side is not None else self.last_side)
+            return self._start_turn(self._lost_side())
         if self._straight_on(reading):
             self.stats["junctions"] += 1
             self.mode, self.turn_from = Mode.JUNCTION, self.heading
             return self._pivot(RIGHT)
         error = reading.position
-        if abs(error) > 0.05:
-            self.last_side = LEFT if error > 0 else RIGHT
         steer = g.kp * error + g.kd * (error - self.last_error)
         self.last_error = error
         closeness = 1.0 - min(abs(error) / 0.24, 1.0)
@@ -172,6 +179,14 @@ class LineFollower:
         if self.corner.side is not None:
             speed = min(speed, g.speed * g.slow)
         return speed - steer, speed + steer
+
+    def _lost_side(self) -> int:
+        """Where to look for a lost line: a remembered corner, else the side it was last seen on."""
+        if self.corner.side is not None:
+            return self.corner.side
+        if abs(self.side_evidence) > 0.05:
+            return LEFT if self.side_evidence > 0 else RIGHT
+        return self.last_side
 
     def _straight_on(self, reading: LineReading) -> bool:
         """A right branch was passed while the line goes on straight, and the centre is at the branch.
@@ -196,8 +211,12 @@ class LineFollower:
     def _turned(self) -> float:
         return math.degrees(abs(self.heading - self.turn_from))
 
+    def _found(self, reading: LineReading, min_turn: float) -> bool:
+        """A pivot has found a line: under the middle elements now and in 2 of the last 3 readings."""
+        return reading.centred and self.raw.centred and self._turned() >= min_turn
+
     def _turn(self, reading: LineReading) -> tuple[float, float]:
-        if reading.centred and self._turned() >= self.gains.min_turn:
+        if self._found(reading, self.gains.min_turn):
             return self._resume(reading)
         if self._turned() > 360.0:  # nothing around this point: roll ahead and search again
             self.stats["searches"] += 1
@@ -206,7 +225,7 @@ class LineFollower:
         return self._pivot(self.turn_side)
 
     def _junction(self, reading: LineReading) -> tuple[float, float]:
-        if reading.centred and self._turned() >= self.gains.junction_turn:
+        if self._found(reading, self.gains.junction_turn):
             return self._resume(reading)
         if self._turned() > MAX_JUNCTION_TURN:  # no branch after all: back to the line it came along
             return self._start_turn(LEFT)
@@ -215,6 +234,7 @@ class LineFollower:
     def _resume(self, reading: LineReading) -> tuple[float, float]:
         """Back to following; if the line is lost again at once, keep turning the same way."""
         self.last_side = RIGHT if self.mode is Mode.JUNCTION else self.turn_side
+        self.side_evidence = 0.0
         self.mode = Mode.FOLLOW
         self.corner.clear()
         self.last_error = reading.position or 0.0
