@@ -34,8 +34,9 @@ def c1_files(year: str, lab: str = "C1") -> tuple[Path, Path, Path]:
     raise FileNotFoundError(f"no rmi-{year} {lab} lab, C1 grid and C1 config in {LAB_DIR} or {SHARED_LABS}")
 
 
-def make_env(year: str, lab: str = "C1", mode: int | None = None):
-    """The bare env on the year's C1 files with the live score of ``mode`` (default: the year's)."""
+def make_env(year: str, lab: str = "C1", mode: int | None = None, files: tuple[Path, Path, Path] | None = None):
+    """The bare env on the year's C1 files (or ``files``: lab, grid, config) with the live score
+    of ``mode`` (default: the year's)."""
     from ciberrato_gym.envs.ciberrato_env import CiberRatoEnv
     from ciberrato_gym.scoring.live import make_scorer
 
@@ -45,17 +46,23 @@ def make_env(year: str, lab: str = "C1", mode: int | None = None):
         def _make_scorer(self):
             return make_scorer(scoring, self.lab, self.params, grid=self.grid, world=None)
 
-    lab_path, grid_path, params_path = c1_files(year, lab)
+    lab_path, grid_path, params_path = files if files is not None else c1_files(year, lab)
     env = LiveScoreEnv(lab_path, grid_path, params_path)
     env.scoring = scoring
     return env
 
 
-def run_episode(year: str, seed: int, lab: str = "C1", max_cycles: int | None = None) -> dict[str, Any]:
-    """One seeded episode of the line follower; the live score and what it is made of."""
+def run_episode(
+    year: str,
+    seed: int,
+    lab: str = "C1",
+    max_cycles: int | None = None,
+    files: tuple[Path, Path, Path] | None = None,
+) -> dict[str, Any]:
+    """One seeded episode of the line follower (at most ``max_cycles``); the live score and its parts."""
     from .controller import LineFollower
 
-    env = make_env(year, lab)
+    env = make_env(year, lab, files=files)
     policy = LineFollower(env)
     begin = time.perf_counter()
     obs, info = env.reset(seed=seed)
