@@ -33,6 +33,7 @@ from ciberrato_gym.constants import LINE_SENSOR_AHEAD, MAX_POWER
 from .sensor import OFFSETS, BitFilter, LineReading, line_position
 
 RIGHT, LEFT = -1, 1  # turn signs: counter-clockwise (left) is positive, as the compass (§3.3)
+TIE_EVIDENCE = 0.2  # side evidence (sum of lit offsets) that breaks a tie of corner votes to the left
 SIDE_DECAY = 0.7  # per cycle: the side evidence of a reading fades over a few cycles
 MAX_JUNCTION_TURN = 150.0  # degrees; the sharpest branch a loop can take is 135° (§8.5.4)
 
@@ -73,7 +74,8 @@ class CornerMemory:
     Each raw reading whose lit span reaches a side's outer pair (wider than one line) is one
     vote for that side. A real corner gives several votes (the 0.2-wide strip stays under the
     bar for a few cycles); a reading with two flipped outer bits gives one. The side to turn
-    to is the one with more votes, the right one on a tie (right-first loops).
+    to is the one with more votes; a tie (both outer pairs lit: a T from its stem, or a corner
+    plus two flipped bits) is broken by where the line was last seen, else to the right.
     """
 
     def __init__(self, memory: float) -> None:
@@ -98,15 +100,18 @@ class CornerMemory:
 
     @property
     def side(self) -> int | None:
+        """The side with more votes; ``None`` with no votes or a tie (see ``tied``)."""
         left, right = self.votes[LEFT], self.votes[RIGHT]
-        if not (left or right):
-            return None
-        return RIGHT if right >= left else LEFT
+        return None if left == right else RIGHT if right > left else LEFT
+
+    @property
+    def tied(self) -> bool:
+        return self.votes[LEFT] == self.votes[RIGHT] > 0
 
     @property
     def right_branch(self) -> bool:
         """A right branch seen in at least two readings, and at least as often as a left one."""
-        return self.votes[RIGHT] >= 2 and self.side == RIGHT
+        return self.votes[RIGHT] >= 2 and self.votes[RIGHT] >= self.votes[LEFT]
 
 
 class LineFollower:
@@ -176,16 +181,23 @@ class LineFollower:
         self.last_error = error
         closeness = 1.0 - min(abs(error) / 0.24, 1.0)
         speed = g.speed * (g.slow + (1.0 - g.slow) * closeness)
-        if self.corner.side is not None:
+        if self.corner.side is not None or self.corner.tied:
             speed = min(speed, g.speed * g.slow)
         return speed - steer, speed + steer
 
     def _lost_side(self) -> int:
-        """Where to look for a lost line: a remembered corner, else the side it was last seen on."""
+        """Where to look for a lost line: a remembered corner, else the side it was last seen on.
+
+        With a tie of corner votes the side evidence decides only when clear (a T seen from its
+        stem lights both sides evenly and goes right, as the loops do).
+        """
         if self.corner.side is not None:
             return self.corner.side
-        if abs(self.side_evidence) > 0.05:
-            return LEFT if self.side_evidence > 0 else RIGHT
+        evidence = self.side_evidence
+        if self.corner.tied:
+            return LEFT if evidence > TIE_EVIDENCE else RIGHT
+        if abs(evidence) > 0.05:
+            return LEFT if evidence > 0 else RIGHT
         return self.last_side
 
     def _straight_on(self, reading: LineReading) -> bool:
