@@ -33,7 +33,7 @@ from ciberrato_gym.constants import LINE_SENSOR_AHEAD, MAX_POWER
 from .sensor import OFFSETS, BitFilter, LineReading, line_position
 
 RIGHT, LEFT = -1, 1  # turn signs: counter-clockwise (left) is positive, as the compass (§3.3)
-TIE_EVIDENCE = 0.2  # side evidence (sum of lit offsets) that breaks a tie of corner votes to the left
+TIE_EVIDENCE = 0.1  # side evidence (sum of lit offsets) that breaks a tie of corner votes to the left
 SIDE_DECAY = 0.7  # per cycle: the side evidence of a reading fades over a few cycles
 MAX_JUNCTION_TURN = 150.0  # degrees; the sharpest branch a loop can take is 135° (§8.5.4)
 
