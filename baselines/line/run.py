@@ -19,19 +19,14 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-LAB_DIR = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes"
-SHARED_LABS = Path(__file__).resolve().parents[3] / "shared" / "labs"
 YEAR_MODE = {"2223": 4, "2324": 7}  # the C1 scoring mode of each line year (§8.5.1)
 
 
 def c1_files(year: str, lab: str = "C1") -> tuple[Path, Path, Path]:
     """Lab, grid and config of a year's C1 challenge; C1a uses the C1 grid and config (§8.5.1)."""
-    for root in (LAB_DIR, SHARED_LABS):
-        folder = root / f"rmi-{year}"
-        files = (folder / f"{lab}-lab.xml", folder / "C1-grid.xml", folder / "C1-config.xml")
-        if all(f.is_file() for f in files):
-            return files
-    raise FileNotFoundError(f"no rmi-{year} {lab} lab, C1 grid and C1 config in {LAB_DIR} or {SHARED_LABS}")
+    from ciberrato_gym.resources import preset
+
+    return preset(f"rmi-{year}", lab)
 
 
 def make_env(year: str, lab: str = "C1", mode: int | None = None, files: tuple[Path, Path, Path] | None = None):
