@@ -1,24 +1,38 @@
-"""Read the official simulator's ``--log`` file (spec §10): header and ``<LogInfo>`` entries.
+"""Read the simulator's ``--log`` file (spec §10): the header and the ``<LogInfo>`` entries.
 
-The writer is :mod:`ciberrato_gym.server.log`; this reader serves the log replay
-(:func:`ciberrato_gym.replay.replay_log`) and any viewer that plays a log back. Values are kept
-as the log prints them (strings for the pose, the unsigned score as an int) so that a
-comparison can be exact.
+The one reader of the layout the official simulator and ``ciberrato-gym serve --log``
+(:mod:`ciberrato_gym.server.log`) write. It serves the log replay
+(:func:`ciberrato_gym.replay.replay_log`) and the browser viewer (:mod:`ciberrato_gym.web.logfile`).
+Pose and score are kept as the log prints them (the pose as ``%g`` strings, the unsigned score
+as an int, §8.1) so that a comparison can be exact.
+
+The file is parsed incrementally: a truncated or damaged log still yields every entry before
+the fault, and :attr:`SimLog.error` says where it broke. A file without a readable header
+(its ``<Log>`` root and ``<Lab>``) raises :class:`FormatError` naming the file.
 """
 
 from __future__ import annotations
 
+import contextlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .formats.errors import FormatError
-from .physics.robot import Action
+from .formats import FormatError, parse_grid, parse_lab, parse_params
+from .formats.grid import Grid
+from .formats.lab import Lab
+from .formats.params import SimParams
+from .formats.xmlio import get_float, get_int
+from .physics.robot import Action, signed_score
+
+CHUNK_BYTES = 1 << 16
+LED_ATTRS = ("EndLed", "ReturningLed", "VisitingLed")  # the order of LogRobot.leds
+_ON_OFF = {"On": True, "Off": False}
 
 
 @dataclass(frozen=True)
 class LogRobot:
-    """One robot's record in one ``<LogInfo>``."""
+    """One robot's record in one ``<LogInfo>`` (or one viewer datagram, §9.5)."""
 
     name: str
     id: int
@@ -30,81 +44,200 @@ class LogRobot:
     collisions: int
     collision: bool
     visited_mask: str
-    action: Action | None  # the inputs read at the start of the next step, merged (§10)
+    action: Action | None = None  # the inputs read at the start of the next step, merged (§10)
     line: str | None = None  # the logged Measures' LineSensor value
+    ir: tuple[float | None, ...] | None = None  # the logged Measures' IR values by sensor Id
+    leds: tuple[bool, bool, bool] | None = None  # the logged Measures' LEDs, in LED_ATTRS order
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """X, Y (robot diameters) and Dir (degrees) as numbers."""
+        x, y, d = self.pos
+        return float(x), float(y), float(d)
+
+    @property
+    def signed_score(self) -> int:
+        """The score as Measures print it: the log's 4294967196 is −100 (§8.1)."""
+        return signed_score(self.score)
 
 
 @dataclass
 class SimLog:
-    """A parsed log: the header elements as XML text and the entries in order."""
+    """A read log: the header, the entries in order, and what cut the reading short."""
 
-    parameters: str
-    lab: str
-    grid: str
+    source: str  # the name errors use
+    lab: Lab
+    grid: Grid | None = None
+    params: SimParams = field(default_factory=SimParams)  # the defaults when the log has no <Parameters>
     entries: list[tuple[int, list[LogRobot]]] = field(default_factory=list)
+    error: str | None = None  # set when only the entries before a truncated/damaged tail were read
 
 
-_ON_OFF = {"On": True, "Off": False}
-
-
-def _float(el: ET.Element, name: str) -> float | None:
-    value = el.get(name)
-    return None if value is None else float(value)
-
-
-def _led(el: ET.Element, name: str) -> bool | None:
-    value = el.get(name)
-    return None if value is None else _ON_OFF[value]
-
-
-def _action(el: ET.Element | None) -> Action | None:
+def _action(el: ET.Element | None, label: str) -> Action | None:
     if el is None:
         return None
+
+    def motor(name: str) -> float | None:
+        return None if el.get(name) is None else get_float(el, name, None, label)
+
+    def led(name: str) -> bool | None:
+        value = el.get(name)
+        return None if value is None else _ON_OFF.get(value, False)
+
     return Action(
-        left=_float(el, "LeftMotor"),
-        right=_float(el, "RightMotor"),
-        end_led=_led(el, "EndLed"),
-        returning_led=_led(el, "ReturningLed"),
-        visiting_led=_led(el, "VisitingLed"),
+        left=motor("LeftMotor"),
+        right=motor("RightMotor"),
+        end_led=led("EndLed"),
+        returning_led=led("ReturningLed"),
+        visiting_led=led("VisitingLed"),
     )
 
 
-def _robot(el: ET.Element, where: str) -> LogRobot:
-    pos, scores = el.find("Pos"), el.find("Scores")
-    if pos is None or scores is None:
-        raise FormatError(where, "a <Robot> record needs <Pos> and <Scores>")
-    line = el.find("Measures/Sensors/LineSensor")
+def _ir(measures: ET.Element, label: str) -> tuple[float | None, ...] | None:
+    values = {get_int(el, "Id", None, label): get_float(el, "Value", None, label) for el in measures.iter("IRSensor")}
+    return tuple(values.get(k) for k in range(max(values) + 1)) if values else None
+
+
+def _leds(measures: ET.Element) -> tuple[bool, bool, bool] | None:
+    leds = measures.find("Leds")
+    if leds is None:
+        return None
+    end, returning, visiting = (leds.get(name) == "On" for name in LED_ATTRS)
+    return end, returning, visiting
+
+
+def _numeral(el: ET.Element, name: str, label: str) -> str:
+    """A required number attribute, checked but kept as printed."""
+    get_float(el, name, None, label)
+    return el.attrib[name]
+
+
+def read_robot(robot: ET.Element, pos: ET.Element | None, scores: ET.Element, label: str = "record") -> LogRobot:
+    """One robot from a log record (``<Robot>`` with ``<Pos>``, ``<Scores>``, ``<Action>``,
+    ``<Measures>``) or a viewer datagram (``<Robot …score attributes…>`` with ``<Position>``, §9.5)."""
+    if pos is None:
+        raise FormatError(label, "a robot record without a position", "Robot")
+    measures = robot.find("Measures")
+    line = robot.find("Measures/Sensors/LineSensor")
     return LogRobot(
-        name=el.get("Name", ""),
-        id=int(el.get("Id", "0")),
-        state=el.get("State", ""),
-        pos=(pos.get("X", ""), pos.get("Y", ""), pos.get("Dir", "")),
-        score=int(scores.get("Score", "0")),
-        arrival_time=int(scores.get("ArrivalTime", "0")),
-        returning_time=int(scores.get("ReturningTime", "0")),
-        collisions=int(scores.get("Collisions", "0")),
+        name=robot.get("Name", ""),
+        id=get_int(robot, "Id", 0, label),
+        state=robot.get("State", ""),
+        pos=(_numeral(pos, "X", label), _numeral(pos, "Y", label), _numeral(pos, "Dir", label)),
+        score=get_int(scores, "Score", 0, label),
+        arrival_time=get_int(scores, "ArrivalTime", 0, label),
+        returning_time=get_int(scores, "ReturningTime", 0, label),
+        collisions=get_int(scores, "Collisions", 0, label),
         collision=scores.get("Collision") == "True",
         visited_mask=scores.get("VisitedMask", ""),
-        action=_action(el.find("Action")),
+        action=_action(robot.find("Action"), label),
         line=None if line is None else line.get("Value"),
+        ir=None if measures is None else _ir(measures, label),
+        leds=None if measures is None else _leds(measures),
     )
 
 
-def read_log(path: str | Path) -> SimLog:
-    """Parse a log file; errors name the file."""
-    path = Path(path)
+def _entry(info: ET.Element, label: str) -> tuple[int, list[LogRobot]]:
+    time = get_int(info, "Time", None, label)
+    where = f"{label}: LogInfo Time={time}"
+    robots = []
+    for el in info.findall("Robot"):
+        pos, scores = el.find("Pos"), el.find("Scores")
+        if pos is None or scores is None:
+            raise FormatError(where, "a <Robot> record needs <Pos> and <Scores>")
+        robots.append(read_robot(el, pos, scores, where))
+    return time, robots
+
+
+class _Reader:
+    """Collects the header and the entries as the pull parser completes them."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.params: SimParams | None = None
+        self.lab: Lab | None = None
+        self.grid: Grid | None = None
+        self.entries: list[tuple[int, list[LogRobot]]] = []
+        self.depth = 0
+        self.root: ET.Element | None = None
+        self.open_info: ET.Element | None = None  # the <LogInfo> being read
+
+    def event(self, kind: str, el: ET.Element) -> None:
+        if kind == "start":
+            if self.root is None:
+                if el.tag != "Log":
+                    raise FormatError(self.label, f"root element is <{el.tag}>, expected <Log> (not a log file)")
+                self.root = el
+            elif self.depth == 1 and el.tag == "LogInfo":
+                self.open_info = el
+            self.depth += 1
+            return
+        self.depth -= 1
+        if self.depth == 1:  # a direct child of <Log> is complete
+            self.child(el)
+            assert self.root is not None
+            self.root.remove(el)  # keep memory flat on long logs
+
+    def child(self, el: ET.Element) -> None:
+        if el.tag == "Parameters":
+            self.params = parse_params(ET.tostring(el), f"{self.label}: <Parameters>")
+        elif el.tag == "Lab":
+            self.lab = parse_lab(ET.tostring(el), f"{self.label}: <Lab>")
+        elif el.tag == "Grid":
+            self.grid = parse_grid(ET.tostring(el), f"{self.label}: <Grid>")
+        elif el.tag == "LogInfo":
+            self.open_info = None
+            self.entries.append(_entry(el, self.label))
+
+    def salvage(self) -> None:
+        """Keep a cut-off last entry whose robots all got as far as their pose and scores."""
+        info, self.open_info = self.open_info, None
+        if info is not None and info.find("Robot") is not None:
+            with contextlib.suppress(FormatError):  # a robot without its pose or scores: drop the entry
+                self.entries.append(_entry(info, self.label))
+
+    def upto(self) -> str:
+        return f"; showing cycles up to {self.entries[-1][0]}" if self.entries else ""
+
+    def describe(self, err: ET.ParseError) -> str:
+        if "no element found" in str(err) or "unclosed token" in str(err):
+            return f"{self.label} ends without its closing </Log> (truncated: the writer stopped){self.upto()}"
+        return f"{self.label}: not well-formed XML at line {err.position[0]} ({err}){self.upto()}"
+
+
+def _feed(path: Path, reader: _Reader) -> str | None:
+    """Run the pull parser over the file; the description of a fault after the header, if any."""
+    parser = ET.XMLPullParser(events=("start", "end"))
     try:
-        root = ET.parse(path).getroot()
+        with open(path, "rb") as fh:
+            while chunk := fh.read(CHUNK_BYTES):
+                parser.feed(chunk)
+                for kind, el in parser.read_events():
+                    reader.event(kind, el)
+        parser.close()
     except OSError as err:
-        raise FormatError(str(path), f"cannot be read ({err.strerror})") from None
+        raise FormatError(reader.label, f"cannot be read ({err.strerror})") from None
     except ET.ParseError as err:
-        raise FormatError(str(path), f"not a well-formed log ({err})") from None
-    if root.tag != "Log":
-        raise FormatError(str(path), f"the root element is <{root.tag}>, expected <Log>")
-    parts = {tag: root.find(tag) for tag in ("Parameters", "Lab", "Grid")}
-    text = {tag: "" if el is None else ET.tostring(el, encoding="unicode") for tag, el in parts.items()}
-    log = SimLog(text["Parameters"], text["Lab"], text["Grid"])
-    for info in root.iter("LogInfo"):
-        t = int(info.get("Time", "-1"))
-        log.entries.append((t, [_robot(r, f"{path}: LogInfo Time={t}") for r in info.findall("Robot")]))
-    return log
+        if reader.root is None:
+            raise FormatError(reader.label, f"not a CiberRato log: not well-formed XML ({err})") from None
+        reader.salvage()
+        return reader.describe(err)
+    except FormatError as err:
+        if reader.lab is None:
+            raise
+        return f"{err}{reader.upto()}"
+    return None
+
+
+def read_log(path: str | Path, label: str | None = None) -> SimLog:
+    """Read a log file; ``label`` (default: the path) names it in errors.
+
+    Raises :class:`FormatError` when the file cannot be read or has no readable header;
+    a fault after the header ends the entries and is described in :attr:`SimLog.error`.
+    """
+    path = Path(path)
+    reader = _Reader(label or str(path))
+    error = _feed(path, reader)
+    if reader.lab is None:
+        raise FormatError(reader.label, "no <Lab> in the log header" + (f"; {error}" if error else ""))
+    return SimLog(reader.label, reader.lab, reader.grid, reader.params or SimParams(), reader.entries, error)

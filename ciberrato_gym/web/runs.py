@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..formats import FormatError
-from .logfile import read_log
+from .logfile import log_run
 from .scene import Run
 from .tracefile import read_trace_run
 
@@ -23,4 +23,4 @@ def load_run(path: str | Path) -> Run:
         head = fh.read(4096).lstrip()
     if not head:
         raise FormatError(path.name, "the file is empty")
-    return read_trace_run(path) if head.startswith(b"{") else read_log(path)
+    return read_trace_run(path) if head.startswith(b"{") else log_run(path)

@@ -1,7 +1,7 @@
 """What the page draws, as JSON-ready dicts: the lab, the start grid and one robot's state.
 
-Both recorded runs and live viewer datagrams produce the same robot dict (``robot_state``),
-so the page has one drawing path. Units are the spec's (robot diameters, y up, §1); headings
+Log records and live viewer datagrams, both read by :func:`ciberrato_gym.logread.read_robot`,
+become the same robot dict (``robot_json``), so the page has one drawing path. Units are the spec's (robot diameters, y up, §1); headings
 are in degrees as the files carry them.
 """
 
@@ -12,12 +12,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..constants import DEFAULT_CYCLE_TIME_MS, DEFAULT_SIM_TIME, IR_DEFAULT_ANGLES_DEG
-from ..formats.errors import FormatError
 from ..formats.grid import Grid
 from ..formats.lab import Lab
-
-UINT32 = 2**32
-LED_ATTRS = ("EndLed", "ReturningLed", "VisitingLed")
+from ..logread import LogRobot, read_robot
 
 
 @dataclass
@@ -77,54 +74,28 @@ def scene_json(
     }
 
 
-def signed_score(raw: str | None) -> float:
-    """A Score attribute as a signed number: logs and viewer datagrams print the simulator's
-    unsigned 32-bit score, so −100 reads 4294967196 (reference-logs/README.md)."""
-    value = _float(raw, "Score")
-    return value - UINT32 if value >= UINT32 / 2 else value
-
-
-def _float(raw: str | None, what: str, default: float = 0.0) -> float:
-    if raw is None:
-        return default
-    try:
-        return float(raw)
-    except ValueError:
-        raise FormatError("record", f"{raw!r} is not a number", attribute=what) from None
-
-
-def robot_state(robot: ET.Element, pose: ET.Element | None, scores: ET.Element) -> dict[str, Any]:
-    """One robot's drawable state from a log record (``<Robot>``, ``<Pos>``, ``<Scores>``) or a
-    viewer datagram (``<Robot …score attributes…>`` with ``<Position>``, §9.5)."""
-    if pose is None:
-        raise FormatError("record", "robot without a position", element="Robot")
+def robot_json(robot: LogRobot) -> dict[str, Any]:
+    """One robot's drawable state; the score signed (logs print it unsigned: −100 reads
+    4294967196, reference-logs/README.md), IR and LEDs when the record has Measures."""
+    x, y, d = robot.pose
     return {
-        "id": int(_float(robot.get("Id"), "Id")),
-        "name": robot.get("Name", ""),
-        "state": robot.get("State", ""),
-        "x": _float(pose.get("X"), "X"),
-        "y": _float(pose.get("Y"), "Y"),
-        "dir": _float(pose.get("Dir"), "Dir"),
-        "score": signed_score(scores.get("Score")),
-        "arrival": int(_float(scores.get("ArrivalTime"), "ArrivalTime")),
-        "returning": int(_float(scores.get("ReturningTime"), "ReturningTime")),
-        "collisions": int(_float(scores.get("Collisions"), "Collisions")),
-        "collision": scores.get("Collision") == "True",
-        "visited": scores.get("VisitedMask", ""),
-        "ir": None,
-        "leds": None,
+        "id": robot.id,
+        "name": robot.name,
+        "state": robot.state,
+        "x": x,
+        "y": y,
+        "dir": d,
+        "score": robot.signed_score,
+        "arrival": robot.arrival_time,
+        "returning": robot.returning_time,
+        "collisions": robot.collisions,
+        "collision": robot.collision,
+        "visited": robot.visited_mask,
+        "ir": None if robot.ir is None else list(robot.ir),
+        "leds": None if robot.leds is None else list(robot.leds),
     }
 
 
-def measures_extras(state: dict[str, Any], measures: ET.Element | None) -> None:
-    """Add the IR values (by sensor Id) and the LEDs of a logged Measures block (§9.4, §10)."""
-    if measures is None:
-        return
-    ir: dict[int, float] = {}
-    for el in measures.iter("IRSensor"):
-        ir[int(_float(el.get("Id"), "IRSensor Id"))] = _float(el.get("Value"), "IRSensor Value")
-    if ir:
-        state["ir"] = [ir.get(k) for k in range(max(ir) + 1)]
-    leds = measures.find("Leds")
-    if leds is not None:
-        state["leds"] = [leds.get(a) == "On" for a in LED_ATTRS]
+def robot_state(robot: ET.Element, pose: ET.Element | None, scores: ET.Element) -> dict[str, Any]:
+    """A viewer datagram's robot (``<Robot …score attributes…>`` with ``<Position>``, §9.5)."""
+    return robot_json(read_robot(robot, pose, scores, "the simulator's <Robot>"))
