@@ -1,17 +1,21 @@
-"""The README's fidelity table, rebuilt from the shipped reference traces: ``python -m ciberrato_gym.fidelity``.
+"""The README's fidelity tables, rebuilt from the shipped reference data: ``python -m ciberrato_gym.fidelity``.
 
 Replays every ``*.jsonl`` trace of ``reference/reference-traces`` (runs of the official simulator,
 see its README) through :mod:`ciberrato_gym.replay` and prints a markdown table: per trace the
 records, the fields compared and the mismatches beyond the traces' tolerances (noise-free
 parameters), or the Kolmogorov–Smirnov statistics (noisy parameters; they need scipy, the ``dev``
-extra, and are reported as skipped with a message without it). A closing paragraph counts the
-readings that differ by one quantum at a rounding boundary. Exit status 0 when every trace is
-within tolerance, 1 otherwise, 2 for bad input.
+extra, and are reported as skipped with a message without it). A paragraph counts the readings
+that differ by one quantum at a rounding boundary. A second table replays every ``*.log`` of
+``reference/reference-logs`` (the official simulator driving its sample agents, spec §10): the
+logged Actions are fed back through the core (:func:`~ciberrato_gym.replay.replay_log`) and every
+cycle's pose, state and live score fields are compared exactly. Exit status 0 when every trace is
+within tolerance and every log replays without a difference, 1 otherwise, 2 for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,22 +24,34 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .formats import FormatError
-from .replay import STAT_ALPHA, load_setup, noise_statistics, replay
+from .formats import FormatError, parse_grid, parse_lab, parse_params
+from .logread import read_log
+from .replay import STAT_ALPHA, compare_log, load_setup, noise_statistics, replay, replay_log
 from .resources import labs_dir
 from .trace import compare_records, read_trace
 
 DEFAULT_IR_ANGLES = (0.0, 60.0, -60.0, 180.0)
 READINGS = ("ir", "compass", "beacons", "gps", "ground")  # the sensor values counted as readings
-_LABELS = {"ir": "IR", "gps": "GPS", "next_pose": "next pose", "next_score": "next score"}
+_LABELS = {"ir": "IR", "gps": "GPS", "next_pose": "next pose", "next_score": "next score", "pos": "pose"}
 _ALIASES = {"score": "next_score"}  # a comparison field name → the trace field it checks
 _NOT_FIELDS = {"time", "cmd", "raw"}
+# reference-logs/README.md: AGENT-LAB-YEAR-mMODE.log, lab and grid rmi-YEAR/LAB-*.xml, parameters nonoise_600.xml
+LOG_NAME = re.compile(r"(?P<agent>[a-z]+)-(?P<challenge>c\d)-(?P<year>\d{4})-m(?P<mode>\d)")
+LOG_PARAMS = "nonoise_600.xml"
+
+
+def _reference_dir(name: str) -> Path:
+    """``reference/NAME`` of the repository this package lives in (else of the cwd)."""
+    beside = Path(__file__).resolve().parents[1] / "reference" / name
+    return beside if beside.is_dir() else Path("reference") / name
 
 
 def default_traces_dir() -> Path:
-    """``reference/reference-traces`` of the repository this package lives in (else of the cwd)."""
-    beside = Path(__file__).resolve().parents[1] / "reference" / "reference-traces"
-    return beside if beside.is_dir() else Path("reference") / "reference-traces"
+    return _reference_dir("reference-traces")
+
+
+def default_logs_dir() -> Path:
+    return _reference_dir("reference-logs")
 
 
 @dataclass
@@ -117,6 +133,39 @@ def evaluate(path: Path, labs: Path, seed: int = 0) -> TraceResult:
     return result
 
 
+@dataclass
+class LogResult:
+    """What one reference log's replay gave."""
+
+    name: str
+    lab: str
+    scoring: int
+    cycles: int  # entries compared
+    compared: list[str]  # LogRobot fields
+    differences: int
+    first: str | None = None  # the first difference
+    error: str | None = None  # the log's truncated/damaged tail
+
+    @property
+    def passed(self) -> bool:
+        return self.differences == 0 and self.error is None
+
+
+def evaluate_log(path: Path, labs: Path) -> LogResult:
+    """Feed one log's Actions back through the core and compare every entry (spec §10)."""
+    m = LOG_NAME.fullmatch(path.stem)
+    if m is None:
+        raise FormatError(str(path), "not named AGENT-LAB-YEAR-mMODE.log (see the reference-logs README)")
+    folder, challenge, mode = f"rmi-{m['year']}", m["challenge"].upper(), int(m["mode"])
+    lab = parse_lab(labs / folder / f"{challenge}-lab.xml")
+    grid = parse_grid(labs / folder / f"{challenge}-grid.xml")
+    log = read_log(path)
+    cmp = compare_log(log, replay_log(log, lab, grid, parse_params(path.parent / LOG_PARAMS), mode))
+    first = next((cmp.first[name] for name, count in cmp.mismatches.items() if count), None)
+    return LogResult(path.stem, f"{folder}/{challenge}", mode, cmp.compared, list(cmp.mismatches), cmp.total,
+                     first, log.error)  # fmt: skip
+
+
 def _label(name: str) -> str:
     return _LABELS.get(name, name.replace("_", " "))
 
@@ -173,11 +222,24 @@ def summary(results: Iterable[TraceResult]) -> str:
     )
 
 
-def trace_files(folder: Path) -> list[Path]:
-    files = sorted(folder.glob("*.jsonl"))
+def log_table(results: Iterable[LogResult]) -> str:
+    """The log replay table, one row per reference log."""
+    lines = ["| log | lab | scoring | cycles | compared | differences |", "|---|---|---|---|---|---|"]
+    for r in results:
+        scoring = f"{r.scoring} (default)" if r.scoring == 0 else str(r.scoring)
+        outcome = f"**{r.differences}**" + (f" (first: {r.first})" if r.first else "")
+        if r.error:
+            outcome += f" ({r.error})"
+        lines.append(f"| {r.name} | {r.lab} | {scoring} | {r.cycles} | {compact_fields(r.compared)} | {outcome} |")
+    return "\n".join(lines) + "\n"
+
+
+def reference_files(folder: Path, pattern: str, what: str, option: str) -> list[Path]:
+    """The folder's reference files, or one clear error naming the option that points elsewhere."""
+    files = sorted(folder.glob(pattern))
     if not files:
-        hint = "they ship with the repository, not the wheel; pass --traces DIR"
-        raise FormatError(str(folder), f"no reference traces (*.jsonl) in this folder ({hint})")
+        hint = f"they ship with the repository, not the wheel; pass {option} DIR"
+        raise FormatError(str(folder), f"no reference {what} ({pattern}) in this folder ({hint})")
     return files
 
 
@@ -185,15 +247,19 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.fidelity", description=__doc__.split("\n\n")[0])
     ap.add_argument("--traces", type=Path, default=None,
                     help="folder of ciberrato-trace/1 files (default: reference/reference-traces)")  # fmt: skip
+    ap.add_argument("--logs", type=Path, default=None,
+                    help="folder of the official simulator's logs (default: reference/reference-logs)")  # fmt: skip
     ap.add_argument("--labs", type=Path, default=None,
                     help="folder the headers' lab/grid paths are relative to (default: the shipped mazes)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0, help="noise seed of the noisy traces' replay (default 0)")
     args = ap.parse_args(argv)
     labs = args.labs if args.labs is not None else labs_dir()
     try:
-        paths = trace_files(args.traces if args.traces is not None else default_traces_dir())
+        paths = reference_files(args.traces or default_traces_dir(), "*.jsonl", "traces", "--traces")
+        logs = reference_files(args.logs or default_logs_dir(), "*.log", "logs", "--logs")
         bar = tqdm(paths, desc="replaying", unit="trace", file=sys.stderr, disable=not sys.stderr.isatty())
         results = [evaluate(path, labs, args.seed) for path in bar]
+        log_results = [evaluate_log(path, labs) for path in logs]
     except FormatError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -201,8 +267,10 @@ def main(argv: list[str] | None = None) -> int:
         if r.stats_error:
             print(f"note: {r.name}: {r.stats_error}", file=sys.stderr)
     print(markdown_table(results))
-    print(summary(results), end="")
-    return 0 if all(r.passed or r.stats_error for r in results) else 1
+    print(summary(results))
+    print(log_table(log_results), end="")
+    traces_ok = all(r.passed or r.stats_error for r in results)
+    return 0 if traces_ok and all(r.passed for r in log_results) else 1
 
 
 if __name__ == "__main__":
