@@ -1,8 +1,8 @@
 """What the page draws, as JSON-ready dicts: the lab, the start grid and one robot's state.
 
 Log records and live viewer datagrams, both read by :func:`ciberrato_gym.logread.read_robot`,
-become the same robot dict (``robot_json``), so the page has one drawing path. Units are the spec's (robot diameters, y up, §1); headings
-are in degrees as the files carry them.
+become the same robot dict (``robot_json``), so the page has one drawing path. Units are the
+spec's (robot diameters, y up, §1); headings are in degrees as the files carry them.
 """
 
 from __future__ import annotations
