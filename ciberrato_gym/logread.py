@@ -17,6 +17,7 @@ import contextlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 from .formats import FormatError, parse_grid, parse_lab, parse_params
 from .formats.grid import Grid
@@ -102,8 +103,8 @@ def _leds(measures: ET.Element) -> tuple[bool, bool, bool] | None:
     leds = measures.find("Leds")
     if leds is None:
         return None
-    end, returning, visiting = (leds.get(name) == "On" for name in LED_ATTRS)
-    return end, returning, visiting
+    end, returning, visiting = LED_ATTRS
+    return leds.get(end) == "On", leds.get(returning) == "On", leds.get(visiting) == "On"
 
 
 def _numeral(el: ET.Element, name: str, label: str) -> str:
@@ -207,13 +208,13 @@ class _Reader:
 
 def _feed(path: Path, reader: _Reader) -> str | None:
     """Run the pull parser over the file; the description of a fault after the header, if any."""
-    parser = ET.XMLPullParser(events=("start", "end"))
+    parser: ET.XMLPullParser[ET.Element] = ET.XMLPullParser(events=("start", "end"))
     try:
         with open(path, "rb") as fh:
             while chunk := fh.read(CHUNK_BYTES):
                 parser.feed(chunk)
-                for kind, el in parser.read_events():
-                    reader.event(kind, el)
+                for event in parser.read_events():  # only start/end events: (kind, Element)
+                    reader.event(*cast(tuple[str, ET.Element], event))
         parser.close()
     except OSError as err:
         raise FormatError(reader.label, f"cannot be read ({err.strerror})") from None
