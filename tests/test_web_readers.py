@@ -226,8 +226,13 @@ def test_serve_web_serves_the_live_page() -> None:
     cmd = [sys.executable, "-m", "ciberrato_gym", "serve", "--port", "0", "--web", "0", "--max-seconds", "30"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        lines = [proc.stderr.readline(), proc.stderr.readline()]
-        url = re.search(r"viewer at (http://127\.0\.0\.1:\d+/)", lines[1]).group(1)
+        found = None
+        for _ in range(10):  # the server's own lines may come first, in any order under load
+            found = re.search(r"viewer at (http://127\.0\.0\.1:\d+/)", proc.stderr.readline())
+            if found:
+                break
+        assert found, "serve --web did not print the viewer's URL"
+        url = found.group(1)
         end = time.monotonic() + 10
         while time.monotonic() < end:
             with urllib.request.urlopen(url + "api/run", timeout=5) as resp:
