@@ -4,7 +4,8 @@ Per cycle: read every pending datagram, hand actions to the core, note the log e
 half, check in registrations, run viewer commands, ``step()``, apply Start/Stop (they take
 effect at the end of the cycle, as in the original), send Measures and viewer states, write
 the log. Between cycles it waits for the next ``CycleTime`` tick (realtime) or, in sync mode,
-until every running robot has answered its last Measures (with a timeout).
+until every running robot has finished answering its last Measures (the rule is in
+:mod:`.answers`), at most the answer timeout.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ..formats.params import SimParams, params_to_xml
 from ..physics.robot import Action, Measures, Robot, RobotState
 from ..physics.simulator import RegistrationError, Scorer, SimState, Simulator
 from . import protocol as P
+from .answers import ProcessWatch, QuietPeriod, Verdict
 from .log import LogWriter, action_line, record_body, record_head
 
 RECV_BYTES = 4096  # larger than every input limit, so oversized datagrams are seen and refused
@@ -36,6 +38,9 @@ DRAIN_CAP = 256  # datagrams read from one socket per wake-up
 MAX_VIEWERS = 8
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
+SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
+POLL_FIRST_S, POLL_MAX_S = 0.00005, 0.004  # how often /proc is asked while an answer is owed
+LOOPBACK_PREFIX = "127."
 
 
 @dataclass
@@ -50,9 +55,10 @@ class ServerConfig:
     scoring: int = 0
     log_path: str | None = None
     sync: bool = False
-    sync_timeout_ms: float | None = None  # None: 2 x CycleTime
+    sync_timeout_ms: float | None = None  # None: SYNC_ANSWER_TIMEOUT_MS
     silent_after_s: float = 2.0  # sync mode stops waiting for a robot silent this long
-    sync_settle_ms: float = 0.0  # sync mode reads this long after the last answer before stepping
+    sync_settle_ms: float = 0.0  # > 0: a fixed quiet period after the last datagram replaces the rule
+    sync_proc: bool = True  # ask /proc whether a local agent has finished answering
     autostart: bool = False
     autostart_robots: int = 1
     exit_on_finish: bool = False
@@ -103,9 +109,11 @@ class _Link:
         self.sock.connect(addr)  # only this client's datagrams are read from it
         self.sock.setblocking(False)
         self.inbox: deque[Any] = deque(maxlen=PENDING_CAP)
-        self.fresh = False  # a valid datagram arrived since the last Measures
+        self.answers = 0  # valid datagrams since the last Measures
         self.last_heard = time.monotonic()
         self.dropped = 0
+        self.watch: ProcessWatch | None = None
+        self.quiet: QuietPeriod | None = None  # robots: gaps inside answers are noted here
 
     def send(self, text: str) -> None:
         with contextlib.suppress(OSError):  # vanished client (ICMP unreachable) or full buffer: go on
@@ -127,8 +135,11 @@ class _Link:
             if len(self.inbox) == self.inbox.maxlen:
                 self.dropped += 1
             self.inbox.append(item)
-            self.fresh = True
-            self.last_heard = time.monotonic()
+            now = time.monotonic()
+            if self.answers and self.quiet is not None:
+                self.quiet.gap(now - self.last_heard)
+            self.answers += 1
+            self.last_heard = now
 
     def close(self) -> None:
         self.sock.close()
@@ -189,6 +200,9 @@ class Server:
         self._resets = 0
         self._finished_at: float | None = None
         self._next_tick = time.monotonic()
+        self.quiet = QuietPeriod()  # the clock rule's quiet period, shared by all robots
+        self._poll = POLL_FIRST_S
+        self._tid: int | None = None  # the thread running the loop (not an agent's, in tests)
         self.cycles = 0  # steps performed since start-up
         self._closed = False
 
@@ -203,6 +217,7 @@ class Server:
         """Serve until shut down, the run finished (with ``exit_on_finish``) or ``max_seconds``."""
         began = time.monotonic()
         self._next_tick = began
+        self._tid = threading.get_native_id()
         try:
             while not self._stop.is_set():
                 self.cycle()
@@ -245,40 +260,76 @@ class Server:
         return now - self._finished_at >= self.config.grace_s
 
     def _wait(self) -> None:
-        now = time.monotonic()
         if self.config.sync and self.sim.state is SimState.RUNNING:
-            timeout = self.config.sync_timeout_ms
-            deadline = now + (2.0 * self.sim.params.cycle_time if timeout is None else timeout) / 1000.0
-            while not self._all_answered() and not self._stop.is_set() and (now := time.monotonic()) < deadline:
-                self._pump(deadline - now)
-            settle_end = time.monotonic() + self.config.sync_settle_ms / 1000.0
-            while (now := time.monotonic()) < settle_end:  # room for a second datagram per answer
-                self._pump(settle_end - now)
+            self._wait_for_answers()
             self._next_tick = time.monotonic()
             return
+        now = time.monotonic()
         period = self.sim.params.cycle_time / 1000.0
         self._next_tick = max(self._next_tick + period, now)  # late: skip the missed ticks, do not burst
         while not self._stop.is_set() and (now := time.monotonic()) < self._next_tick:
             self._pump(self._next_tick - now)
 
-    def _all_answered(self) -> bool:
-        now = time.monotonic()
-        silent = self.config.silent_after_s
+    def _wait_for_answers(self) -> None:
+        """Sync mode: read until every robot has finished answering, at most the answer timeout."""
+        timeout = self.config.sync_timeout_ms
+        deadline = time.monotonic() + (SYNC_ANSWER_TIMEOUT_MS if timeout is None else timeout) / 1000.0
+        self._poll = POLL_FIRST_S
+        while not self._stop.is_set():
+            now = time.monotonic()
+            wake = self._owed_until(now)
+            if wake is None or now >= deadline:
+                break
+            if self._pump(min(wake, deadline) - now):
+                self._poll = POLL_FIRST_S  # a datagram: ask /proc again soon
+            else:
+                self._poll = min(2.0 * self._poll, POLL_MAX_S)  # back off while the agent thinks
+        self.quiet.answer_done()
+
+    def _owed_until(self, now: float) -> float | None:
+        """None if no robot owes an answer; else when to look again (or on the next datagram)."""
+        wake: float | None = None
         for rid, link in self.robots.items():
             robot = self.sim.robots.get(rid)
-            if robot is None or robot.state not in ANSWERING_STATES or link.fresh:
+            if robot is None or robot.state not in ANSWERING_STATES:
                 continue
-            if now - link.last_heard < silent:
-                return False
-        return True
+            until = self._answer_owed(link, now)
+            if until is not None:
+                wake = until if wake is None else min(wake, until)
+        return wake
 
-    def _pump(self, timeout: float) -> None:
-        """Read whatever is ready (waiting at most ``timeout`` s) into the clients' inboxes."""
+    def _answer_owed(self, link: _Link, now: float) -> float | None:
+        """None if ``link`` has answered its last Measures, else when to look again (§2.2)."""
+        settle = self.config.sync_settle_ms / 1000.0
+        if settle > 0:  # the fixed quiet period asked for on the command line
+            return None if link.answers and now - link.last_heard >= settle else self._quiet_wake(link, now, settle)
+        if link.watch is not None:
+            verdict = link.watch.verdict()
+            if verdict is Verdict.GONE:
+                link.watch = None  # from now on the clock rule (and the silence limit) decide
+                return None
+            return None if verdict is Verdict.WAITING else now + self._poll
+        if now - link.last_heard >= self.config.silent_after_s:
+            return None  # silent for long: not waited for until it speaks again
+        quiet = self.quiet.seconds
+        return None if link.answers and now - link.last_heard >= quiet else self._quiet_wake(link, now, quiet)
+
+    @staticmethod
+    def _quiet_wake(link: _Link, now: float, quiet: float) -> float:
+        """When the quiet period after the last datagram ends (no datagram yet: on one, or the timeout)."""
+        return link.last_heard + quiet if link.answers else now + 1.0
+
+    def _pump(self, timeout: float) -> bool:
+        """Read whatever is ready (waiting at most ``timeout`` s) into the clients' inboxes; True if a
+        robot's datagram was read."""
+        robot_data = False
         for key, _ in self.sel.select(max(timeout, 0.0)):
             if key.data is None:
                 self._read_registrations()
             else:
                 key.data.drain(self.complain)
+                robot_data = robot_data or key.data.quiet is not None
+        return robot_data
 
     def _read_registrations(self) -> None:
         for _ in range(DRAIN_CAP):
@@ -350,6 +401,10 @@ class Server:
             self._refuse(addr)
             return
         link = self._link(addr, P.parse_actions)
+        link.quiet = self.quiet
+        cfg = self.config
+        if cfg.sync and cfg.sync_proc and cfg.sync_settle_ms <= 0 and addr[0].startswith(LOOPBACK_PREFIX):
+            link.watch = ProcessWatch.for_port(addr[1], exclude=self._tid)
         self.robots[robot.id] = link
         reply = P.format_reply(self.sim.params, len(self.sim.lab.beacons))
         if len(reply) >= PCLIENT_REPLY_BYTES:
@@ -442,7 +497,9 @@ class Server:
                 continue
             m = self.sim.measures(rid)
             self._last_measures[rid] = m
-            link.fresh = False
+            if link.watch is not None:
+                link.watch.snapshot()  # before the send: the agent's next block is its answer's end
+            link.answers = 0
             link.send(P.format_measures(m))
 
     def _send_views(self) -> None:

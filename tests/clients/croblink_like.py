@@ -69,16 +69,21 @@ class CRobLink:
     def readSensors(self) -> CMeasures:  # noqa: N802
         """Block for the next Measures datagram and parse it into ``self.measures``."""
         self.raw = self.sock.recv(4096)
-        root = ET.fromstring(self.raw[:-1])
+        self.measures = parse_measures(self.raw)
+        return self.measures
+
+    @staticmethod
+    def parse(raw: bytes) -> CMeasures:
+        """A Measures datagram (with the simulator's trailing NUL) as pClient reads it."""
+        root = ET.fromstring(raw[:-1])  # pClient drops the last byte
         m = CMeasures(time=int(root.get("Time")))
         sensors = root.find("Sensors")
-        self._sensor_attrs(m, sensors.attrib)
+        CRobLink._sensor_attrs(m, sensors.attrib)
         for el in sensors:
-            self._sensor_child(m, el)
+            CRobLink._sensor_child(m, el)
         leds, buttons = root.find("Leds").attrib, root.find("Buttons").attrib
         m.endLed, m.returningLed, m.visitingLed = (leds[k] == "On" for k in ("EndLed", "ReturningLed", "VisitingLed"))
         m.start, m.stop = buttons["Start"] == "On", buttons["Stop"] == "On"
-        self.measures = m
         return m
 
     @staticmethod
@@ -126,6 +131,11 @@ class CRobLink:
 
     def close(self) -> None:
         self.sock.close()
+
+
+def parse_measures(raw: bytes) -> CMeasures:
+    """A Measures datagram parsed as pClient's ``readSensors`` does."""
+    return CRobLink.parse(raw)
 
 
 class CRobLinkAngs(CRobLink):

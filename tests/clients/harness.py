@@ -11,6 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ciberrato_gym.formats import Grid, Position, parse_grid, parse_lab, parse_params
+from ciberrato_gym.physics.simulator import SimState
 from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server, ServerConfig
 
@@ -30,10 +31,24 @@ def two_slot_grid() -> Grid:
     return Grid((Position(3.0, 11.0, 0.0), Position(3.0, 13.0, 0.0)))
 
 
+class TracingServer(Server):
+    """A Server that notes robot 1's exact pose and collision count after every running cycle."""
+
+    def __init__(self, config: ServerConfig) -> None:
+        super().__init__(config)
+        self.trace: dict[int, tuple[float, float, float, int]] = {}
+
+    def cycle(self) -> None:
+        super().cycle()
+        robot = self.sim.robots.get(1)
+        if robot is not None and self.sim.state in (SimState.RUNNING, SimState.FINISHED):
+            self.trace[self.sim.time] = (robot.x, robot.y, robot.theta, robot.collisions)
+
+
 @contextmanager
-def serving(config: ServerConfig) -> Iterator[tuple[Server, threading.Thread]]:
+def serving(config: ServerConfig, server_class: type[Server] = Server) -> Iterator[tuple[Server, threading.Thread]]:
     """Run ``config`` in a thread; on exit shut it down and join it (bounded)."""
-    server = Server(config)
+    server = server_class(config)
     thread = threading.Thread(target=server.run, name="ciberrato-server", daemon=True)
     thread.start()
     try:

@@ -1,0 +1,202 @@
+"""When has a robot finished answering a Measures? The sync mode's rule (``docs/server.md``).
+
+The official simulator applies, at the start of step T+1, every Actions datagram received
+since step T, in order (spec §2.2, §9.3). Real agents send one, two or three datagrams per
+Measures (``setVisitingLed`` then ``driveMotors``), sometimes none, and may think for a while
+before answering. Sync mode must step only once the answer is complete, so it asks:
+
+* **the kernel** (:class:`ProcessWatch`), for an agent on this Linux host: its socket is
+  found in ``/proc/net/udp``, its process through ``/proc/*/fd``. The agent has finished
+  answering Measures T when, since T was sent, one of its threads has blocked again and now
+  waits in a receive (``recvfrom``, ``poll``, ``select``…), and no thread is runnable,
+  sleeping (``nanosleep``: a planning pause) or otherwise busy after running in this cycle.
+  An agent that reads without acting, or reads twice, is then seen waiting at once; one
+  that thinks is seen busy. A process that has exited is done.
+* **the clock** (:class:`QuietPeriod`), for agents elsewhere or when ``/proc`` cannot tell:
+  the answer is complete when at least one datagram arrived and then nothing for a quiet
+  period, learned from the gaps seen inside answers (4 x the largest recent gap, at least
+  the floor).
+
+Either way the server stops waiting after the answer timeout.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from dataclasses import dataclass, field
+from enum import Enum
+
+QUIET_FLOOR_S = 0.005  # the shortest quiet period of the clock rule
+QUIET_CAP_S = 0.1  # the longest one
+QUIET_FACTOR = 4.0  # quiet period = factor x the largest recent gap inside an answer
+GAP_DECAY = 0.99  # per answer: old large gaps fade out over some hundred cycles
+
+# x86_64 and aarch64 syscall numbers: waiting for input, and sleeping
+_WAIT_SYSCALLS = {
+    "x86_64": {0, 7, 19, 23, 45, 47, 232, 270, 271, 281, 299, 441},  # read poll readv select recvfrom recvmsg
+    # epoll_wait pselect6 ppoll epoll_pwait recvmmsg epoll_pwait2
+    "aarch64": {22, 63, 65, 72, 73, 207, 212, 243, 441},  # epoll_pwait read readv pselect6 ppoll recvfrom recvmsg
+}
+_SLEEP_SYSCALLS = {"x86_64": {35, 230}, "aarch64": {101, 115}}  # nanosleep, clock_nanosleep
+
+
+class Verdict(Enum):
+    """What ``/proc`` says about an agent process."""
+
+    WAITING = "waiting"  # it has answered and waits for the next Measures
+    BUSY = "busy"  # still reading, thinking or sending
+    GONE = "gone"  # the process has exited
+
+
+def _udp_inode(port: int) -> str | None:
+    """The inode of the IPv4 UDP socket bound to local ``port`` (any local address)."""
+    suffix = f":{port:04X}"
+    try:
+        with open("/proc/net/udp") as f:
+            lines = f.readlines()[1:]
+    except OSError:
+        return None
+    for line in lines:
+        cols = line.split()
+        if len(cols) > 9 and cols[1].endswith(suffix):
+            return cols[9]
+    return None
+
+
+def find_owner(port: int) -> int | None:
+    """The PID of the local process whose UDP socket is bound to ``port``, or None."""
+    inode = _udp_inode(port)
+    if inode is None or inode == "0":
+        return None
+    target = f"socket:[{inode}]"
+    own = str(os.getpid())
+    pids = [own] + [p for p in os.listdir("/proc") if p.isdigit() and p != own]
+    for pid in pids:
+        try:
+            fds = os.listdir(f"/proc/{pid}/fd")
+        except OSError:
+            continue
+        for fd in fds:
+            try:
+                if os.readlink(f"/proc/{pid}/fd/{fd}") == target:
+                    return int(pid)
+            except OSError:
+                continue
+    return None
+
+
+def _read(path: str) -> str | None:
+    try:
+        with open(path) as f:
+            return f.read()
+    except OSError:
+        return None
+
+
+def _thread_status(text: str) -> tuple[str, int]:
+    """(state letter, voluntary + involuntary context switches) from a ``status`` file."""
+    state, switches = "?", 0
+    for line in text.splitlines():
+        if line.startswith("State:"):
+            state = line.split()[1]
+        elif "ctxt_switches:" in line:
+            switches += int(line.split()[1])
+    return state, switches
+
+
+@dataclass
+class ProcessWatch:
+    """Watches one agent process's threads through ``/proc`` (Linux only).
+
+    ``exclude`` is the server's own thread id, for agents that run in the server's process.
+    """
+
+    pid: int
+    exclude: int | None = None
+    _before: dict[str, int] = field(default_factory=dict)
+
+    @classmethod
+    def for_port(cls, port: int, exclude: int | None) -> ProcessWatch | None:
+        arch = platform.machine()
+        if arch not in _WAIT_SYSCALLS or not os.path.exists("/proc/net/udp"):
+            return None
+        pid = find_owner(port)
+        if pid is None:
+            return None
+        watch = cls(pid, exclude)
+        watch.snapshot()
+        return watch if watch._readable() else None
+
+    def _tids(self) -> list[str]:
+        try:
+            tids = os.listdir(f"/proc/{self.pid}/task")
+        except OSError:
+            return []
+        return [t for t in tids if self.exclude is None or t != str(self.exclude)]
+
+    def _readable(self) -> bool:
+        tids = self._tids()
+        return bool(tids) and _read(f"/proc/{self.pid}/task/{tids[0]}/syscall") is not None
+
+    def snapshot(self) -> None:
+        """Note every thread's context-switch count: call just before sending a Measures."""
+        before = {}
+        for tid in self._tids():
+            text = _read(f"/proc/{self.pid}/task/{tid}/status")
+            if text is not None:
+                before[tid] = _thread_status(text)[1]
+        self._before = before
+
+    def verdict(self) -> Verdict:
+        """Has the process finished answering the Measures sent after the last snapshot?"""
+        if not os.path.isdir(f"/proc/{self.pid}/task"):
+            return Verdict.GONE
+        arch = platform.machine()
+        waiting = False
+        for tid in self._tids():
+            kind = self._thread(tid, arch)
+            if kind == "busy":
+                return Verdict.BUSY
+            waiting = waiting or kind == "waiting"
+        return Verdict.WAITING if waiting else Verdict.BUSY
+
+    def _thread(self, tid: str, arch: str) -> str:
+        """'busy', 'waiting' (blocked in a receive since the snapshot) or 'idle' (asleep all along)."""
+        base = f"/proc/{self.pid}/task/{tid}"
+        status = _read(f"{base}/status")
+        if status is None:
+            return "idle"  # the thread has just exited
+        state, switches = _thread_status(status)
+        if state in ("R", "D", "T", "t"):
+            return "busy"
+        ran = switches != self._before.get(tid, -1)
+        call = _read(f"{base}/syscall")
+        number = call.split()[0] if call else "running"
+        if number == "running":
+            return "busy"  # it woke up between the two reads
+        nr = int(number)
+        if nr in _WAIT_SYSCALLS[arch]:
+            return "waiting" if ran else "busy"  # not yet woken by this Measures
+        if nr in _SLEEP_SYSCALLS[arch]:
+            return "busy"  # a planning pause
+        return "busy" if ran else "idle"  # e.g. a lock taken in this cycle; else a helper thread asleep
+
+
+@dataclass
+class QuietPeriod:
+    """The clock rule's quiet period, learned from the gaps between datagrams of one answer."""
+
+    floor_s: float = QUIET_FLOOR_S
+    largest_gap_s: float = 0.0
+
+    @property
+    def seconds(self) -> float:
+        return min(max(self.floor_s, QUIET_FACTOR * self.largest_gap_s), QUIET_CAP_S)
+
+    def gap(self, seconds: float) -> None:
+        """A gap seen between two datagrams that answered the same Measures."""
+        self.largest_gap_s = max(self.largest_gap_s, seconds)
+
+    def answer_done(self) -> None:
+        self.largest_gap_s *= GAP_DECAY

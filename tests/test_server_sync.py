@@ -1,0 +1,89 @@
+"""Sync mode gives exactly the in-process run, whatever the agent's answering pattern (issue 10).
+
+The official simulator applies at the start of step T+1 every datagram received since step T,
+in order, field by field (spec §2.2, §9.3). A pattern agent (tests/clients/patterns.py) drives
+``serve --sync`` over real loopback sockets, in a thread and in its own process, and the same
+policy drives the in-process ``Simulator`` with the same seed (noise on, so the noise draws
+and the GPS offset must line up too): every cycle's pose and collision count must be equal.
+These tests assert no timing: a slow machine only makes them slower.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from clients.harness import TracingServer, c4_config, serving
+from clients.patterns import PATTERNS, run_in_process, run_udp
+
+from ciberrato_gym.physics import Simulator
+from ciberrato_gym.server import ServerConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+AGENT = ROOT / "tests" / "clients" / "patterns.py"
+SIM_TIME = 150
+
+
+def _config(tmp_path: Path, **changes: object) -> ServerConfig:
+    cfg = c4_config(tmp_path, sync=True, autostart=True, exit_on_finish=True, grace_s=0.0, seed=7, **changes)
+    return replace(cfg, params=cfg.params.replace(sim_time=SIM_TIME))
+
+
+def _expected(cfg: ServerConfig, pattern: str) -> dict[int, tuple[float, float, float, int]]:
+    sim = Simulator(cfg.lab, cfg.grid, cfg.params, seed=cfg.seed, gps_offset=cfg.gps_offset, line_sensor=True)
+    return run_in_process(sim, pattern)
+
+
+def _first_difference(got: dict, expected: dict) -> str:
+    for t in sorted(set(got) | set(expected)):
+        if got.get(t) != expected.get(t):
+            return f"cycle {t}: served {got.get(t)} != in-process {expected.get(t)}"
+    return "identical"
+
+
+def _assert_same_run(server: TracingServer, cfg: ServerConfig, pattern: str) -> None:
+    expected = _expected(cfg, pattern)
+    assert sorted(expected) == list(range(SIM_TIME + 1))
+    assert server.trace == expected, _first_difference(server.trace, expected)
+    assert len({pose[:2] for pose in expected.values()}) > SIM_TIME // 2  # the robot really moved
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_agent_thread_gives_the_in_process_run(tmp_path: Path, pattern: str) -> None:
+    cfg = _config(tmp_path)
+    with serving(cfg, TracingServer) as (server, thread):
+        assert run_udp(server.port, pattern) == SIM_TIME
+        thread.join(10)
+    _assert_same_run(server, cfg, pattern)
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_agent_process_gives_the_in_process_run(tmp_path: Path, pattern: str) -> None:
+    cfg = _config(tmp_path)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
+    with serving(cfg, TracingServer) as (server, thread):
+        cmd = [sys.executable, str(AGENT), "--port", str(server.port), "--pattern", pattern]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env, check=True)
+        thread.join(10)
+    assert out.stdout.split() == [str(SIM_TIME)], out.stderr
+    _assert_same_run(server, cfg, pattern)
+
+
+def test_clock_rule_without_proc_is_exact_for_one_datagram_per_cycle(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, sync_proc=False)
+    with serving(cfg, TracingServer) as (server, thread):
+        assert run_udp(server.port, "one") == SIM_TIME
+        thread.join(10)
+    _assert_same_run(server, cfg, "one")
+
+
+def test_fixed_settle_override_still_merges_two_datagrams(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, sync_settle_ms=20.0)
+    with serving(cfg, TracingServer) as (server, thread):
+        assert run_udp(server.port, "led") == SIM_TIME
+        thread.join(10)
+    _assert_same_run(server, cfg, "led")
