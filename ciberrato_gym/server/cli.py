@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from pathlib import Path
 
@@ -10,6 +11,8 @@ from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
 from ..formats import FormatError, SimParams, parse_grid, parse_lab, parse_params
 from ..resources import labs_dir, preset
 from .server import Server, ServerConfig
+
+MAX_PORT = 65535
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -121,6 +124,8 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
 
 def check(config: ServerConfig) -> str | None:
     """A reason the run cannot work as asked, found before binding."""
+    if not 0 <= config.port <= MAX_PORT:
+        return f"--port {config.port}: a UDP port is 0..{MAX_PORT}"
     slots = len(config.grid.positions)
     if config.autostart and config.autostart_robots > slots:
         return f"--robots {config.autostart_robots}: the grid has only {slots} slot(s)"
@@ -142,14 +147,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ciberrato-gym serve: {err}", file=sys.stderr)
         return 2
     except OSError as err:
-        print(f"ciberrato-gym serve: cannot bind {args.host}:{args.port}: {err}", file=sys.stderr)
+        print(f"ciberrato-gym serve: {_bind_problem(args.host, args.port, err)}", file=sys.stderr)
         return 2
     how = "sync" if config.sync else "realtime"
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     where = f"{config.host}:{server.port}"
     print(f"ciberrato-gym serve: listening on {where} ({how}, {start})", file=sys.stderr, flush=True)
+    status = 0
     try:
-        return server.run()
+        server.run()
     except KeyboardInterrupt:
         server.close()
-        return 130
+        status = 130
+    for line in server.summary():
+        print(f"ciberrato-gym serve: {line}", file=sys.stderr, flush=True)
+    return status
+
+
+def _bind_problem(host: str, port: int, err: OSError) -> str:
+    if err.errno == errno.EADDRINUSE:
+        return f"port {port} on {host} is taken (another simulator or server is running?); give another --port"
+    return f"cannot bind {host}:{port}: {err.strerror or err}"

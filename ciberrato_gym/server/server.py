@@ -93,6 +93,10 @@ class Complaints:
         else:
             self._suppressed += 1
 
+    def say(self, text: str) -> None:
+        """A notice for the user (not rate-limited, silenced by ``--quiet``)."""
+        self._print(text)
+
     def _print(self, text: str) -> None:
         if not self.quiet:
             print(f"ciberrato-gym serve: {text}", file=self.stream, flush=True)
@@ -183,9 +187,13 @@ class Server:
             scorer=scorer,
             line_sensor=True,
         )
+        # no SO_REUSEADDR (the original sets it, §9.1): a taken port is an error, not a shared one
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self.sock.bind((config.host, config.port))
+        try:
+            self.sock.bind((config.host, config.port))
+        except OSError:
+            self.sock.close()
+            raise
         self.sock.setblocking(False)
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.sock, selectors.EVENT_READ, None)
@@ -204,6 +212,8 @@ class Server:
         self._poll = POLL_FIRST_S
         self._tid: int | None = None  # the thread running the loop (not an agent's, in tests)
         self.cycles = 0  # steps performed since start-up
+        self.written: list[str] = []  # files written, for the summary
+        self._told_waiting = False
         self._closed = False
 
     @property
@@ -394,6 +404,10 @@ class Server:
             self._autostarted = self._start_pending = True
 
     def _register_robot(self, reg: P.Registration, addr: tuple[str, int]) -> None:
+        if not reg.name.strip():
+            self.complain(f"refused a robot without a Name from {addr[0]}:{addr[1]} (<Robot Name=... Id=...>)")
+            self._refuse(addr)
+            return
         try:
             robot = self.sim.add_robot(reg.name, reg.robot_id, reg.ir_angles_deg)
         except (RegistrationError, ValueError) as err:
@@ -411,6 +425,10 @@ class Server:
             self.complain(f"the Reply is {len(reply)} bytes: pClient reads only {PCLIENT_REPLY_BYTES} (long Lab path?)")
         link.send(reply)
         self._open_log()
+        if not cfg.autostart and self.sim.state is SimState.STOPPED and not self._told_waiting:
+            self._told_waiting = True
+            how = "a Viewer's Start button, or restart with --autostart"
+            self.complain.say(f"robot {robot.id} {robot.name!r} registered; waiting for Start ({how})")
 
     def _refuse(self, addr: tuple[str, int]) -> None:
         with contextlib.suppress(OSError):
@@ -468,7 +486,9 @@ class Server:
             first = self.sim.time == 0
             self.sim.start()
             if first and self.sim.state is SimState.RUNNING:
+                began = time.time()
                 self._write_reference_files()
+                self._note_reference_file(began)
         self._start_pending = self._stop_pending = False
 
     def _write_reference_files(self) -> None:
@@ -487,6 +507,26 @@ class Server:
             (self.config.workdir / name).write_text(make(self.sim.lab, (slot.x, slot.y)))
         except OSError as err:
             self.complain(f"cannot write {name}: {err}")
+
+    def _note_reference_file(self, since: float) -> None:
+        """Remember mapping.out / planning.out if this start wrote it (for the summary)."""
+        name = {2: "mapping.out", 3: "planning.out"}.get(self.config.scoring)
+        path = self.config.workdir / name if name else None
+        with contextlib.suppress(OSError):
+            if path is not None and path.stat().st_mtime >= since - 1.0 and str(path) not in self.written:
+                self.written.append(str(path))
+
+    def summary(self) -> list[str]:
+        """One line per robot (cycles, state, score, collisions), then the files written."""
+        lines = [
+            f"robot {r.id} {r.name!r}: {self.sim.time} cycles, {r.state.value}, score {r.score.score}, "
+            f"{r.collisions} collision{'' if r.collisions == 1 else 's'}"
+            for r in sorted(self.sim.robots.values(), key=lambda r: r.id)
+        ]
+        if not lines:
+            lines.append("no robot registered")
+        lines.append("wrote " + ", ".join(self.written) if self.written else "wrote no files")
+        return lines
 
     def _send_measures(self) -> None:
         for rid, link in list(self.robots.items()):
@@ -521,6 +561,7 @@ class Server:
         header = params_to_xml(p, len(self.sim.lab.beacons)) + lab_to_xml(self.sim.lab, expand=True)
         try:
             self.log = LogWriter(path, header + grid_to_xml(self.sim.grid))
+            self.written.append(str(path))
         except OSError as err:
             self.complain(f"cannot open the log {path}: {err}")
 
