@@ -22,9 +22,10 @@ Either way the server stops waiting after the answer timeout.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 QUIET_FLOOR_S = 0.005  # the shortest quiet period of the clock rule
@@ -86,12 +87,28 @@ def find_owner(port: int) -> int | None:
     return None
 
 
-def _read(path: str) -> str | None:
-    try:
-        with open(path) as f:
-            return f.read()
-    except OSError:
-        return None
+class _ProcFile:
+    """A ``/proc`` file kept open and re-read with ``pread`` (ten times cheaper than reopening)."""
+
+    def __init__(self, path: str) -> None:
+        self.fd: int | None = None
+        with contextlib.suppress(OSError):
+            self.fd = os.open(path, os.O_RDONLY)
+
+    def read(self) -> str | None:
+        if self.fd is None:
+            return None
+        try:
+            return os.pread(self.fd, 4096, 0).decode("ascii", "replace")
+        except OSError:
+            self.close()
+            return None
+
+    def close(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
 
 
 def _thread_status(text: str) -> tuple[str, int]:
@@ -105,82 +122,103 @@ def _thread_status(text: str) -> tuple[str, int]:
     return state, switches
 
 
-@dataclass
+class _Thread:
+    """One thread's ``status`` and ``syscall`` files, and its switch count at the snapshot."""
+
+    def __init__(self, base: str) -> None:
+        self.status, self.syscall = _ProcFile(f"{base}/status"), _ProcFile(f"{base}/syscall")
+        self.before = -1
+
+    def close(self) -> None:
+        self.status.close()
+        self.syscall.close()
+
+
 class ProcessWatch:
     """Watches one agent process's threads through ``/proc`` (Linux only).
 
     ``exclude`` is the server's own thread id, for agents that run in the server's process.
     """
 
-    pid: int
-    exclude: int | None = None
-    _before: dict[str, int] = field(default_factory=dict)
+    def __init__(self, pid: int, exclude: int | None = None) -> None:
+        self.pid, self.exclude = pid, exclude
+        self.arch = platform.machine()
+        self._threads: dict[str, _Thread] = {}
 
     @classmethod
     def for_port(cls, port: int, exclude: int | None) -> ProcessWatch | None:
-        arch = platform.machine()
-        if arch not in _WAIT_SYSCALLS or not os.path.exists("/proc/net/udp"):
+        if platform.machine() not in _WAIT_SYSCALLS or not os.path.exists("/proc/net/udp"):
             return None
         pid = find_owner(port)
         if pid is None:
             return None
         watch = cls(pid, exclude)
         watch.snapshot()
-        return watch if watch._readable() else None
+        if any(t.syscall.read() is not None for t in watch._threads.values()):
+            return watch
+        watch.close()
+        return None
 
-    def _tids(self) -> list[str]:
+    def _refresh_threads(self) -> None:
         try:
-            tids = os.listdir(f"/proc/{self.pid}/task")
+            tids = set(os.listdir(f"/proc/{self.pid}/task"))
         except OSError:
-            return []
-        return [t for t in tids if self.exclude is None or t != str(self.exclude)]
-
-    def _readable(self) -> bool:
-        tids = self._tids()
-        return bool(tids) and _read(f"/proc/{self.pid}/task/{tids[0]}/syscall") is not None
+            tids = set()
+        tids.discard(str(self.exclude))
+        for tid in set(self._threads) - tids:
+            self._threads.pop(tid).close()
+        for tid in tids - set(self._threads):
+            self._threads[tid] = _Thread(f"/proc/{self.pid}/task/{tid}")
 
     def snapshot(self) -> None:
         """Note every thread's context-switch count: call just before sending a Measures."""
-        before = {}
-        for tid in self._tids():
-            text = _read(f"/proc/{self.pid}/task/{tid}/status")
-            if text is not None:
-                before[tid] = _thread_status(text)[1]
-        self._before = before
+        self._refresh_threads()
+        for thread in self._threads.values():
+            text = thread.status.read()
+            thread.before = _thread_status(text)[1] if text is not None else -1
 
     def verdict(self) -> Verdict:
         """Has the process finished answering the Measures sent after the last snapshot?"""
-        if not os.path.isdir(f"/proc/{self.pid}/task"):
+        if not self._threads and not os.path.isdir(f"/proc/{self.pid}/task"):
             return Verdict.GONE
-        arch = platform.machine()
-        waiting = False
-        for tid in self._tids():
-            kind = self._thread(tid, arch)
+        waiting, alive = False, False
+        for thread in self._threads.values():
+            kind = self._kind(thread)
             if kind == "busy":
                 return Verdict.BUSY
+            alive = alive or kind != "gone"
             waiting = waiting or kind == "waiting"
+        if not alive and not os.path.isdir(f"/proc/{self.pid}/task"):
+            return Verdict.GONE
         return Verdict.WAITING if waiting else Verdict.BUSY
 
-    def _thread(self, tid: str, arch: str) -> str:
-        """'busy', 'waiting' (blocked in a receive since the snapshot) or 'idle' (asleep all along)."""
-        base = f"/proc/{self.pid}/task/{tid}"
-        status = _read(f"{base}/status")
+    def _kind(self, thread: _Thread) -> str:
+        """'busy', 'waiting' (blocked in a receive since the snapshot), 'idle' (asleep all along)
+        or 'gone'."""
+        status = thread.status.read()
         if status is None:
-            return "idle"  # the thread has just exited
+            return "gone"
         state, switches = _thread_status(status)
         if state in ("R", "D", "T", "t"):
             return "busy"
-        ran = switches != self._before.get(tid, -1)
-        call = _read(f"{base}/syscall")
+        if state in ("Z", "X"):
+            return "gone"
+        ran = switches != thread.before
+        call = thread.syscall.read()
         number = call.split()[0] if call else "running"
-        if number == "running":
+        if number == "running" or not number.lstrip("-").isdigit():
             return "busy"  # it woke up between the two reads
         nr = int(number)
-        if nr in _WAIT_SYSCALLS[arch]:
+        if nr in _WAIT_SYSCALLS[self.arch]:
             return "waiting" if ran else "busy"  # not yet woken by this Measures
-        if nr in _SLEEP_SYSCALLS[arch]:
+        if nr in _SLEEP_SYSCALLS[self.arch]:
             return "busy"  # a planning pause
         return "busy" if ran else "idle"  # e.g. a lock taken in this cycle; else a helper thread asleep
+
+    def close(self) -> None:
+        for thread in self._threads.values():
+            thread.close()
+        self._threads.clear()
 
 
 @dataclass

@@ -2,7 +2,10 @@
 
 The server runs in this process (a thread); the agent, a small reactive wanderer that parses
 every Measures with ElementTree as pClient does, runs in a child process so the two do not
-share one interpreter lock. For comparison it also times the bare in-process ``step()``.
+share one interpreter lock. It answers each Measures with one datagram (``driveMotors``) or,
+with two datagrams, ``setVisitingLed`` then ``driveMotors`` as real agents do, so the server's
+rule for a finished answer (``answers.py``) is part of what is timed. For comparison it also
+times the bare in-process ``step()``.
 """
 
 from __future__ import annotations
@@ -20,9 +23,12 @@ from ..physics import Simulator
 from ..resources import preset
 from .server import Server, ServerConfig
 
+LED = ("On", "Off")
 
-def agent(port: int, timeout: float = 5.0) -> None:
-    """Register, then answer every Measures until SimTime; print ``cycles seconds gaps``."""
+
+def agent(port: int, datagrams: int = 1, timeout: float = 5.0) -> None:
+    """Register, then answer every Measures until SimTime with ``datagrams`` datagrams (1 or 2);
+    print ``cycles seconds gaps``."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.settimeout(timeout)
     sock.sendto(b'<Robot Name="bench" Id="0"/>', ("127.0.0.1", port))
@@ -40,11 +46,13 @@ def agent(port: int, timeout: float = 5.0) -> None:
             break
         ir = {el.get("Id"): float(el.get("Value")) for el in root.iter("IRSensor")}
         left, right = (0.15, -0.05) if ir.get("0", 0.0) > 1.5 or ir.get("1", 0.0) > 2.5 else (0.15, 0.15)
+        if datagrams > 1:  # pClient's setVisitingLed, then the motors
+            sock.sendto(f'<Actions LeftMotor="0.0" RightMotor="0.0" VisitingLed="{LED[t % 2]}"/>'.encode(), addr)
         sock.sendto(f'<Actions LeftMotor="{left}" RightMotor="{right}"/>'.encode(), addr)
     print(t - first, time.perf_counter() - began, skipped, flush=True)
 
 
-def bench_server(cycles: int, log: str | None) -> float:
+def bench_server(cycles: int, log: str | None, datagrams: int = 1) -> float:
     """Cycles/s of a full sync run of ``cycles`` cycles on the RMI 2024/25 C4 preset."""
     lab, grid, param = preset()
     params = parse_params(param).replace(sim_time=cycles)
@@ -54,6 +62,7 @@ def bench_server(cycles: int, log: str | None) -> float:
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     cmd = [sys.executable, "-m", "ciberrato_gym.server.bench", "--agent", str(server.port)]
+    cmd += ["--datagrams", str(datagrams)]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True).stdout.split()
     server.shutdown()
     thread.join(10)
@@ -79,14 +88,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.server.bench", description=__doc__)
     ap.add_argument("--cycles", type=int, default=5000, help="SimTime of the run (5000)")
     ap.add_argument("--log", help="also write a log file (measures the logging cost)")
+    ap.add_argument("--datagrams", type=int, choices=(1, 2), help="only this agent (default: both)")
     ap.add_argument("--agent", type=int, metavar="PORT", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.agent is not None:
-        agent(args.agent)
+        agent(args.agent, args.datagrams or 1)
         return 0
-    rate = bench_server(args.cycles, args.log)
+    for datagrams in (args.datagrams,) if args.datagrams else (1, 2):
+        rate = bench_server(args.cycles, args.log, datagrams)
+        what = "1 datagram per cycle" if datagrams == 1 else "2 datagrams per cycle: LED, motors"
+        print(f"sync mode over UDP loopback: {rate:,.0f} cycles/s ({args.cycles} cycles, 1 Python agent, {what})")
     step = bench_step(args.cycles)
-    print(f"sync mode over UDP loopback: {rate:,.0f} cycles/s ({args.cycles} cycles, 1 Python agent)")
     print(f"in-process Simulator.step(): {step * 1e3:.3f} ms/cycle ({1 / step:,.0f} cycles/s)")
     return 0
 

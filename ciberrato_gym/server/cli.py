@@ -35,14 +35,20 @@ def build_parser() -> argparse.ArgumentParser:
     official.add_argument("--showgraph", type=int, metavar="ID", help="accepted and ignored (no GUI)")
     ours = ap.add_argument_group("ciberrato-gym additions")
     mode = ours.add_mutually_exclusive_group()
-    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot answered")
+    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
     mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
-    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most this (default 2xCycleTime)")
+    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most MS for an answer (1000)")
     ours.add_argument(
         "--sync-silence", type=float, default=2.0, metavar="S", help="sync: stop waiting for a robot silent S s (2)"
     )
     ours.add_argument(
-        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: read MS more after the answers (0)"
+        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: answered = MS without a datagram (auto)"
+    )
+    ours.add_argument(
+        "--sync-proc",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="sync: ask /proc whether a local agent has finished answering (default on)",
     )
     ours.add_argument("--autostart", action="store_true", help="start the run when the robots have registered")
     ours.add_argument("--robots", type=int, default=1, metavar="N", help="--autostart waits for N robots (1)")
@@ -111,6 +117,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
         sync_timeout_ms=args.sync_timeout,
         silent_after_s=args.sync_silence,
         sync_settle_ms=args.sync_settle,
+        sync_proc=args.sync_proc,
         autostart=args.autostart,
         autostart_robots=max(1, args.robots),
         exit_on_finish=exit_on_finish,

@@ -39,7 +39,7 @@ MAX_VIEWERS = 8
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
 SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
-POLL_FIRST_S, POLL_MAX_S = 0.00005, 0.004  # how often /proc is asked while an answer is owed
+POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
 LOOPBACK_PREFIX = "127."
 
 
@@ -147,6 +147,8 @@ class _Link:
 
     def close(self) -> None:
         self.sock.close()
+        if self.watch is not None:
+            self.watch.close()
 
 
 def make_scorer(mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None]) -> Scorer | None:
@@ -290,8 +292,9 @@ class Server:
             wake = self._owed_until(now)
             if wake is None or now >= deadline:
                 break
+            # sleep, not spin: the agent may share this CPU and must run to reach its recv
             if self._pump(min(wake, deadline) - now):
-                self._poll = POLL_FIRST_S  # a datagram: ask /proc again soon
+                self._poll = POLL_FIRST_S
             else:
                 self._poll = min(2.0 * self._poll, POLL_MAX_S)  # back off while the agent thinks
         self.quiet.answer_done()
@@ -316,6 +319,7 @@ class Server:
         if link.watch is not None:
             verdict = link.watch.verdict()
             if verdict is Verdict.GONE:
+                link.watch.close()
                 link.watch = None  # from now on the clock rule (and the silence limit) decide
                 return None
             return None if verdict is Verdict.WAITING else now + self._poll
