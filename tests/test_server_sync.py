@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from clients.harness import TracingServer, c4_config, serving
+from clients.harness import TracingServer, c4_config, serving, wait_until
 from clients.patterns import PATTERNS, run_in_process, run_udp
 
 from ciberrato_gym.physics import Simulator
@@ -87,3 +87,26 @@ def test_fixed_settle_override_still_merges_two_datagrams(tmp_path: Path) -> Non
         assert run_udp(server.port, "led") == SIM_TIME
         thread.join(10)
     _assert_same_run(server, cfg, "led")
+
+
+def test_clock_rule_two_reads_cost_at_most_the_answer_timeout(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, sync_proc=False, sync_timeout_ms=300.0)
+    with serving(cfg, TracingServer) as (server, thread):
+        assert run_udp(server.port, "tworeads") == SIM_TIME
+        thread.join(10)
+    _assert_same_run(server, cfg, "tworeads")
+
+
+def test_a_killed_agent_process_does_not_stall_the_run(tmp_path: Path) -> None:
+    cfg = _config(tmp_path)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
+    with serving(cfg) as (server, thread):
+        cmd = [sys.executable, str(AGENT), "--port", str(server.port), "--pattern", "pause"]
+        agent = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        try:
+            assert wait_until(lambda: server.sim.time >= 20, timeout=30)
+        finally:
+            agent.kill()
+            agent.wait(10)
+        thread.join(30)  # the rest of the run, without waiting for the dead agent's answers
+        assert not thread.is_alive() and server.sim.time == SIM_TIME

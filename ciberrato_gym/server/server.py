@@ -117,6 +117,7 @@ class _Link:
         self.last_heard = time.monotonic()
         self.dropped = 0
         self.watch: ProcessWatch | None = None
+        self.gone = False  # /proc saw the agent's process exit
         self.quiet: QuietPeriod | None = None  # robots: gaps inside answers are noted here
 
     def send(self, text: str) -> None:
@@ -215,6 +216,8 @@ class Server:
         self._tid: int | None = None  # the thread running the loop (not an agent's, in tests)
         self.cycles = 0  # steps performed since start-up
         self.written: list[str] = []  # files written, for the summary
+        self._run_began: float | None = None  # wall time of the first Start, and of the end
+        self._run_ended: float | None = None
         self._told_waiting = False
         self._closed = False
 
@@ -316,11 +319,13 @@ class Server:
         settle = self.config.sync_settle_ms / 1000.0
         if settle > 0:  # the fixed quiet period asked for on the command line
             return None if link.answers and now - link.last_heard >= settle else self._quiet_wake(link, now, settle)
+        if link.gone:
+            return None
         if link.watch is not None:
             verdict = link.watch.verdict()
             if verdict is Verdict.GONE:
                 link.watch.close()
-                link.watch = None  # from now on the clock rule (and the silence limit) decide
+                link.watch, link.gone = None, True  # its process has exited: never waited for again
                 return None
             return None if verdict is Verdict.WAITING else now + self._poll
         if now - link.last_heard >= self.config.silent_after_s:
@@ -372,6 +377,8 @@ class Server:
         self._send_measures()
         self._send_views()
         self._write_log(heads, arrived, was_running)
+        if was_running and self.sim.state is SimState.FINISHED:
+            self._run_ended = time.monotonic()
 
     def _queue_actions(self) -> dict[int, set[str]]:
         """Hand every robot's datagrams to the core; returns, per robot that sent any, the LEDs set."""
@@ -490,6 +497,7 @@ class Server:
             first = self.sim.time == 0
             self.sim.start()
             if first and self.sim.state is SimState.RUNNING:
+                self._run_began = time.monotonic()
                 began = time.time()
                 self._write_reference_files()
                 self._note_reference_file(began)
@@ -529,6 +537,10 @@ class Server:
         ]
         if not lines:
             lines.append("no robot registered")
+        if self._run_began is not None:
+            seconds = (self._run_ended or time.monotonic()) - self._run_began
+            rate = f" ({self.sim.time / seconds:,.0f} cycles/s)" if seconds > 0 and self.sim.time else ""
+            lines.append(f"{self.sim.time} cycles in {seconds:.2f} s of wall time{rate}")
         lines.append("wrote " + ", ".join(self.written) if self.written else "wrote no files")
         return lines
 
