@@ -122,3 +122,22 @@ def test_exit_prints_one_summary_line_per_robot_and_the_files_written(tmp_path: 
     wrote = [line for line in rest if "wrote" in line]
     assert len(wrote) == 1 and str(log) in wrote[0] and str(tmp_path / "planning.out") in wrote[0]
     assert wait_until(log.exists)
+
+
+def test_a_lab_the_scoring_cannot_score_is_a_one_line_error_not_a_traceback(tmp_path: Path) -> None:
+    # the C4 lab has no C1 loop (§8.1): the run cannot start with --scoring 1
+    cmd = SERVE + ["--port", "0", "--sync", "--autostart", "--scoring", "1", "--max-seconds", "20"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
+    try:
+        match = re.search(r"listening on 127\.0\.0\.1:(\d+)", proc.stderr.readline())
+        assert match
+        client = CRobLink("looper", 0, port=int(match.group(1)))
+        assert proc.wait(15) == 2
+        client.close()
+        rest = proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+        proc.stderr.close()
+    assert "Traceback" not in rest and "--scoring 1" in rest and "Loop" in rest

@@ -166,6 +166,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         server.close()
         status = 130
+    except ValueError as err:  # a lab the scoring mode cannot score (e.g. --scoring 1 without a loop)
+        print(f"ciberrato-gym serve: --scoring {config.scoring}: {err}", file=sys.stderr, flush=True)
+        status = 2
     for line in server.summary():
         print(f"ciberrato-gym serve: {line}", file=sys.stderr, flush=True)
     return status
