@@ -11,6 +11,7 @@ until every running robot has finished answering its last Measures (the rule is 
 from __future__ import annotations
 
 import contextlib
+import os
 import selectors
 import socket
 import sys
@@ -41,6 +42,7 @@ ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING
 SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
 POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
 LOOPBACK_PREFIX = "127."
+YIELDS_AFTER_DATAGRAM = 20  # /proc checks right after a datagram, each after a sched_yield
 
 
 @dataclass
@@ -289,16 +291,21 @@ class Server:
         """Sync mode: read until every robot has finished answering, at most the answer timeout."""
         timeout = self.config.sync_timeout_ms
         deadline = time.monotonic() + (SYNC_ANSWER_TIMEOUT_MS if timeout is None else timeout) / 1000.0
-        self._poll = POLL_FIRST_S
+        self._poll, yields = POLL_FIRST_S, 0
         while not self._stop.is_set():
             now = time.monotonic()
             wake = self._owed_until(now)
             if wake is None or now >= deadline:
                 break
-            # sleep, not spin: the agent may share this CPU and must run to reach its recv
-            if self._pump(min(wake, deadline) - now):
-                self._poll = POLL_FIRST_S
+            if yields:  # just after a datagram: let the agent, maybe on this CPU, reach its recv
+                yields -= 1
+                os.sched_yield()
+                heard = self._pump(0.0)
             else:
+                heard = self._pump(min(wake, deadline) - now)
+            if heard:
+                self._poll, yields = POLL_FIRST_S, YIELDS_AFTER_DATAGRAM
+            elif not yields:
                 self._poll = min(2.0 * self._poll, POLL_MAX_S)  # back off while the agent thinks
         self.quiet.answer_done()
 
