@@ -113,12 +113,14 @@ class _ProcFile:
 
 def _thread_status(text: str) -> tuple[str, int]:
     """(state letter, voluntary + involuntary context switches) from a ``status`` file."""
-    state, switches = "?", 0
-    for line in text.splitlines():
-        if line.startswith("State:"):
-            state = line.split()[1]
-        elif "ctxt_switches:" in line:
-            switches += int(line.split()[1])
+    at = text.find("State:")
+    state = text[at + 6 : at + 9].strip()[:1] if at >= 0 else "?"
+    switches = 0
+    for key in ("\nvoluntary_ctxt_switches:", "\nnonvoluntary_ctxt_switches:"):
+        at = text.find(key)
+        if at >= 0:
+            end = text.find("\n", at + len(key))
+            switches += int(text[at + len(key) : end if end >= 0 else None])
     return state, switches
 
 
