@@ -61,16 +61,31 @@ def test_agent_thread_gives_the_in_process_run(tmp_path: Path, pattern: str) -> 
     _assert_same_run(server, cfg, pattern)
 
 
+def _run_process(server: TracingServer, pattern: str, *extra: str) -> None:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
+    cmd = [sys.executable, str(AGENT), "--port", str(server.port), "--pattern", pattern, *extra]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env, check=True)
+    assert out.stdout.split() == [str(SIM_TIME)], out.stderr
+
+
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_agent_process_gives_the_in_process_run(tmp_path: Path, pattern: str) -> None:
     cfg = _config(tmp_path)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
     with serving(cfg, TracingServer) as (server, thread):
-        cmd = [sys.executable, str(AGENT), "--port", str(server.port), "--pattern", pattern]
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env, check=True)
+        _run_process(server, pattern)
         thread.join(10)
-    assert out.stdout.split() == [str(SIM_TIME)], out.stderr
     _assert_same_run(server, cfg, pattern)
+
+
+def test_agent_with_a_helper_thread_is_not_waited_for_until_the_timeout(tmp_path: Path) -> None:
+    # a thread that wakes every 5 ms and parks on a lock (a JVM has several) must not make
+    # every cycle wait the whole answer timeout; were it taken for "busy", all 150 would
+    cfg = _config(tmp_path, sync_timeout_ms=200.0)
+    with serving(cfg, TracingServer) as (server, thread):
+        _run_process(server, "led", "--helper")
+        thread.join(10)
+    _assert_same_run(server, cfg, "led")
+    assert server.timeouts < SIM_TIME // 10
 
 
 def test_clock_rule_without_proc_is_exact_for_one_datagram_per_cycle(tmp_path: Path) -> None:

@@ -40,6 +40,7 @@ _WAIT_SYSCALLS = {
     "aarch64": {22, 63, 65, 72, 73, 207, 212, 243, 441},  # epoll_pwait read readv pselect6 ppoll recvfrom recvmsg
 }
 _SLEEP_SYSCALLS = {"x86_64": {35, 230}, "aarch64": {101, 115}}  # nanosleep, clock_nanosleep
+_LOCK_SYSCALLS = {"x86_64": {202, 449}, "aarch64": {98, 449}}  # futex, futex_waitv
 
 
 class Verdict(Enum):
@@ -144,6 +145,9 @@ class ProcessWatch:
 
     def __init__(self, pid: int, exclude: int | None = None) -> None:
         self.pid, self.exclude = pid, exclude
+        # in the server's own process a thread waiting on a lock may wait for the interpreter
+        # lock the server holds: it is busy. Elsewhere a lock waiter is a helper thread (a JVM's).
+        self.own = pid == os.getpid()
         self.arch = platform.machine()
         self._threads: dict[str, _Thread] = {}
 
@@ -215,7 +219,9 @@ class ProcessWatch:
             return "waiting" if ran else "busy"  # not yet woken by this Measures
         if nr in _SLEEP_SYSCALLS[self.arch]:
             return "busy"  # a planning pause
-        return "busy" if ran else "idle"  # e.g. a lock taken in this cycle; else a helper thread asleep
+        if nr in _LOCK_SYSCALLS[self.arch] and not self.own:
+            return "idle"  # a helper thread parked on a lock; whoever holds it is running
+        return "busy" if ran else "idle"  # e.g. blocked writing its output; else a helper thread asleep
 
     def close(self) -> None:
         for thread in self._threads.values():

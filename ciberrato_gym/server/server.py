@@ -218,6 +218,7 @@ class Server:
         self._tid: int | None = None  # the thread running the loop (not an agent's, in tests)
         self.cycles = 0  # steps performed since start-up
         self.written: list[str] = []  # files written, for the summary
+        self.timeouts = 0  # sync cycles that waited the whole answer timeout
         self._run_began: float | None = None  # wall time of the first Start, and of the end
         self._run_ended: float | None = None
         self._told_waiting = False
@@ -295,7 +296,10 @@ class Server:
         while not self._stop.is_set():
             now = time.monotonic()
             wake = self._owed_until(now)
-            if wake is None or now >= deadline:
+            if wake is None:
+                break
+            if now >= deadline:
+                self.timeouts += 1
                 break
             if yields:  # just after a datagram: let the agent, maybe on this CPU, reach its recv
                 yields -= 1
@@ -548,6 +552,11 @@ class Server:
             seconds = (self._run_ended or time.monotonic()) - self._run_began
             rate = f" ({self.sim.time / seconds:,.0f} cycles/s)" if seconds > 0 and self.sim.time else ""
             lines.append(f"{self.sim.time} cycles in {seconds:.2f} s of wall time{rate}")
+        if self.timeouts:
+            lines.append(
+                f"{self.timeouts} cycle(s) waited the whole --sync-timeout for an answer "
+                "(an agent that is slow, dead, or never waits in a receive: see --sync-settle)"
+            )
         lines.append("wrote " + ", ".join(self.written) if self.written else "wrote no files")
         return lines
 

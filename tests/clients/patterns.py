@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -95,8 +96,21 @@ def pose(sim: Simulator) -> Pose:
     return robot.x, robot.y, robot.theta, robot.collisions
 
 
-def run_udp(port: int, pattern: str, timeout: float = 5.0) -> int:
+def _helper_thread() -> None:
+    """A thread that wakes every 5 ms and parks on a lock again, as a JVM's periodic task does."""
+    tick = threading.Event()
+
+    def loop() -> None:
+        while True:
+            tick.wait(0.005)
+
+    threading.Thread(target=loop, daemon=True).start()
+
+
+def run_udp(port: int, pattern: str, timeout: float = 5.0, helper: bool = False) -> int:
     """Drive a server on ``port`` until SimTime as a pClient agent would; returns the last Time."""
+    if helper:
+        _helper_thread()
     agent = PatternAgent(pattern)
     link = CRobLinkAngs("pattern", 0, IR_ANGLES, port=port, timeout=timeout)
     try:
@@ -132,8 +146,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description="a pattern test agent (pClient-style, over UDP)")
     ap.add_argument("--port", type=int, required=True)
     ap.add_argument("--pattern", choices=PATTERNS, required=True)
+    ap.add_argument("--helper", action="store_true", help="with a helper thread that wakes every 5 ms")
     args = ap.parse_args()
-    print(run_udp(args.port, args.pattern), flush=True)
+    print(run_udp(args.port, args.pattern, helper=args.helper), flush=True)
     return 0
 
 
