@@ -13,12 +13,13 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from clients.harness import TracingServer, c4_config, serving, wait_until
-from clients.patterns import PATTERNS, run_in_process, run_udp
+from clients.harness import TracingServer, c4_config, serving, two_slot_grid, wait_until
+from clients.patterns import PATTERNS, Pose, run_in_process, run_udp
 
 from ciberrato_gym.physics import Simulator
 from ciberrato_gym.server import ServerConfig
@@ -33,9 +34,9 @@ def _config(tmp_path: Path, **changes: object) -> ServerConfig:
     return replace(cfg, params=cfg.params.replace(sim_time=SIM_TIME))
 
 
-def _expected(cfg: ServerConfig, pattern: str) -> dict[int, tuple[float, float, float, int]]:
+def _expected(cfg: ServerConfig, *patterns: str) -> dict[int, Pose]:
     sim = Simulator(cfg.lab, cfg.grid, cfg.params, seed=cfg.seed, gps_offset=cfg.gps_offset, line_sensor=True)
-    return run_in_process(sim, pattern)
+    return run_in_process(sim, *patterns)
 
 
 def _first_difference(got: dict, expected: dict) -> str:
@@ -49,7 +50,7 @@ def _assert_same_run(server: TracingServer, cfg: ServerConfig, pattern: str) -> 
     expected = _expected(cfg, pattern)
     assert sorted(expected) == list(range(SIM_TIME + 1))
     assert server.trace == expected, _first_difference(server.trace, expected)
-    assert len({pose[:2] for pose in expected.values()}) > SIM_TIME // 2  # the robot really moved
+    assert len({pose[0][:2] for pose in expected.values()}) > SIM_TIME // 2  # the robot really moved
 
 
 @pytest.mark.parametrize("pattern", PATTERNS)
@@ -77,9 +78,10 @@ def test_agent_process_gives_the_in_process_run(tmp_path: Path, pattern: str) ->
     _assert_same_run(server, cfg, pattern)
 
 
-def test_agent_with_a_helper_thread_is_not_waited_for_until_the_timeout(tmp_path: Path) -> None:
-    # a thread that wakes every 5 ms and parks on a lock (a JVM has several) must not make
-    # every cycle wait the whole answer timeout; were it taken for "busy", all 150 would
+def test_agent_with_helper_threads_is_not_waited_for_until_the_timeout(tmp_path: Path) -> None:
+    # a thread that wakes every 5 ms and parks on a lock (a JVM has several) and one blocked
+    # reading a pipe must not make cycles wait the whole answer timeout (were the timer thread
+    # taken for "busy", about a fifth of the cycles would, were the reader, all of them)
     cfg = _config(tmp_path, sync_timeout_ms=200.0)
     with serving(cfg, TracingServer) as (server, thread):
         _run_process(server, "led", "--helper")
@@ -125,3 +127,20 @@ def test_a_killed_agent_process_does_not_stall_the_run(tmp_path: Path) -> None:
             agent.wait(10)
         thread.join(30)  # the rest of the run, without waiting for the dead agent's answers
         assert not thread.is_alive() and server.sim.time == SIM_TIME
+
+
+def test_two_robots_in_one_process_give_the_in_process_run(tmp_path: Path) -> None:
+    # noise-free: the robots register in different cycles, and the STOPPED steps between
+    # would otherwise draw noise for the first robot only
+    cfg = _config(tmp_path, grid=two_slot_grid(), autostart_robots=2)
+    cfg = replace(cfg, params=cfg.params.without_noise())
+    results: dict[str, int] = {}
+    with serving(cfg, TracingServer) as (server, thread):
+        second = threading.Thread(target=lambda: results.update(pause=run_udp(server.port, "pause", robot_id=2)))
+        second.start()
+        results["led"] = run_udp(server.port, "led", robot_id=1)
+        second.join(60)
+        thread.join(10)
+    assert results == {"led": SIM_TIME, "pause": SIM_TIME}
+    expected = _expected(cfg, "led", "pause")
+    assert server.trace == expected, _first_difference(server.trace, expected)

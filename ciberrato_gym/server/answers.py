@@ -7,9 +7,10 @@ before answering. Sync mode must step only once the answer is complete, so it as
 
 * **the kernel** (:class:`ProcessWatch`), for an agent on this Linux host: its socket is
   found in ``/proc/net/udp``, its process through ``/proc/*/fd``. The agent has finished
-  answering Measures T when, since T was sent, one of its threads has blocked again and now
-  waits in a receive (``recvfrom``, ``poll``, ``select``…), and no thread is runnable,
-  sleeping (``nanosleep``: a planning pause) or otherwise busy after running in this cycle.
+  answering Measures T when its socket holds no unread datagram, one of its threads has run
+  since T was sent and now waits in a receive again (``recvfrom``, ``poll``, ``select``…),
+  and no thread is runnable, sleeping (``nanosleep``: a planning pause) or otherwise busy
+  after running in this cycle.
   An agent that reads without acting, or reads twice, is then seen waiting at once; one
   that thinks is seen busy. A process that has exited is done.
 * **the clock** (:class:`QuietPeriod`), for agents elsewhere or when ``/proc`` cannot tell:
@@ -66,8 +67,9 @@ def _udp_inode(port: int) -> str | None:
     return None
 
 
-def find_owner(port: int) -> int | None:
-    """The PID of the local process whose UDP socket is bound to ``port``, or None."""
+def find_owner(port: int) -> tuple[int, str] | None:
+    """The PID of the local process whose UDP socket is bound to ``port``, and the socket's
+    inode; or None."""
     inode = _udp_inode(port)
     if inode is None or inode == "0":
         return None
@@ -82,7 +84,7 @@ def find_owner(port: int) -> int | None:
         for fd in fds:
             try:
                 if os.readlink(f"/proc/{pid}/fd/{fd}") == target:
-                    return int(pid)
+                    return int(pid), inode
             except OSError:
                 continue
     return None
@@ -143,8 +145,10 @@ class ProcessWatch:
     ``exclude`` is the server's own thread id, for agents that run in the server's process.
     """
 
-    def __init__(self, pid: int, exclude: int | None = None) -> None:
+    def __init__(self, pid: int, inode: str, exclude: int | None = None) -> None:
         self.pid, self.exclude = pid, exclude
+        self._inode = f" {inode} "
+        self._udp = _ProcFile("/proc/net/udp")
         # in the server's own process a thread waiting on a lock may wait for the interpreter
         # lock the server holds: it is busy. Elsewhere a lock waiter is a helper thread (a JVM's).
         self.own = pid == os.getpid()
@@ -155,10 +159,10 @@ class ProcessWatch:
     def for_port(cls, port: int, exclude: int | None) -> ProcessWatch | None:
         if platform.machine() not in _WAIT_SYSCALLS or not os.path.exists("/proc/net/udp"):
             return None
-        pid = find_owner(port)
-        if pid is None:
+        owner = find_owner(port)
+        if owner is None:
             return None
-        watch = cls(pid, exclude)
+        watch = cls(owner[0], owner[1], exclude)
         watch.snapshot()
         if any(t.syscall.read() is not None for t in watch._threads.values()):
             return watch
@@ -183,10 +187,21 @@ class ProcessWatch:
             text = thread.status.read()
             thread.before = _thread_status(text)[1] if text is not None else -1
 
+    def _unread(self) -> bool:
+        """Is a datagram (the Measures) still queued, unread, on the agent's socket?"""
+        table = self._udp.read()
+        at = table.find(self._inode) if table else -1
+        if at < 0:
+            return False  # the socket is closed
+        line = table[table.rfind("\n", 0, at) + 1 : at].split()
+        return len(line) > 4 and line[4].partition(":")[2].strip("0") != ""  # tx_queue:rx_queue
+
     def verdict(self) -> Verdict:
         """Has the process finished answering the Measures sent after the last snapshot?"""
         if not self._threads and not os.path.isdir(f"/proc/{self.pid}/task"):
             return Verdict.GONE
+        if self._unread():
+            return Verdict.BUSY
         waiting, alive = False, False
         for thread in self._threads.values():
             kind = self._kind(thread)
@@ -199,8 +214,8 @@ class ProcessWatch:
         return Verdict.WAITING if waiting else Verdict.BUSY
 
     def _kind(self, thread: _Thread) -> str:
-        """'busy', 'waiting' (blocked in a receive since the snapshot), 'idle' (asleep all along)
-        or 'gone'."""
+        """'busy', 'waiting' (blocked in a receive again since the snapshot), 'idle' (neutral: asleep
+        all along, or a helper) or 'gone'."""
         status = thread.status.read()
         if status is None:
             return "gone"
@@ -216,7 +231,7 @@ class ProcessWatch:
             return "busy"  # it woke up between the two reads
         nr = int(number)
         if nr in _WAIT_SYSCALLS[self.arch]:
-            return "waiting" if ran else "busy"  # not yet woken by this Measures
+            return "waiting" if ran else "idle"  # not run: not (yet) woken, or waiting for something else
         if nr in _SLEEP_SYSCALLS[self.arch]:
             return "busy"  # a planning pause
         if nr in _LOCK_SYSCALLS[self.arch] and not self.own:
@@ -227,6 +242,7 @@ class ProcessWatch:
         for thread in self._threads.values():
             thread.close()
         self._threads.clear()
+        self._udp.close()
 
 
 @dataclass

@@ -566,11 +566,12 @@ class Server:
             if robot is None or robot.state is RobotState.REMOVED:
                 self._forget(link)
                 del self.robots[rid]
-                continue
+        for link in self.robots.values():  # before any send: two robots may share one process
+            if link.watch is not None:
+                link.watch.snapshot()
+        for rid, link in self.robots.items():
             m = self.sim.measures(rid)
             self._last_measures[rid] = m
-            if link.watch is not None:
-                link.watch.snapshot()  # before the send: the agent's next block is its answer's end
             link.answers = 0
             link.send(P.format_measures(m))
 

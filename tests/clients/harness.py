@@ -32,17 +32,17 @@ def two_slot_grid() -> Grid:
 
 
 class TracingServer(Server):
-    """A Server that notes robot 1's exact pose and collision count after every running cycle."""
+    """A Server that notes every robot's exact pose and collision count after every running cycle."""
 
     def __init__(self, config: ServerConfig) -> None:
         super().__init__(config)
-        self.trace: dict[int, tuple[float, float, float, int]] = {}
+        self.trace: dict[int, tuple[tuple[float, float, float, int], ...]] = {}
 
     def cycle(self) -> None:
         super().cycle()
-        robot = self.sim.robots.get(1)
-        if robot is not None and self.sim.state in (SimState.RUNNING, SimState.FINISHED):
-            self.trace[self.sim.time] = (robot.x, robot.y, robot.theta, robot.collisions)
+        if self.sim.robots and self.sim.state in (SimState.RUNNING, SimState.FINISHED):
+            robots = sorted(self.sim.robots.items())
+            self.trace[self.sim.time] = tuple((r.x, r.y, r.theta, r.collisions) for _, r in robots)
 
 
 @contextmanager

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import threading
 import time
@@ -32,7 +33,7 @@ from clients.croblink_like import CMeasures, CRobLinkAngs, parse_measures
 PATTERNS = ("one", "led", "tworeads", "readonly", "pause", "mixed")
 IR_ANGLES = [0.0, 60.0, -60.0, 180.0]  # pClient mainRob's
 PAUSE_S = 0.2
-Pose = tuple[float, float, float, int]  # x, y, theta, collisions
+Pose = tuple[tuple[float, float, float, int], ...]  # per robot (by Id): x, y, theta, collisions
 
 
 def drive(left: float, right: float) -> str:
@@ -92,27 +93,30 @@ class PatternAgent:
 
 
 def pose(sim: Simulator) -> Pose:
-    robot = sim.robots[1]
-    return robot.x, robot.y, robot.theta, robot.collisions
+    """Every robot's exact pose and collision count, by Id."""
+    return tuple((r.x, r.y, r.theta, r.collisions) for _, r in sorted(sim.robots.items()))
 
 
-def _helper_thread() -> None:
-    """A thread that wakes every 5 ms and parks on a lock again, as a JVM's periodic task does."""
+def _helper_threads() -> None:
+    """A thread that wakes every 5 ms and parks on a lock again (as a JVM's periodic task does),
+    and one blocked for ever reading a pipe (as a thread reading the keyboard)."""
     tick = threading.Event()
+    never, _ = os.pipe()
 
     def loop() -> None:
         while True:
             tick.wait(0.005)
 
     threading.Thread(target=loop, daemon=True).start()
+    threading.Thread(target=os.read, args=(never, 1), daemon=True).start()
 
 
-def run_udp(port: int, pattern: str, timeout: float = 5.0, helper: bool = False) -> int:
+def run_udp(port: int, pattern: str, timeout: float = 5.0, helper: bool = False, robot_id: int = 0) -> int:
     """Drive a server on ``port`` until SimTime as a pClient agent would; returns the last Time."""
     if helper:
-        _helper_thread()
+        _helper_threads()
     agent = PatternAgent(pattern)
-    link = CRobLinkAngs("pattern", 0, IR_ANGLES, port=port, timeout=timeout)
+    link = CRobLinkAngs(pattern, robot_id, IR_ANGLES, port=port, timeout=timeout)
     try:
         while (m := link.readSensors()).time < link.simTime:
             if agent.pauses(m):
@@ -124,19 +128,22 @@ def run_udp(port: int, pattern: str, timeout: float = 5.0, helper: bool = False)
         link.close()
 
 
-def run_in_process(sim: Simulator, pattern: str) -> dict[int, Pose]:
-    """The same agent on the in-process core: every answer merged before the next step (§2.2).
+def run_in_process(sim: Simulator, *patterns: str) -> dict[int, Pose]:
+    """The same agents (robot Ids 1, 2, … in order) on the in-process core: every answer
+    merged before the next step (§2.2).
 
     The set-up is the server's with ``--autostart``: registration, one STOPPED step, Start."""
-    agent = PatternAgent(pattern)
-    sim.add_robot("pattern", 0, IR_ANGLES)
+    agents = {k: PatternAgent(p) for k, p in enumerate(patterns, start=1)}
+    for k, agent in agents.items():
+        sim.add_robot(agent.pattern, k, IR_ANGLES)
     sim.step()
     sim.start()
     trace = {0: pose(sim)}
     while not sim.finished:
-        m = parse_measures(P.encode(P.format_measures(sim.measures(1))))
-        for text in agent.answer(m):
-            sim.queue_action(1, P.parse_actions(text.encode()))
+        for k, agent in agents.items():
+            m = parse_measures(P.encode(P.format_measures(sim.measures(k))))
+            for text in agent.answer(m):
+                sim.queue_action(k, P.parse_actions(text.encode()))
         sim.step()
         trace[sim.time] = pose(sim)
     return trace
@@ -146,7 +153,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description="a pattern test agent (pClient-style, over UDP)")
     ap.add_argument("--port", type=int, required=True)
     ap.add_argument("--pattern", choices=PATTERNS, required=True)
-    ap.add_argument("--helper", action="store_true", help="with a helper thread that wakes every 5 ms")
+    ap.add_argument("--helper", action="store_true", help="with helper threads (a 5 ms timer, a blocked reader)")
     args = ap.parse_args()
     print(run_udp(args.port, args.pattern, helper=args.helper), flush=True)
     return 0
