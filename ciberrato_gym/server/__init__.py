@@ -2,7 +2,8 @@
 
 ``protocol`` turns datagrams into core objects and back, ``log`` writes the ``--log`` file,
 ``server`` runs the cycle loop over the :class:`~ciberrato_gym.physics.simulator.Simulator`
-core, ``cli`` parses the official simulator's flags and ``bench`` measures sync-mode speed.
+core, ``answers`` decides when a robot has finished answering (sync mode), ``cli`` parses the
+official simulator's flags and ``bench`` measures sync-mode speed.
 """
 
 from .server import Server, ServerConfig
