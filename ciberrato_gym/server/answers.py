@@ -200,8 +200,6 @@ class ProcessWatch:
         """Has the process finished answering the Measures sent after the last snapshot?"""
         if not self._threads and not os.path.isdir(f"/proc/{self.pid}/task"):
             return Verdict.GONE
-        if self._unread():
-            return Verdict.BUSY
         waiting, alive = False, False
         for thread in self._threads.values():
             kind = self._kind(thread)
@@ -211,7 +209,8 @@ class ProcessWatch:
             waiting = waiting or kind == "waiting"
         if not alive and not os.path.isdir(f"/proc/{self.pid}/task"):
             return Verdict.GONE
-        return Verdict.WAITING if waiting else Verdict.BUSY
+        # the socket table last: it is the dearest read, and only a waiting agent needs it
+        return Verdict.WAITING if waiting and not self._unread() else Verdict.BUSY
 
     def _kind(self, thread: _Thread) -> str:
         """'busy', 'waiting' (blocked in a receive again since the snapshot), 'idle' (neutral: asleep
