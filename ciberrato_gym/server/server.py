@@ -215,7 +215,6 @@ class Server:
         self._next_tick = time.monotonic()
         self.quiet = QuietPeriod()  # the clock rule's quiet period, shared by all robots
         self._poll = POLL_FIRST_S
-        self._tid: int | None = None  # the thread running the loop (not an agent's, in tests)
         self.cycles = 0  # steps performed since start-up
         self.written: list[str] = []  # files written, for the summary
         self.timeouts = 0  # sync cycles that waited the whole answer timeout
@@ -235,7 +234,6 @@ class Server:
         """Serve until shut down, the run finished (with ``exit_on_finish``) or ``max_seconds``."""
         began = time.monotonic()
         self._next_tick = began
-        self._tid = threading.get_native_id()
         try:
             while not self._stop.is_set():
                 self.cycle()
@@ -440,7 +438,8 @@ class Server:
         link.quiet = self.quiet
         cfg = self.config
         if cfg.sync and cfg.sync_proc and cfg.sync_settle_ms <= 0 and addr[0].startswith(LOOPBACK_PREFIX):
-            link.watch = ProcessWatch.for_port(addr[1], exclude=self._tid)
+            # this is the loop's thread: left out, as tests run agents in the server's process
+            link.watch = ProcessWatch.for_port(addr[1], exclude=threading.get_native_id())
         self.robots[robot.id] = link
         reply = P.format_reply(self.sim.params, len(self.sim.lab.beacons))
         if len(reply) >= PCLIENT_REPLY_BYTES:
