@@ -325,12 +325,9 @@ class Server:
 
     def _answer_owed(self, link: _Link, now: float) -> float | None:
         """None if ``link`` has answered its last Measures, else when to look again (§2.2)."""
-        settle = self.config.sync_settle_ms / 1000.0
-        if settle > 0:  # the fixed quiet period asked for on the command line
-            return None if link.answers and now - link.last_heard >= settle else self._quiet_wake(link, now, settle)
         if link.gone:
             return None
-        if link.watch is not None:
+        if link.watch is not None:  # the /proc rule (never with --sync-settle)
             verdict = link.watch.verdict()
             if verdict is Verdict.GONE:
                 link.watch.close()
@@ -339,7 +336,8 @@ class Server:
             return None if verdict is Verdict.WAITING else now + self._poll
         if now - link.last_heard >= self.config.silent_after_s:
             return None  # silent for long: not waited for until it speaks again
-        quiet = self.quiet.seconds
+        settle = self.config.sync_settle_ms / 1000.0  # > 0: the fixed quiet period of the command line
+        quiet = settle if settle > 0 else self.quiet.seconds
         return None if link.answers and now - link.last_heard >= quiet else self._quiet_wake(link, now, quiet)
 
     @staticmethod
