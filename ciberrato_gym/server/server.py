@@ -4,12 +4,14 @@ Per cycle: read every pending datagram, hand actions to the core, note the log e
 half, check in registrations, run viewer commands, ``step()``, apply Start/Stop (they take
 effect at the end of the cycle, as in the original), send Measures and viewer states, write
 the log. Between cycles it waits for the next ``CycleTime`` tick (realtime) or, in sync mode,
-until every running robot has answered its last Measures (with a timeout).
+until every running robot has finished answering its last Measures (the rule is in
+:mod:`.answers`), at most the answer timeout.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import selectors
 import socket
 import sys
@@ -28,6 +30,7 @@ from ..formats.params import SimParams, params_to_xml
 from ..physics.robot import Action, Measures, Robot, RobotState
 from ..physics.simulator import RegistrationError, Scorer, SimState, Simulator
 from . import protocol as P
+from .answers import ProcessWatch, QuietPeriod, Verdict
 from .log import LogWriter, action_line, record_body, record_head
 
 RECV_BYTES = 4096  # larger than every input limit, so oversized datagrams are seen and refused
@@ -36,6 +39,10 @@ DRAIN_CAP = 256  # datagrams read from one socket per wake-up
 MAX_VIEWERS = 8
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
+SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
+POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
+LOOPBACK_PREFIX = "127."
+YIELDS_AFTER_DATAGRAM = 20  # /proc checks right after a datagram, each after a sched_yield
 
 
 @dataclass
@@ -50,9 +57,10 @@ class ServerConfig:
     scoring: int = 0
     log_path: str | None = None
     sync: bool = False
-    sync_timeout_ms: float | None = None  # None: 2 x CycleTime
+    sync_timeout_ms: float | None = None  # None: SYNC_ANSWER_TIMEOUT_MS
     silent_after_s: float = 2.0  # sync mode stops waiting for a robot silent this long
-    sync_settle_ms: float = 0.0  # sync mode reads this long after the last answer before stepping
+    sync_settle_ms: float = 0.0  # > 0: a fixed quiet period after the last datagram replaces the rule
+    sync_proc: bool = True  # ask /proc whether a local agent has finished answering
     autostart: bool = False
     autostart_robots: int = 1
     exit_on_finish: bool = False
@@ -87,6 +95,10 @@ class Complaints:
         else:
             self._suppressed += 1
 
+    def say(self, text: str) -> None:
+        """A notice for the user (not rate-limited, silenced by ``--quiet``)."""
+        self._print(text)
+
     def _print(self, text: str) -> None:
         if not self.quiet:
             print(f"ciberrato-gym serve: {text}", file=self.stream, flush=True)
@@ -103,9 +115,12 @@ class _Link:
         self.sock.connect(addr)  # only this client's datagrams are read from it
         self.sock.setblocking(False)
         self.inbox: deque[Any] = deque(maxlen=PENDING_CAP)
-        self.fresh = False  # a valid datagram arrived since the last Measures
+        self.answers = 0  # valid datagrams since the last Measures
         self.last_heard = time.monotonic()
         self.dropped = 0
+        self.watch: ProcessWatch | None = None
+        self.gone = False  # /proc saw the agent's process exit
+        self.quiet: QuietPeriod | None = None  # robots: gaps inside answers are noted here
 
     def send(self, text: str) -> None:
         with contextlib.suppress(OSError):  # vanished client (ICMP unreachable) or full buffer: go on
@@ -127,11 +142,16 @@ class _Link:
             if len(self.inbox) == self.inbox.maxlen:
                 self.dropped += 1
             self.inbox.append(item)
-            self.fresh = True
-            self.last_heard = time.monotonic()
+            now = time.monotonic()
+            if self.answers and self.quiet is not None:
+                self.quiet.gap(now - self.last_heard)
+            self.answers += 1
+            self.last_heard = now
 
     def close(self) -> None:
         self.sock.close()
+        if self.watch is not None:
+            self.watch.close()
 
 
 def make_scorer(
@@ -161,9 +181,13 @@ class Server:
             scorer=scorer,
             line_sensor=True,
         )
+        # no SO_REUSEADDR (the original sets it, §9.1): a taken port is an error, not a shared one
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self.sock.bind((config.host, config.port))
+        try:
+            self.sock.bind((config.host, config.port))
+        except OSError:
+            self.sock.close()
+            raise
         self.sock.setblocking(False)
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.sock, selectors.EVENT_READ, None)
@@ -178,7 +202,14 @@ class Server:
         self._resets = 0
         self._finished_at: float | None = None
         self._next_tick = time.monotonic()
+        self.quiet = QuietPeriod()  # the clock rule's quiet period, shared by all robots
+        self._poll = POLL_FIRST_S
         self.cycles = 0  # steps performed since start-up
+        self.written: list[str] = []  # files written, for the summary
+        self.timeouts = 0  # sync cycles that waited the whole answer timeout
+        self._run_began: float | None = None  # wall time of the first Start, and of the end
+        self._run_ended: float | None = None
+        self._told_waiting = False
         self._closed = False
 
     @property
@@ -234,40 +265,86 @@ class Server:
         return now - self._finished_at >= self.config.grace_s
 
     def _wait(self) -> None:
-        now = time.monotonic()
         if self.config.sync and self.sim.state is SimState.RUNNING:
-            timeout = self.config.sync_timeout_ms
-            deadline = now + (2.0 * self.sim.params.cycle_time if timeout is None else timeout) / 1000.0
-            while not self._all_answered() and not self._stop.is_set() and (now := time.monotonic()) < deadline:
-                self._pump(deadline - now)
-            settle_end = time.monotonic() + self.config.sync_settle_ms / 1000.0
-            while (now := time.monotonic()) < settle_end:  # room for a second datagram per answer
-                self._pump(settle_end - now)
+            self._wait_for_answers()
             self._next_tick = time.monotonic()
             return
+        now = time.monotonic()
         period = self.sim.params.cycle_time / 1000.0
         self._next_tick = max(self._next_tick + period, now)  # late: skip the missed ticks, do not burst
         while not self._stop.is_set() and (now := time.monotonic()) < self._next_tick:
             self._pump(self._next_tick - now)
 
-    def _all_answered(self) -> bool:
-        now = time.monotonic()
-        silent = self.config.silent_after_s
+    def _wait_for_answers(self) -> None:
+        """Sync mode: read until every robot has finished answering, at most the answer timeout."""
+        timeout = self.config.sync_timeout_ms
+        deadline = time.monotonic() + (SYNC_ANSWER_TIMEOUT_MS if timeout is None else timeout) / 1000.0
+        self._poll, yields = POLL_FIRST_S, 0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            wake = self._owed_until(now)
+            if wake is None:
+                break
+            if now >= deadline:
+                self.timeouts += 1
+                break
+            if yields:  # just after a datagram: let the agent, maybe on this CPU, reach its recv
+                yields -= 1
+                os.sched_yield()
+                heard = self._pump(0.0)
+            else:
+                heard = self._pump(min(wake, deadline) - now)
+            if heard:
+                self._poll, yields = POLL_FIRST_S, YIELDS_AFTER_DATAGRAM
+            elif not yields:
+                self._poll = min(2.0 * self._poll, POLL_MAX_S)  # back off while the agent thinks
+        self.quiet.answer_done()
+
+    def _owed_until(self, now: float) -> float | None:
+        """None if no robot owes an answer; else when to look again (or on the next datagram)."""
+        wake: float | None = None
         for rid, link in self.robots.items():
             robot = self.sim.robots.get(rid)
-            if robot is None or robot.state not in ANSWERING_STATES or link.fresh:
+            if robot is None or robot.state not in ANSWERING_STATES:
                 continue
-            if now - link.last_heard < silent:
-                return False
-        return True
+            until = self._answer_owed(link, now)
+            if until is not None:
+                wake = until if wake is None else min(wake, until)
+        return wake
 
-    def _pump(self, timeout: float) -> None:
-        """Read whatever is ready (waiting at most ``timeout`` s) into the clients' inboxes."""
+    def _answer_owed(self, link: _Link, now: float) -> float | None:
+        """None if ``link`` has answered its last Measures, else when to look again (§2.2)."""
+        if link.gone:
+            return None
+        if link.watch is not None:  # the /proc rule (never with --sync-settle)
+            verdict = link.watch.verdict()
+            if verdict is Verdict.GONE:
+                link.watch.close()
+                link.watch, link.gone = None, True  # its process has exited: never waited for again
+                return None
+            return None if verdict is Verdict.WAITING else now + self._poll
+        if now - link.last_heard >= self.config.silent_after_s:
+            return None  # silent for long: not waited for until it speaks again
+        settle = self.config.sync_settle_ms / 1000.0  # > 0: the fixed quiet period of the command line
+        quiet = settle if settle > 0 else self.quiet.seconds
+        return None if link.answers and now - link.last_heard >= quiet else self._quiet_wake(link, now, quiet)
+
+    @staticmethod
+    def _quiet_wake(link: _Link, now: float, quiet: float) -> float:
+        """When the quiet period after the last datagram ends (no datagram yet: on one, or the timeout)."""
+        return link.last_heard + quiet if link.answers else now + 1.0
+
+    def _pump(self, timeout: float) -> bool:
+        """Read whatever is ready (waiting at most ``timeout`` s) into the clients' inboxes; True if a
+        robot's datagram was read."""
+        robot_data = False
         for key, _ in self.sel.select(max(timeout, 0.0)):
             if key.data is None:
                 self._read_registrations()
             else:
                 key.data.drain(self.complain)
+                robot_data = robot_data or key.data.quiet is not None
+        return robot_data
 
     def _read_registrations(self) -> None:
         for _ in range(DRAIN_CAP):
@@ -296,6 +373,8 @@ class Server:
         self._send_measures()
         self._send_views()
         self._write_log(heads, arrived, was_running)
+        if was_running and self.sim.state is SimState.FINISHED:
+            self._run_ended = time.monotonic()
 
     def _queue_actions(self) -> dict[int, set[str]]:
         """Hand every robot's datagrams to the core; returns, per robot that sent any, the LEDs set."""
@@ -332,6 +411,10 @@ class Server:
             self._autostarted = self._start_pending = True
 
     def _register_robot(self, reg: P.Registration, addr: tuple[str, int]) -> None:
+        if not reg.name.strip():
+            self.complain(f"refused a robot without a Name from {addr[0]}:{addr[1]} (<Robot Name=... Id=...>)")
+            self._refuse(addr)
+            return
         try:
             robot = self.sim.add_robot(reg.name, reg.robot_id, reg.ir_angles_deg)
         except (RegistrationError, ValueError) as err:
@@ -339,12 +422,21 @@ class Server:
             self._refuse(addr)
             return
         link = self._link(addr, P.parse_actions)
+        link.quiet = self.quiet
+        cfg = self.config
+        if cfg.sync and cfg.sync_proc and cfg.sync_settle_ms <= 0 and addr[0].startswith(LOOPBACK_PREFIX):
+            # this is the loop's thread: left out, as tests run agents in the server's process
+            link.watch = ProcessWatch.for_port(addr[1], exclude=threading.get_native_id())
         self.robots[robot.id] = link
         reply = P.format_reply(self.sim.params, len(self.sim.lab.beacons))
         if len(reply) >= PCLIENT_REPLY_BYTES:
             self.complain(f"the Reply is {len(reply)} bytes: pClient reads only {PCLIENT_REPLY_BYTES} (long Lab path?)")
         link.send(reply)
         self._open_log()
+        if not cfg.autostart and self.sim.state is SimState.STOPPED and not self._told_waiting:
+            self._told_waiting = True
+            how = "a Viewer's Start button, or restart with --autostart"
+            self.complain.say(f"robot {robot.id} {robot.name!r} registered; waiting for Start ({how})")
 
     def _refuse(self, addr: tuple[str, int]) -> None:
         with contextlib.suppress(OSError):
@@ -402,7 +494,10 @@ class Server:
             first = self.sim.time == 0
             self.sim.start()
             if first and self.sim.state is SimState.RUNNING:
+                self._run_began = time.monotonic()
+                began = time.time()
                 self._write_reference_files()
+                self._note_reference_file(began)
         self._start_pending = self._stop_pending = False
 
     def _write_reference_files(self) -> None:
@@ -422,16 +517,48 @@ class Server:
         except OSError as err:
             self.complain(f"cannot write {name}: {err}")
 
+    def _note_reference_file(self, since: float) -> None:
+        """Remember mapping.out / planning.out if this start wrote it (for the summary)."""
+        name = {2: "mapping.out", 3: "planning.out"}.get(self.config.scoring)
+        path = self.config.workdir / name if name else None
+        with contextlib.suppress(OSError):
+            if path is not None and path.stat().st_mtime >= since - 1.0 and str(path) not in self.written:
+                self.written.append(str(path))
+
+    def summary(self) -> list[str]:
+        """One line per robot (cycles, state, score, collisions), then the files written."""
+        lines = [
+            f"robot {r.id} {r.name!r}: {self.sim.time} cycles, {r.state.value}, score {r.score.score}, "
+            f"{r.collisions} collision{'' if r.collisions == 1 else 's'}"
+            for r in sorted(self.sim.robots.values(), key=lambda r: r.id)
+        ]
+        if not lines:
+            lines.append("no robot registered")
+        if self._run_began is not None:
+            seconds = (self._run_ended or time.monotonic()) - self._run_began
+            rate = f" ({self.sim.time / seconds:,.0f} cycles/s)" if seconds > 0 and self.sim.time else ""
+            lines.append(f"{self.sim.time} cycles in {seconds:.2f} s of wall time{rate}")
+        if self.timeouts:
+            lines.append(
+                f"{self.timeouts} cycle(s) waited the whole --sync-timeout for an answer "
+                "(an agent that is slow, dead, or never waits in a receive: see --sync-settle)"
+            )
+        lines.append("wrote " + ", ".join(self.written) if self.written else "wrote no files")
+        return lines
+
     def _send_measures(self) -> None:
         for rid, link in list(self.robots.items()):
             robot = self.sim.robots.get(rid)
             if robot is None or robot.state is RobotState.REMOVED:
                 self._forget(link)
                 del self.robots[rid]
-                continue
+        for link in self.robots.values():  # before any send: two robots may share one process
+            if link.watch is not None:
+                link.watch.snapshot()
+        for rid, link in self.robots.items():
             m = self.sim.measures(rid)
             self._last_measures[rid] = m
-            link.fresh = False
+            link.answers = 0
             link.send(P.format_measures(m))
 
     def _send_views(self) -> None:
@@ -453,6 +580,7 @@ class Server:
         header = params_to_xml(p, len(self.sim.lab.beacons)) + lab_to_xml(self.sim.lab, expand=True)
         try:
             self.log = LogWriter(path, header + grid_to_xml(self.sim.grid))
+            self.written.append(str(path))
         except OSError as err:
             self.complain(f"cannot open the log {path}: {err}")
 
