@@ -15,7 +15,7 @@ from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode, summar
 from ciberrato_gym.mazegen import named_mazes
 from ciberrato_gym.server.protocol import parse_actions
 
-CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "agent" / "client.py"
+CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "udp" / "client.py"
 
 
 def _client():
@@ -28,7 +28,7 @@ def _client():
 @pytest.mark.parametrize("name", NAMED_C4)
 def test_noisy_episode_is_perfect(name: str, tmp_path: Path) -> None:
     r = run_episode(named_mazes()[name], seed=7, out_base=tmp_path / "sol")
-    assert r["finished"] and r["at_start"]
+    assert r["finished"] and r["finished_at_start"]
     assert r["cycles"] < 5000
     assert r["collisions"] == 0
     assert r["map_score"] == r["map_max"]
@@ -59,7 +59,7 @@ def test_maze_resolution_and_summary() -> None:
     assert len(resolve_mazes("named")) == 6
     rows = summarise(
         [
-            {"maze": "a/x-lab.xml", "finished": True, "at_start": True, "cycles": c, "collisions": 0, "map_score": 1.0,
+            {"maze": "a/x-lab.xml", "finished": True, "finished_at_start": True, "cycles": c, "collisions": 0, "map_score": 1.0,
              "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
             for c in (10, 30, 20)
         ]

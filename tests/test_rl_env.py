@@ -40,7 +40,7 @@ def fake_runner(maze, seed, gains, params=None):
         "maze": str(maze),
         "seed": seed,
         "finished": True,
-        "at_start": True,
+        "finished_at_start": True,
         "cycles": 2000 + int(1000 * gains.kp) + seed % 7,
         "collisions": 0,
         "map_score": 10.0,
@@ -102,7 +102,7 @@ def test_reward_formula() -> None:
     ok = fake_runner("m", 0, HAND)
     ok.update(cycles=3000, collisions=2, map_score=9.0, path_score=0.8)
     assert episode_reward(ok) == pytest.approx(-3.0 - 0.2 - 5 * 0.1 - 5 * 0.2)
-    failed = {**ok, "finished": False}
+    failed = {**ok, "finished": False, "finished_at_start": False}
     assert episode_reward(failed) == pytest.approx(episode_reward(ok) - 2.0)
     # Quitting at the start after 200 cycles with an empty map and path must not beat a full run.
     quitter = {**ok, "cycles": 200, "collisions": 0, "map_score": 0.0, "path_score": 0.0}

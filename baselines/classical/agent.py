@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ciberrato_gym.scoring.cells import relative_cell, relative_centre
+
 from .beacons import BeaconLocator
 from .control import MAX_POWER, Gains, RotationController, StraightController
 from .exploration import next_route, shortest_route, worth_visiting
@@ -64,7 +66,7 @@ def direction(a: Cell, b: Cell) -> int:
 
 
 def centre(cell: Cell) -> tuple[float, float]:
-    return 2.0 * cell[0], 2.0 * cell[1]
+    return relative_centre(cell)
 
 
 def turns(cells: list[Cell]) -> int:
@@ -187,12 +189,13 @@ class ClassicalAgent:
         self._map.observe_ir(geometries, ir, self._angles)
         self._recalibrate(ir, geometries)
         x, y = self.odometry.x, self.odometry.y
-        cell = (round(x / 2), round(y / 2))
+        cell = relative_cell(x, y)
         if self.locator is not None:
             self._locate_beacons(obs, x, y, theta)
         # Ground > 0 itself says the centre is within 0.5 of a target (a cell centre).
         self._map.observe_ground(cell, int(obs.get("ground", 0)))
-        if math.hypot(x - 2 * cell[0], y - 2 * cell[1]) < VISIT_RADIUS:
+        cx, cy = relative_centre(cell)
+        if math.hypot(x - cx, y - cy) < VISIT_RADIUS:
             self._map.visit(cell)
 
     def _locate_beacons(self, obs: dict[str, np.ndarray], x: float, y: float, theta: float) -> None:

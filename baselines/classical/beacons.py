@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from ciberrato_gym.scoring.cells import relative_cell, relative_centre
+
 from .mapping import Cell
 
 MIN_RAYS = 40
@@ -53,7 +55,8 @@ class BeaconLocator:
         p = self.position(k)
         if p is None:
             return None
-        cell = (round(p[0] / 2), round(p[1] / 2))
-        if math.hypot(p[0] - 2 * cell[0], p[1] - 2 * cell[1]) > MAX_CELL_OFFSET:
+        cell = relative_cell(p[0], p[1])
+        cx, cy = relative_centre(cell)
+        if math.hypot(p[0] - cx, p[1] - cy) > MAX_CELL_OFFSET:
             return None
         return cell

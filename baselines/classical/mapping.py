@@ -15,6 +15,8 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from ciberrato_gym.scoring.cells import relative_cell, relative_centre
+
 from .heading import wrap
 
 Cell = tuple[int, int]
@@ -71,8 +73,9 @@ def sensor_geometry(x: float, y: float, theta: float, alpha: float) -> Geometry 
     deviation = wrap(phi - d * math.pi / 2)
     if abs(deviation) > ALIGN_TOLERANCE:
         return None
-    cell = (round(x / 2), round(y / 2))
-    ux, uy = x - 2 * cell[0], y - 2 * cell[1]
+    cell = relative_cell(x, y)
+    cx, cy = relative_centre(cell)
+    ux, uy = x - cx, y - cy
     ax, ay = DIRS[d]
     return cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation
 

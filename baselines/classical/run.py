@@ -20,6 +20,17 @@ from typing import Any
 from .agent import ClassicalAgent
 from .control import GAIN_SETS, Gains
 
+# What an episode's result keeps of the official grade (ciberrato_gym.scoring.grading).
+GRADE_KEYS = (
+    "finished",
+    "finished_at_start",
+    "cycles",
+    "collisions",
+    "map_score",
+    "map_max",
+    "path_score",
+    "path_error",
+)
 NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
 DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
 
@@ -38,50 +49,34 @@ def run_episode(
     params: str | Path | None = None,
     out_base: str | Path | None = None,
 ) -> dict[str, Any]:
-    """One seeded noisy episode; returns finished, cycles, collisions, map and path scores, wall time."""
+    """One seeded noisy C4 episode in ``CiberRato-C4-v0``; returns its official grade
+    (finished, finished_at_start, cycles, collisions, map and path scores) and the wall time."""
     import gymnasium as gym
 
     import ciberrato_gym  # noqa: F401 - registers the envs
-    from ciberrato_gym.formats import parse_lab
     from ciberrato_gym.mazegen import grid_for
-    from ciberrato_gym.scoring.mapscore import score_map
-    from ciberrato_gym.scoring.pathscore import score_path
-    from ciberrato_gym.scoring.reference import planning_out
 
     lab_path = Path(lab_path)
     grid = Path(grid) if grid is not None else grid_for(lab_path)
     params = Path(params) if params is not None else default_params(lab_path)
     agent = ClassicalAgent(gains)
-    env = gym.make(
-        "ciberrato_gym:CiberRato-v0", lab=lab_path, grid=grid, params=params, leds=("end",), ir_angles=agent.ir_angles
-    )
-    lab = parse_lab(lab_path)
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab_path, grid=grid, params=params, ir_angles=agent.ir_angles)
     begin = time.perf_counter()
     obs, info = env.reset(seed=seed)
-    start_xy = info["pose"][:2]
-    agent.reset(seed=seed, n_targets=len(lab.targets))  # NBeacons: sent in the registration Reply
+    agent.reset(seed=seed, n_targets=info["n_beacons"])  # NBeacons: sent in the registration Reply
     terminated = truncated = False
     while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(agent.act(obs))
     wall = time.perf_counter() - begin
-    env.close()
-    reference = planning_out(lab, start_xy)
-    map_text, path = agent.map_text(), agent.path_text()
     if out_base is not None:
         agent.write_files(out_base)
-    ms, ps = score_map(reference, map_text), score_path(reference, path)
-    x, y, _ = info["pose"]
+    # The files an agent writes at the end are what the official graders score (§8.4).
+    official = env.unwrapped.submit(map_text=agent.map_text(), path_text=agent.path_text())
+    env.close()
     return {
         "maze": str(lab_path),
         "seed": seed,
-        "finished": bool(terminated),
-        "at_start": bool((x - start_xy[0]) ** 2 + (y - start_xy[1]) ** 2 <= 1.0),
-        "cycles": int(info["time"]),
-        "collisions": int(info["collisions"]),
-        "map_score": float(ms.score),
-        "map_max": float(ms.max),
-        "path_score": float(ps.score),
-        "path_error": ps.error,
+        **{key: official[key] for key in GRADE_KEYS},
         "wall_s": round(wall, 3),
     }
 
@@ -124,7 +119,7 @@ def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
             {
                 "maze": f"{Path(maze).parent.name}/{Path(maze).stem}",
                 "episodes": len(rs),
-                "finished_pct": 100.0 * sum(r["finished"] and r["at_start"] for r in rs) / len(rs),
+                "finished_pct": 100.0 * sum(r["finished_at_start"] for r in rs) / len(rs),
                 "cycles_median": statistics.median(cycles),
                 "cycles_worst": max(cycles),
                 "collisions": sum(r["collisions"] for r in rs),

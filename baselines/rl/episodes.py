@@ -37,8 +37,9 @@ Runner = Callable[..., dict[str, Any]]  # run_episode's signature
 
 
 def success(result: dict[str, Any]) -> bool:
-    """Finished (the finish LED) at the start cell: what C4 asks for."""
-    return bool(result["finished"] and result.get("at_start", True))
+    """Finished (the finish LED) in the start cell: what C4 asks for (the official grade's
+    ``finished_at_start``, ciberrato_gym.scoring.grading)."""
+    return bool(result["finished_at_start"])
 
 
 def episode_reward(result: dict[str, Any]) -> float:

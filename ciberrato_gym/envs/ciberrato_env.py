@@ -15,8 +15,10 @@ from gymnasium import spaces
 from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
-from ..physics.robot import RobotState
+from ..physics.robot import Robot, RobotState
+from ..physics.simulator import Scorer
 from ..resources import preset
+from ..scoring.grading import grade_episode
 
 PathOrLab = str | os.PathLike | Lab | None
 PathOrGrid = str | os.PathLike | Grid | None
@@ -67,8 +69,10 @@ class CiberRatoEnv(gym.Env):
     per-run offset, only when GPS is on) and ``line`` (MultiBinary(7), only in labs with lines).
 
     ## Rewards
-    The base env has no task: the reward is 0. The challenge tasks (``CiberRato-C1-v0`` …)
-    define rewards from the official scoring.
+    The base env has no task: the reward is 0 and ``info["rewards"]`` is empty. The challenge
+    tasks (``CiberRato-C1-v0`` …, :mod:`ciberrato_gym.envs.tasks`) define named reward terms
+    from the official scoring; ``info["rewards"]`` carries this cycle's terms and
+    ``env.unwrapped.config["reward_weights"]`` the weights the reward sums them with.
 
     ## Starting state
     The grid's slot 1 pose; motors at rest; the observation is the Measures of cycle 0.
@@ -84,6 +88,18 @@ class CiberRatoEnv(gym.Env):
     simulator does per run). ``leds``: extra LED action channels. ``render_mode``:
     ``"rgb_array"`` (headless) or ``"human"`` (pygame). ``info`` carries the true pose, the
     time and the collision count; ``env.unwrapped.config`` gives all settings back.
+
+    ## Task hooks
+    A task subclass overrides these; ``reset`` and ``step`` call them, never a constructor:
+    ``_make_scorer()`` (the live scorer of §8, built at the first ``reset``),
+    ``_reset_task()`` (per-episode task state, after the robot is placed), ``_terminated()``,
+    ``_reward_terms(official)`` (named terms; ``official`` is the grade at the episode's end,
+    else ``None``), ``_task_info()`` (extra ``info`` keys) and ``official_scores()`` (the
+    official grade, ``info["official"]`` at the end).
+
+    ## Copying
+    ``pickle`` and ``copy.deepcopy`` work at any time; a copy steps on exactly like the
+    original (random state included). The renderer is not copied; it is rebuilt on demand.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
@@ -126,16 +142,28 @@ class CiberRatoEnv(gym.Env):
         # The line observation exists only in labs with painted lines; elsewhere it would be
         # pure noise, so the env does not pay for computing it.
         has_lines = any(w.is_line for w in self.lab.walls)
-        self.sim = Simulator(
-            self.lab, self.grid, p, gps_offset=gps_offset, scorer=self._make_scorer(), line_sensor=has_lines
-        )
+        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset, line_sensor=has_lines)
+        self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
+        self.reward_weights: dict[str, float] = {}
+        self._scorer_built = False
         self.action_space = spaces.Box(-1.0, 1.0, (2 + len(self.leds),), np.float32)
         self.observation_space = self._observation_space()
         self._renderer = None
         self._window = None
         self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_LENGTH)
         self.ghost: tuple[float, float, float] | None = None
-        self.robot = None
+        self._robot: Robot | None = None
+
+    @property
+    def robot(self) -> Robot:
+        """The agent's robot in the simulator (there from the first ``reset`` on)."""
+        if self._robot is None:
+            raise RuntimeError("call reset() before using the env")
+        return self._robot
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The renderer holds a pygame window / drawing surfaces: rebuilt on demand, not copied.
+        return {**self.__dict__, "_renderer": None, "_window": None}
 
     def _observation_space(self) -> spaces.Dict:
         p, n_b = self.params, len(self.lab.beacons)
@@ -159,18 +187,22 @@ class CiberRatoEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
+            self.sim.scorer = self._make_scorer()
+            self._scorer_built = True
         # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
         self.sim.reset(int(self.np_random.integers(2**63)))
-        self.robot = self.sim.add_robot("agent", 1, self.ir_angles)
+        robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles)
         self.sim.start()
         self.trail.clear()
-        self.trail.append((self.robot.x, self.robot.y))
+        self.trail.append((robot.x, robot.y))
         self.ghost = None
+        self._reset_task()
         # What the registration Reply tells a real agent: the number of beacons (= targets).
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
 
     def step(self, action):
-        if self.robot is None:
+        if self._robot is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
         if len(a) != self.action_space.shape[0]:
@@ -184,23 +216,54 @@ class CiberRatoEnv(gym.Env):
         self.sim.step()
         robot = self.robot
         self.trail.append((robot.x, robot.y))
-        terminated = robot.state is RobotState.FINISHED and robot.end_led
+        terminated = self._terminated()
         truncated = self.sim.state is SimState.FINISHED and not terminated
         info = self._info()
-        reward = self._reward(terminated or truncated, info)
+        official = self.official_scores() if terminated or truncated else None
+        terms = self._reward_terms(official)
+        reward = float(sum(self.reward_weights[name] * value for name, value in terms.items()))
+        info["rewards"] = terms
+        if official is not None:
+            info["official"] = official
         if self.render_mode == "human":
             self.render()
         return self._obs(), reward, terminated, truncated, info
 
     # --- task hooks (overridden by the challenge tasks) ----------------------------------------
 
-    def _make_scorer(self):
+    def _make_scorer(self) -> Scorer | None:
         """The live scorer plugged into the simulator (§8); the base env has none."""
         return None
 
-    def _reward(self, done: bool, info: dict[str, Any]) -> float:
-        """This cycle's reward; may add the official scores to ``info`` when ``done``."""
-        return 0.0
+    def _reset_task(self) -> None:
+        """Per-episode task state, once the robot stands at its start."""
+
+    def _terminated(self) -> bool:
+        """The episode's natural end: the robot sent Finish (EndLed) and finished (§2.4)."""
+        robot = self.robot
+        return robot.state is RobotState.FINISHED and robot.end_led
+
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        """This cycle's named reward terms (weighted by ``reward_weights``); none in the base env."""
+        return {}
+
+    def _task_info(self) -> dict[str, Any]:
+        """Task-specific ``info`` keys (e.g. the live score)."""
+        return {}
+
+    def official_scores(self) -> dict[str, Any]:
+        """The grade every challenge shares (finished, finished at the start, collisions, cycles)."""
+        return grade_episode(**self._grade_facts())
+
+    def _grade_facts(self) -> dict[str, Any]:
+        robot = self.robot
+        return {
+            "finished": robot.state is RobotState.FINISHED,
+            "position": (robot.x, robot.y),
+            "start": self.start_xy,
+            "collisions": robot.collisions,
+            "cycles": self.sim.time,
+        }
 
     def _obs(self) -> dict[str, np.ndarray]:
         r, p = self.robot, self.params
@@ -228,6 +291,7 @@ class CiberRatoEnv(gym.Env):
             "collisions": r.collisions,
             "collision": r.collided,
             "gps_offset": self.sim.gps_offset,
+            **self._task_info(),
         }
 
     # --- rendering -----------------------------------------------------------------------------

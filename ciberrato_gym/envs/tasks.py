@@ -1,53 +1,104 @@
-"""The four RMI challenges as tasks: ``CiberRato-C1-v0`` … ``CiberRato-C4-v0``.
+"""The RMI challenges as tasks: ``CiberRato-C1-v0`` … ``CiberRato-C4-v0`` and their year variants.
 
-Each task is the faithful simulation of :class:`CiberRatoEnv` with the challenge's official
-lab, grid and parameters (RMI 2024/25, shipped in the package; any of them overridable by
-kwargs), the challenge's scoring (spec §8) and a reward shaped from the official criteria.
+Each task is the faithful simulation of :class:`CiberRatoEnv` with a challenge's official lab,
+grid and parameters (shipped in the package, chosen by ``year``; any of them overridable by
+kwargs), the challenge's live scorer (spec §8, chosen by ``scoring``), named reward terms and
+the official grade. A task is a handful of explicit hooks that ``reset`` and ``step`` call
+(never a constructor): ``_make_scorer``, ``_reset_task``, ``_reward_terms``, ``_task_info`` and
+``official_scores``. Years and scoring modes are *registrations* with ``kwargs`` (see
+``ciberrato_gym.ENV_SPECS`` and each class's "Registered configurations"), not subclasses.
+
 The official grades of C2–C4 come offline from the agent's map and path files: an agent hands
-them to the env with :meth:`ChallengeEnv.submit` (text or file paths) before the episode
-ends, and the final ``info["official"]`` carries the official-equivalent scores and maxima.
+them to the env with :meth:`ChallengeEnv.submit` (text or file paths), before the last step or
+after it (then ``submit`` returns the grade), and ``info["official"]`` of the last step
+carries the official-equivalent scores, from :func:`ciberrato_gym.scoring.grading.grade_episode`.
+
+Rewards are ``sum(reward_weights[name] * info["rewards"][name])``; the weights' defaults are
+each class's :meth:`~ChallengeEnv.default_config` and a ``reward_weights={...}`` kwarg
+overrides any of them; ``env.unwrapped.config["reward_weights"]`` reads them back.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
-from ..physics.robot import RobotState
-from ..resources import preset
+from ..formats import Lab, SimParams
+from ..physics.simulator import Scorer
+from ..resources import DEFAULT_YEAR, preset
+from ..scoring.cells import Cell, cell_of
+from ..scoring.grading import grade_episode, map_ratio
 from .ciberrato_env import CiberRatoEnv
 
-YEAR = "rmi-2425"
-EXPLORE_REWARD = 1.0  # per cell entered for the first time
-TARGET_REWARD = 10.0  # per target first stood on (ground sensor)
-COLLISION_REWARD = -1.0  # per collision episode (rising edge)
-FINAL_SCALE = 100.0  # the official score ratios are scaled by this at the episode's end
+YEAR = DEFAULT_YEAR
 
 
-def _cell(x: float, y: float) -> tuple[int, int]:
-    return int(x // 2), int(y // 2)
+def make_scorer(mode: int | None, lab: Lab, params: SimParams, loop_order: str = "2425") -> Scorer | None:
+    """The live scorer of scoring mode ``mode`` (§8): 1 control, 2/3 mapping/planning, else none.
+
+    A local adapter over today's scorers with the signature of the coming
+    ``ciberrato_gym.scoring.live.make_scorer`` (the swap is one import).
+    """
+    if mode == 1:
+        from ..scoring.control import ControlScorer
+
+        return ControlScorer(lab, params.collision_wall_penalty, loop_order)
+    if mode in (2, 3):
+        from ..scoring.competitive import MappingPlanningScorer
+
+        return MappingPlanningScorer(params.collision_wall_penalty)
+    return None
 
 
 class ChallengeEnv(CiberRatoEnv):
-    """Common machinery of the challenge tasks: presets, submissions, exploration rewards."""
+    """What the challenge tasks share: presets by year, the scorer by mode, submissions, weights.
 
-    challenge = ""
-    default_leds: tuple[str, ...] = ("end",)
-    rewards_targets = True  # C2 has no targets to find
+    ## Arguments
+    As :class:`CiberRatoEnv`, plus ``year`` (the shipped preset folder, e.g. ``"rmi-2425"``;
+    ``lab``/``grid``/``params`` override its files), ``scoring`` (the live scoring mode, §8;
+    default the challenge's own) and ``reward_weights`` (overrides of :meth:`default_config`).
+    """
 
-    def __init__(self, lab=None, grid=None, params=None, leds=None, **kwargs: Any) -> None:
-        lab_p, grid_p, param_p = preset(YEAR, self.challenge)
-        super().__init__(
-            lab=lab if lab is not None else lab_p,
-            grid=grid if grid is not None else grid_p,
-            params=params if params is not None else param_p,
-            leds=self.default_leds if leds is None else leds,
-            **kwargs,
-        )
-        self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
+    challenge: ClassVar[str] = ""
+    default_scoring: ClassVar[int | None] = None
+    default_leds: ClassVar[tuple[str, ...]] = ("end",)
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        """The task's documented defaults: ``reward_weights`` by term name."""
+        return {"reward_weights": {}}
+
+    def __init__(
+        self,
+        year: str = YEAR,
+        lab: Any = None,
+        grid: Any = None,
+        params: Any = None,
+        leds: Any = None,
+        scoring: int | None = None,
+        reward_weights: Mapping[str, float] | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if lab is None or grid is None or params is None:
+            lab_p, grid_p, param_p = preset(year, self.challenge)
+            lab = lab_p if lab is None else lab
+            grid = grid_p if grid is None else grid
+            params = param_p if params is None else params
+        super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
+        self.year = year
+        self.scoring = self.default_scoring if scoring is None else int(scoring)
+        weights = dict(self.default_config()["reward_weights"])
+        unknown = sorted(set(reward_weights or {}) - set(weights))
+        if unknown:
+            raise ValueError(f"unknown reward term(s) {unknown}; {type(self).__name__} has {sorted(weights)}")
+        weights.update({k: float(v) for k, v in (reward_weights or {}).items()})
+        self.reward_weights = weights
+        self.config.update(challenge=self.challenge, year=year, scoring=self.scoring, reward_weights=dict(weights))
         self._submitted: dict[str, str] = {}
-        self._map_max: int | None = None
+        self._ended = False
+        self._references: dict[str, str] = {}
 
     # --- submissions ---------------------------------------------------------------------------
 
@@ -57,8 +108,14 @@ class ChallengeEnv(CiberRatoEnv):
         path_text: str | None = None,
         map_file: str | os.PathLike | None = None,
         path_file: str | os.PathLike | None = None,
-    ) -> None:
-        """Hand in the agent's ``.map`` and/or ``.path`` (text or files); scored at episode end."""
+    ) -> dict[str, Any] | None:
+        """Hand in the agent's ``.map`` and/or ``.path`` (text or files).
+
+        During the episode they are graded at its end (``info["official"]`` of the last step,
+        and the final reward terms). After the end, ``submit`` grades them at once and returns
+        the official grade (the natural loop: run the episode, then hand in the files); the
+        final reward is not paid again. Returns ``None`` while the episode runs.
+        """
         if map_file is not None:
             map_text = Path(map_file).read_text()
         if path_file is not None:
@@ -67,73 +124,68 @@ class ChallengeEnv(CiberRatoEnv):
             self._submitted["map"] = map_text
         if path_text is not None:
             self._submitted["path"] = path_text
+        return self.official_scores() if self._ended else None
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        obs, info = super().reset(seed=seed, options=options)
+    # --- hooks ---------------------------------------------------------------------------------
+
+    def _make_scorer(self) -> Scorer | None:
+        return make_scorer(self.scoring, self.lab, self.params)
+
+    def _reset_task(self) -> None:
+        robot = self.robot
         self._submitted = {}
-        self._visited_cells = {_cell(self.robot.x, self.robot.y)}
+        self._ended = False
+        self._visited_cells: set[Cell] = {cell_of(robot.x, robot.y)}
         self._last_collisions = 0
-        self._targets_found: set[int] = set()
-        if self.robot.ground >= 0:
-            self._targets_found.add(self.robot.ground)
-        return obs, info
+        self._targets_found: set[int] = {robot.ground} if robot.ground >= 0 else set()
 
-    # --- rewards -------------------------------------------------------------------------------
+    def step(self, action):
+        result = super().step(action)
+        self._ended = result[2] or result[3]
+        return result
 
-    def _exploration_reward(self) -> float:
-        """+1 per new cell, +10 per new target, −1 per collision episode (the shaped part)."""
-        r = self.robot
-        reward = 0.0
-        cell = _cell(r.x, r.y)
-        if cell not in self._visited_cells:
-            self._visited_cells.add(cell)
-            reward += EXPLORE_REWARD
-        if r.ground >= 0 and r.ground not in self._targets_found and self.rewards_targets:
-            self._targets_found.add(r.ground)
-            reward += TARGET_REWARD
-        reward += COLLISION_REWARD * (r.collisions - self._last_collisions)
-        self._last_collisions = r.collisions
-        return reward
+    def _exploration_terms(self) -> dict[str, float]:
+        """``explore``: cells entered for the first time; ``target``: targets first stood on
+        (ground sensor); ``collision``: collision episodes begun (rising edges), this cycle."""
+        robot = self.robot
+        cell = cell_of(robot.x, robot.y)
+        new_cell = cell not in self._visited_cells
+        self._visited_cells.add(cell)
+        new_target = robot.ground >= 0 and robot.ground not in self._targets_found
+        if new_target:
+            self._targets_found.add(robot.ground)
+        collisions = robot.collisions - self._last_collisions
+        self._last_collisions = robot.collisions
+        return {"explore": float(new_cell), "target": float(new_target), "collision": float(collisions)}
 
-    def _reward(self, done: bool, info: dict[str, Any]) -> float:
-        reward = self._exploration_reward()
-        if done:
-            official = self.official_scores()
-            info["official"] = official
-            reward += self._final_reward(official)
-        return reward
+    def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
+        return grade_episode(
+            **self._grade_facts(),
+            map_reference=map_reference,
+            path_reference=path_reference,
+            map_text=self._submitted.get("map"),
+            path_text=self._submitted.get("path"),
+        )
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        raise NotImplementedError
+    # --- references (built on first use, the lab never changes) -------------------------------
 
-    def official_scores(self) -> dict[str, Any]:
-        """Official-equivalent scores of what was submitted so far (0 for what was not)."""
-        raise NotImplementedError
+    @property
+    def reference_map(self) -> str:
+        """``mapping.out`` for this lab and start (§8.2)."""
+        if "mapping" not in self._references:
+            from ..scoring.reference import mapping_out
 
-    def _map_scores(self, reference: str) -> dict[str, Any]:
-        from ..scoring.mapscore import score_map
+            self._references["mapping"] = mapping_out(self.lab, self.start_xy)
+        return self._references["mapping"]
 
-        text = self._submitted.get("map")
-        result = score_map(reference, text) if text is not None else None
-        if self._map_max is None:  # the reference never changes: score it against itself once
-            self._map_max = score_map(reference, reference).max
-        return {
-            "map_score": result.score if result else 0.0,
-            "map_max": self._map_max,
-            "map_submitted": text is not None,
-        }
+    @property
+    def reference_planning(self) -> str:
+        """``planning.out`` for this lab and start (§8.3)."""
+        if "planning" not in self._references:
+            from ..scoring.reference import planning_out
 
-    def _path_scores(self, planning: str) -> dict[str, Any]:
-        from ..scoring.pathscore import score_path
-
-        text = self._submitted.get("path")
-        result = score_path(planning, text) if text is not None else None
-        return {
-            "path_score": result.score if result else 0.0,
-            "path_max": 1.0,
-            "path_error": result.error if result else None,
-            "path_submitted": text is not None,
-        }
+            self._references["planning"] = planning_out(self.lab, self.start_xy)
+        return self._references["planning"]
 
 
 class C1ControlEnv(ChallengeEnv):
@@ -145,42 +197,68 @@ class C1ControlEnv(ChallengeEnv):
     ## Observation space
     As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons).
     ## Rewards
-    The official live score's change each cycle: +10 per next loop cell entered in order,
-    −CollisionWallPenalty (5) per collision episode (scoring mode 1, 2024/25 turn order).
+    One term, ``score``: the official live score's change this cycle (+10 per next loop cell
+    entered in order, −CollisionWallPenalty (5) per collision episode, scoring mode 1), weight 1.
+    ## Starting state
+    The grid's slot 1 pose; ``info["score"]`` is the live score from then on.
     ## Episode end
-    Truncated at SimTime (5000 cycles). ``info["official"]["score"]`` is the live score.
+    Truncated at SimTime (5000 cycles). ``info["official"]``: ``score`` (the live score),
+    ``loop_cells``, ``laps`` (completed laps), ``collisions``, ``cycles`` and ``finished``.
     ## Arguments
-    As :class:`CiberRatoEnv`, plus ``loop_order`` ("2425" straight/right/left or "2122").
+    As :class:`ChallengeEnv`, plus ``loop_order`` ("2425": straight/right/left, or "2122":
+    right/straight/left, §8.1).
+    ## Registered configurations
+    * ``CiberRato-C1-v0``: ``year="rmi-2425"`` (loop order 2425).
+    * ``CiberRato-C1-2122-v0``: ``year="rmi-2122", loop_order="2122"``.
     """
 
     challenge = "C1"
+    default_scoring = 1
     default_leds = ()
 
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"score": 1.0}}
+
     def __init__(self, loop_order: str = "2425", **kwargs: Any) -> None:
-        self.loop_order = loop_order
         super().__init__(**kwargs)
+        self.loop_order = loop_order
+        self.config["loop_order"] = loop_order
 
-    def _make_scorer(self):
-        from ..scoring.control import ControlScorer
+    def _make_scorer(self) -> Scorer | None:
+        return make_scorer(self.scoring, self.lab, self.params, self.loop_order)
 
-        return ControlScorer(self.lab, self.params.collision_wall_penalty, self.loop_order)
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        obs, info = super().reset(seed=seed, options=options)
+    def _reset_task(self) -> None:
+        super()._reset_task()
         self._last_score = self.robot.score.score
-        return obs, info
 
-    def _reward(self, done: bool, info: dict[str, Any]) -> float:
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         score = self.robot.score.score
-        reward = float(score - self._last_score)
-        self._last_score = score
-        info["score"] = score
-        if done:
-            info["official"] = self.official_scores()
-        return reward
+        delta, self._last_score = float(score - self._last_score), score
+        return {"score": delta}
+
+    def _task_info(self) -> dict[str, Any]:
+        return {"score": self.robot.score.score}
+
+    @property
+    def loop(self) -> list[Cell]:
+        """The C1 loop of absolute cells from this start (§8.1)."""
+        if "_loop" not in self.__dict__:
+            from ..scoring.control import c1_loop
+
+            self._loop = c1_loop(self.lab, self.start_xy, self.loop_order)
+        return self._loop
 
     def official_scores(self) -> dict[str, Any]:
-        return {"score": self.robot.score.score, "collisions": self.robot.collisions}
+        from ..scoring.control import CONTROL_CELL_REWARD
+
+        grade = super().official_scores()
+        score = self.robot.score.score
+        # The live score is +10 per loop cell minus the penalty per collision episode (§8.1);
+        # after Finish only the penalty is left, and so no lap counts.
+        penalty = self.params.collision_wall_penalty * grade["collisions"]
+        cells = 0 if self.robot.end_led else round((score + penalty) / CONTROL_CELL_REWARD)
+        return {**grade, "score": score, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
 
 
 class C2MappingEnv(ChallengeEnv):
@@ -191,28 +269,35 @@ class C2MappingEnv(ChallengeEnv):
     ## Observation space
     C2 config: IR, compass, beacon, ground, collision and GPS (with its per-run offset).
     ## Rewards
-    +1 per cell entered for the first time, −1 per collision episode; when the episode ends,
-    +100 × map score / maximum of the submitted map (official mapping_score.awk rules).
+    ``explore`` (weight 1) per cell entered for the first time, ``collision`` (weight −1) per
+    collision episode; at the episode's end ``map`` (weight 100): map score / maximum of the
+    submitted map (official mapping_score.awk rules against ``mapping.out``).
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-2 one (collision penalties, §8.2).
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``map_score``, ``map_max``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``map_score``,
+    ``map_max``, ``map_submitted``, ``finished``, ``collisions``, ``cycles``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``.
+    As :class:`ChallengeEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``.
+    ## Registered configurations
+    * ``CiberRato-C2-v0``: ``year="rmi-2425"``.
     """
 
     challenge = "C2"
-    rewards_targets = False
+    default_scoring = 2
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        from ..scoring.reference import mapping_out
-
-        self.reference_map = mapping_out(self.lab, self.start_xy)
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "collision": -1.0, "map": 100.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._map_scores(self.reference_map)
+        return self._graded_files(self.reference_map, None)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        return FINAL_SCALE * official["map_score"] / max(official["map_max"], 1)
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        del terms["target"]  # C2 has no targets to find
+        terms["map"] = map_ratio(official) if official is not None else 0.0
+        return terms
 
 
 class C3PlanningEnv(ChallengeEnv):
@@ -223,31 +308,38 @@ class C3PlanningEnv(ChallengeEnv):
     ## Observation space
     C3 config: IR, compass, beacons, ground, collision and GPS.
     ## Rewards
-    +1 per new cell, +10 per target first stood on, −1 per collision episode; at the end
-    +100 × the official path score (planning_score.awk, maximum 1) of the submitted path.
+    ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
+    ``collision`` (−1) per collision episode; at the end ``path`` (100): the official path
+    score (planning_score.awk, maximum 1) of the submitted path.
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-3 one (collision penalties, §8.3).
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``path_score``, ``path_max``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``path_score``,
+    ``path_max``, ``path_error``, ``path_submitted``, ``finished``, ``collisions``, ``cycles``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit with ``env.unwrapped.submit(path_text=...)``.
+    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(path_text=...)``.
+    ## Registered configurations
+    * ``CiberRato-C3-v0``: ``year="rmi-2425"``.
     """
 
     challenge = "C3"
+    default_scoring = 3
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        from ..scoring.reference import planning_out
-
-        self.reference_planning = planning_out(self.lab, self.start_xy)
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "path": 100.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._path_scores(self.reference_planning)
+        return self._graded_files(None, self.reference_planning)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        return FINAL_SCALE * official["path_score"]
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        terms["path"] = official["path_score"] if official is not None else 0.0
+        return terms
 
 
-class C4Env(C3PlanningEnv):
-    """C4, localisation + mapping + planning, without GPS: the hardest challenge.
+class C4Env(ChallengeEnv):
+    """C4, localisation + mapping + planning, without GPS: the hardest challenge (§8.4).
 
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0. The
@@ -255,29 +347,36 @@ class C4Env(C3PlanningEnv):
     ## Observation space
     C4 config: IR (σ 0.1), compass (σ 2°), beacons (σ 2°), ground, collision; motors 1.5 %.
     ## Rewards
-    +1 per new cell, +10 per target first stood on, −1 per collision episode; at the end
-    +50 × map score / maximum + 50 × path score of the submitted files, and nothing of that
-    unless the robot finished inside the start cell.
+    ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
+    ``collision`` (−1) per collision episode; at the end ``map`` (50): map score / maximum and
+    ``path`` (50): path score of the submitted files, both 0 unless the robot finished inside
+    the start cell.
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-3 one (§8.4: "same simulator mode").
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: map and path scores,
-    ``collisions``, ``cycles`` and ``finished_at_start``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: map and path scores
+    (both against ``planning.out``), ``collisions``, ``cycles``, ``finished`` and
+    ``finished_at_start``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit with ``env.unwrapped.submit(map_text=..., path_text=...)``.
+    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(map_text=..., path_text=...)``.
+    ## Registered configurations
+    * ``CiberRato-C4-v0``: ``year="rmi-2425"`` (beacons on).
+    * ``CiberRato-C4-2122-v0``: ``year="rmi-2122"``.
     """
 
     challenge = "C4"
+    default_scoring = 3
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        r = self.robot
-        scores = {**self._map_scores(self.reference_planning), **self._path_scores(self.reference_planning)}
-        scores["collisions"] = r.collisions
-        scores["cycles"] = self.sim.time
-        scores["finished"] = r.state is RobotState.FINISHED
-        scores["finished_at_start"] = scores["finished"] and _cell(r.x, r.y) == _cell(*self.start_xy)
-        return scores
+        return self._graded_files(self.reference_planning, self.reference_planning)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        if not official["finished_at_start"]:
-            return 0.0
-        ratio = official["map_score"] / max(official["map_max"], 1)
-        return FINAL_SCALE / 2 * (ratio + official["path_score"])
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        graded = official is not None and official["finished_at_start"]
+        terms["map"] = map_ratio(official) if graded else 0.0  # type: ignore[arg-type]
+        terms["path"] = official["path_score"] if graded else 0.0  # type: ignore[index]
+        return terms

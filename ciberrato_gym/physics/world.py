@@ -34,11 +34,15 @@ class _RawQueries:
     ``Space.segment_query_first`` and ``point_query_nearest`` allocate a result struct, a shape
     lookup and two ``Vec2d`` per call; the sensors make ~20 such queries a cycle and only need
     the hit fraction or the distance, so this calls the same Chipmunk functions directly with
-    one preallocated result struct. Falls back to the public API if pymunk's internals move.
+    one preallocated result struct. Falls back to the public API (``raw=False``, also chosen
+    when pymunk's internals move); both paths give the same answers (tests/test_world.py).
     """
 
-    def __init__(self, space: pymunk.Space) -> None:
+    def __init__(self, space: pymunk.Space, raw: bool = True) -> None:
         self.space = space
+        self.raw = False
+        if not raw:
+            return
         try:
             from pymunk._chipmunk import ffi, lib
 
@@ -70,10 +74,15 @@ _NO_FILTER = pymunk.ShapeFilter()
 
 
 class World:
-    """Geometry queries over one lab. Immutable once built; shared by every robot."""
+    """Geometry queries over one lab. Immutable once built; shared by every robot.
 
-    def __init__(self, lab: Lab) -> None:
+    Pickling and deep-copying keep only the lab (plain data) and rebuild the pymunk spaces,
+    whose cffi handles cannot be copied; ``raw_queries=False`` uses pymunk's public query API.
+    """
+
+    def __init__(self, lab: Lab, raw_queries: bool = True) -> None:
         self.lab = lab
+        self.raw_queries = raw_queries
         self.solid_walls: tuple[Wall, ...] = tuple(w for w in lab.walls if not w.is_line)
         # One collision category per distinct height, so a beacon of height h is blocked by
         # a filter that selects exactly the walls with height >= h (spec §5.5).
@@ -94,9 +103,15 @@ class World:
         for wall in self.polygons:
             self._add_polygon(self.outline_space, wall.corners, wall.height)
         self.ray_length = math.hypot(lab.width, lab.height) + 1.0
-        self._solid = _RawQueries(self.space)
-        self._outline = _RawQueries(self.outline_space)
+        self._solid = _RawQueries(self.space, raw_queries)
+        self._outline = _RawQueries(self.outline_space, raw_queries)
         self.has_lines = any(w.is_line for w in lab.walls)
+
+    def __getstate__(self) -> dict[str, object]:
+        return {"lab": self.lab, "raw_queries": self.raw_queries}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__init__(state["lab"], bool(state["raw_queries"]))  # type: ignore[misc, arg-type]
 
     def _category(self, height: float) -> int:
         return 1 << bisect_left(self._heights, height)

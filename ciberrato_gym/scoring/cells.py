@@ -1,7 +1,13 @@
-"""The lab as a graph of 2×2 cells joined where the simulator's centre-to-centre ray is free.
+"""Cell geometry, in one place: the cell of a point, cell centres, and the lab as a graph of cells.
 
-One place answers "is there a wall between these two cells?" (spec §8.1–8.3: the loop walk,
-the reference map and the tour distances all use the same ray test, World.reachable).
+Spec §1: the maze is a grid of ``CELL_SIZE`` × ``CELL_SIZE`` cells (2 units, the simulator's
+PATHCUBESIZE, also the length of one step of a ``.path`` file); cell (i, j) has its centre at
+(2i + 1, 2j + 1) and a point's cell is found by *truncating* x/2 and y/2 to int, as the
+simulator's getRobotCell does. Agents that know no absolute position (C4) count cells from the
+start, whose centre is their origin: :func:`relative_cell` / :func:`relative_centre`.
+
+One place also answers "is there a wall between these two cells?" (spec §8.1–8.3: the loop
+walk, the reference map and the tour distances all use the same ray test, World.reachable).
 """
 
 from __future__ import annotations
@@ -20,12 +26,28 @@ DIRECTIONS: tuple[Cell, ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))  # east, north
 
 
 def cell_of(x: float, y: float) -> Cell:
-    """The cell holding a point: truncation to int, as the simulator's getRobotCell does."""
+    """The cell holding a point: truncation to int, as the simulator's getRobotCell does (§1)."""
     return int(x / CELL_SIZE), int(y / CELL_SIZE)
 
 
 def cell_centre(cell: Cell) -> tuple[float, float]:
+    """The centre of an absolute cell (i, j): (2i + 1, 2j + 1)."""
     return CELL_SIZE * cell[0] + CELL_SIZE / 2, CELL_SIZE * cell[1] + CELL_SIZE / 2
+
+
+def same_cell(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether two points lie in the same cell (e.g. "finished at the start", §8.4)."""
+    return cell_of(*a) == cell_of(*b)
+
+
+def relative_cell(dx: float, dy: float) -> Cell:
+    """The cell of a displacement from the start (whose centre is a cell centre), rounded."""
+    return round(dx / CELL_SIZE), round(dy / CELL_SIZE)
+
+
+def relative_centre(cell: Cell) -> tuple[float, float]:
+    """The displacement from the start of a start-relative cell's centre."""
+    return CELL_SIZE * cell[0], CELL_SIZE * cell[1]
 
 
 class CellGraph:

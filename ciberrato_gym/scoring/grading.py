@@ -1,0 +1,92 @@
+"""The official grade of one episode, in one function: what the graders of C1–C4 give (spec §8.1–8.4).
+
+The env's tasks (``info["official"]``), ``baselines.classical.run``, ``ciberrato-gym rollout``
+and the tuning objective all read their scores from :func:`grade_episode`, so "finished at the
+start" or "the map ratio" cannot mean two things in two places:
+
+* **finished** — the robot sent Finish (EndLed) before SimTime ran out;
+* **finished at the start** (C4, §8.4: "the agent must return to the start and send Finish") —
+  finished, and the final position lies in the start's cell (the truncation rule of §1,
+  :func:`~ciberrato_gym.scoring.cells.same_cell`);
+* **map score** — ``mapping_score.awk`` against the reference map (``mapping.out`` in C2,
+  ``planning.out`` in C4, §8.2/§8.4), with the maximum the reference scores against itself;
+* **path score** — ``planning_score.awk`` against ``planning.out`` (§8.3), maximum 1;
+* **collisions** and **cycles** — the graders penalise collisions from the counter (§8.4).
+
+A file that was not handed in scores 0 (``*_submitted`` says which were).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+from .cells import same_cell
+from .mapscore import score_map
+from .pathscore import score_path
+
+Point = tuple[float, float]
+
+
+@lru_cache(maxsize=64)
+def map_maximum(reference: str) -> int:
+    """The best map score against ``reference``: the reference scored against itself."""
+    return score_map(reference, reference).max
+
+
+def finished_at_start(finished: bool, position: Point, start: Point) -> bool:
+    """C4's success rule (§8.4): Finish sent with the robot in its start cell."""
+    return bool(finished) and same_cell(position, start)
+
+
+def map_grade(reference: str, map_text: str | None) -> dict[str, Any]:
+    """``map_score`` (0 without a map), ``map_max`` and ``map_submitted``."""
+    return {
+        "map_score": float(score_map(reference, map_text).score) if map_text is not None else 0.0,
+        "map_max": float(map_maximum(reference)),
+        "map_submitted": map_text is not None,
+    }
+
+
+def path_grade(planning: str, path_text: str | None) -> dict[str, Any]:
+    """``path_score`` (0 without a path), ``path_max`` (1), ``path_error`` and ``path_submitted``."""
+    result = score_path(planning, path_text) if path_text is not None else None
+    return {
+        "path_score": float(result.score) if result else 0.0,
+        "path_max": 1.0,
+        "path_error": result.error if result else None,
+        "path_submitted": path_text is not None,
+    }
+
+
+def grade_episode(
+    *,
+    finished: bool,
+    position: Point,
+    start: Point,
+    collisions: int,
+    cycles: int,
+    map_reference: str | None = None,
+    path_reference: str | None = None,
+    map_text: str | None = None,
+    path_text: str | None = None,
+) -> dict[str, Any]:
+    """The official grade of an episode: always ``finished``, ``finished_at_start``,
+    ``collisions`` and ``cycles``; the map keys when ``map_reference`` is given (C2, C4), the
+    path keys when ``path_reference`` (the ``planning.out`` text) is given (C3, C4)."""
+    grade: dict[str, Any] = {
+        "finished": bool(finished),
+        "finished_at_start": finished_at_start(finished, position, start),
+        "collisions": int(collisions),
+        "cycles": int(cycles),
+    }
+    if map_reference is not None:
+        grade.update(map_grade(map_reference, map_text))
+    if path_reference is not None:
+        grade.update(path_grade(path_reference, path_text))
+    return grade
+
+
+def map_ratio(grade: dict[str, Any]) -> float:
+    """map score / maximum of a grade (0 when the reference has nothing to score)."""
+    return grade["map_score"] / grade["map_max"] if grade.get("map_max") else 0.0
