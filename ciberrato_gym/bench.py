@@ -23,7 +23,7 @@ import ciberrato_gym  # noqa: F401  (registers the envs)
 
 def measure_steps(env: gym.Env, steps: int, seed: int) -> float:
     """Steps per second over ``steps`` random actions, resetting at episode ends."""
-    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (steps, *env.action_space.shape)).astype(np.float32)
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (steps, *env.action_space.shape)).astype(np.float32)  # type: ignore[misc]
     env.reset(seed=seed)
     start = time.perf_counter()
     for action in actions:
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     rates = [measure_steps(env, args.steps, seed) for seed in range(args.repeats)]
     result = {
         "env": args.env,
-        "observation": sorted(env.observation_space.spaces),
+        "observation": sorted(env.observation_space.spaces),  # type: ignore[attr-defined]
         "steps_per_s": round(max(rates)),
         "steps_per_s_runs": [round(r) for r in rates],
         "reset_ms": round(measure_reset(env, args.resets), 4),

@@ -125,7 +125,7 @@ def motor_ratios(records: list[dict[str, Any]], min_output: float = 0.03) -> np.
         x, y, d = rec["pose"]
         nx, ny, nd = rec["next_pose"]
         cmd = rec["cmd"]
-        inputs = (0.0, 0.0) if cmd == "finish" else tuple(max(-0.15, min(0.15, float(c))) for c in cmd)
+        inputs = (0.0, 0.0) if cmd == "finish" else tuple(max(-0.15, min(0.15, float(c))) for c in cmd)  # type: ignore[assignment]
         rot = math.radians((nd - d + 180.0) % 360.0 - 180.0)
         heading = math.radians(d)
         lin = (nx - x) * math.cos(heading) + (ny - y) * math.sin(heading)

@@ -1,10 +1,10 @@
-"""``ciberrato-gym rollout``: run one episode on a maze and report what happened.
+"""``ciberrato-gym rollout``: run one episode of any registered task with any policy and grade it.
 
-The default job of the README: the classical C4 agent (``baselines.classical``) in the
-``CiberRato-C4-v0`` task (shipped RMI 2024/25 C4 lab, official noise), printing cycles,
-collisions and the official map and path scores of the files it hands in, and optionally
-saving a picture of the trajectory. ``--policy wander`` is a tiny reactive IR policy that
-needs nothing but the package (it hands in nothing, so it scores 0).
+The default job of the README: the classical C4 agent in ``CiberRato-C4-v0`` (shipped RMI
+2024/25 C4 lab, official noise). ``--env`` picks any registered id, ``--policy`` a registered
+policy (``classical``, ``wander``, see ``--list-policies``) or a user's own as ``MODULE:NAME``
+(:mod:`ciberrato_gym.policies`). The summary fits the task: C1 laps and live score, C2 the
+map score, C3 the path score, C4 both and whether the robot finished at the start.
 """
 
 from __future__ import annotations
@@ -13,88 +13,105 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
-import ciberrato_gym  # noqa: F401  (registers the envs)
+import ciberrato_gym
+from ciberrato_gym.formats import FormatError
+from ciberrato_gym.policies import PolicyError, available, env_kwargs, load_factory, make_policy
 
-
-class WanderPolicy:
-    """Drive forward, turn away from the nearer side wall; a smoke-test policy, not a solver."""
-
-    ir_angles = (0.0, 60.0, -60.0, 180.0)
-
-    def reset(self, seed: int | None = None, n_targets: int | None = None) -> None:
-        pass
-
-    def map_text(self) -> str | None:
-        return None
-
-    def path_text(self) -> str | None:
-        return None
-
-    def act(self, obs: dict) -> np.ndarray:
-        front, left, right = (float(v) for v in obs["ir"][:3])
-        if front > 1.5:  # closer than ~0.7 units ahead: spin towards the more open side
-            turn = 1.0 if right > left else -1.0
-            return np.array([-0.5 * turn, 0.5 * turn, 0.0], dtype=np.float32)
-        steer = float(np.clip(0.3 * (right - left), -0.4, 0.4))
-        return np.array([0.8 + steer, 0.8 - steer, 0.0], dtype=np.float32)
+DEFAULT_ENV = "CiberRato-C4-v0"
+DEFAULT_POLICY = "classical"
 
 
-def make_policy(name: str):
-    if name == "wander":
-        return WanderPolicy()
-    from baselines.classical.agent import ClassicalAgent  # the optional classical baseline
+def env_id(name: str) -> str:
+    """The full id of a registered ciberrato env (``CiberRato-C4-v0`` or with its namespace)."""
+    short = name.split(":", 1)[1] if name.startswith("ciberrato_gym:") else name
+    if short not in ciberrato_gym.ENV_SPECS:
+        raise ValueError(f"unknown env {name!r}; registered: {', '.join(ciberrato_gym.ENV_SPECS)}")
+    return f"ciberrato_gym:{short}"
 
-    return ClassicalAgent()
 
+def run_episode(env: gym.Env, policy: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any], bool, float]:
+    """One episode of ``policy`` in ``env``: (official grade, last info, terminated, wall seconds).
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--lab", type=Path, help="lab file (default: shipped RMI 2024/25 C4)")
-    ap.add_argument("--grid", type=Path, help="grid file (default: shipped RMI 2024/25 C4)")
-    ap.add_argument("--param", type=Path, help="parameters file (default: shipped RMI 2024/25 C4)")
-    ap.add_argument("--policy", choices=("classical", "wander"), default="classical")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--png", type=Path, help="save the final frame (trajectory, walls, robot) here")
-    args = ap.parse_args(argv)
-    try:
-        policy = make_policy(args.policy)
-    except ImportError as err:
-        print(f"the classical baseline is not available ({err}); use --policy wander", file=sys.stderr)
-        return 2
-    env = gym.make(
-        "ciberrato_gym:CiberRato-C4-v0",
-        lab=args.lab,
-        grid=args.grid,
-        params=args.param,
-        ir_angles=policy.ir_angles,
-        render_mode="rgb_array" if args.png else None,
-    )
-    task = env.unwrapped
-    obs, info = env.reset(seed=args.seed)
-    policy.reset(seed=args.seed, n_targets=info["n_beacons"])
+    The files the policy hands in at the end (``map_text()``/``path_text()``) are submitted
+    after the last step, as a student's agent writes them when it stops.
+    """
+    task: Any = env.unwrapped
+    obs, info = env.reset(seed=seed)
+    if callable(getattr(policy, "reset", None)):
+        policy.reset(obs, info)
     begin = time.perf_counter()
     terminated = truncated = False
     while not (terminated or truncated):
-        action = policy.act(obs)
-        if action[2] > 0 or info["time"] + 1 >= task.params.sim_time:
-            # The files an agent writes when it finishes (or runs out of time) are what the
-            # official graders score; hand them to the task so it scores them on this step.
-            task.submit(map_text=policy.map_text(), path_text=policy.path_text())
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
     wall = time.perf_counter() - begin
     official = info["official"]
+    files = {kind: getattr(policy, f"{kind}_text", None) for kind in ("map", "path")}
+    texts = {f"{kind}_text": f() for kind, f in files.items() if callable(f)}
+    if callable(getattr(task, "submit", None)) and any(t is not None for t in texts.values()):
+        official = task.submit(**texts)
+    return official, info, terminated, wall
+
+
+def summary(official: dict[str, Any]) -> list[str]:
+    """The lines of the grade that fit the task (live score and laps, map, path, start)."""
+    lines = []
+    if "laps" in official:
+        lines.append(f"live score {official['score']:g}, {official['laps']} laps of {official['loop_cells']} cells")
+    if "map_score" in official:
+        lines.append(f"map score {official['map_score']:g} / {official['map_max']:g}")
+    if "path_score" in official:
+        error = f" ({official['path_error']})" if official.get("path_error") else ""
+        lines.append(f"path score {official['path_score']:g} / {official['path_max']:g}{error}")
+    if "map_score" in official and "path_score" in official:
+        lines.append(f"finished at the start: {'yes' if official['finished_at_start'] else 'no'}")
+    return lines
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
+    ap.add_argument("--policy", default=DEFAULT_POLICY, help="a policy name or MODULE:NAME (default classical)")
+    ap.add_argument("--list-policies", action="store_true", help="list the policies known by name and exit")
+    ap.add_argument("--lab", type=Path, help="lab file (default: the task's shipped lab)")
+    ap.add_argument("--grid", type=Path, help="grid file (default: the task's shipped grid)")
+    ap.add_argument("--param", type=Path, help="parameters file (default: the task's shipped config)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--png", type=Path, help="save the final frame (trajectory, walls, robot) here")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.list_policies:
+        for name, target in available().items():
+            print(f"{name:12s} {target}")
+        return 0
+    try:
+        factory = load_factory(args.policy)
+        kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
+        kwargs = {k: v for k, v in kwargs.items() if v is not None}
+        env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
+        task: Any = env.unwrapped
+        if task.params.sim_time <= 0:
+            raise ValueError(f"SimTime is {task.params.sim_time}: the episode would never end")
+        policy = make_policy(factory, env)
+    except (PolicyError, FormatError, ValueError, OSError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    official, info, terminated, wall = run_episode(env, policy, args.seed)
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
-    print(f"lab {task.lab.name!r}, policy {args.policy}, seed {args.seed}")
+    print(f"{args.env}, lab {task.lab.name!r}, policy {args.policy}, seed {args.seed}")
     print(f"{status} after {info['time']} cycles, {info['collisions']} collisions, {wall:.2f} s wall")
-    print(f"map score {official['map_score']:g} / {official['map_max']:g}, path score {official['path_score']:g} / 1")
+    for line in summary(official):
+        print(line)
     if args.png:
         from PIL import Image
 
-        Image.fromarray(env.render()).save(args.png)
+        Image.fromarray(task.render()).save(args.png)
         print(f"trajectory picture: {args.png}")
     env.close()
     return 0

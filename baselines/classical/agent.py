@@ -200,6 +200,7 @@ class ClassicalAgent:
 
     def _locate_beacons(self, obs: dict[str, np.ndarray], x: float, y: float, theta: float) -> None:
         visible, bearings = obs["beacon_visible"], obs["beacons"]
+        assert self.locator is not None  # made at the first cycle when there are beacons
         for k in range(1, len(visible)):  # beacon 0 stands on the start
             if visible[k] and k not in self._map.targets:
                 self.locator.add(k, x, y, theta + math.radians(float(bearings[k])))

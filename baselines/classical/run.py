@@ -71,7 +71,8 @@ def run_episode(
     if out_base is not None:
         agent.write_files(out_base)
     # The files an agent writes at the end are what the official graders score (§8.4).
-    official = env.unwrapped.submit(map_text=agent.map_text(), path_text=agent.path_text())
+    task: Any = env.unwrapped  # the C4 task: submit() grades the files once the episode is over
+    official = task.submit(map_text=agent.map_text(), path_text=agent.path_text())
     env.close()
     return {
         "maze": str(lab_path),

@@ -94,8 +94,9 @@ def load_or_create(cfg: RunConfig, vec: Any, path: Path) -> Any:
     if path.exists():
         model = algo.load(path, env=vec, device="cpu")
         if algo is SAC and path.with_name(REPLAY).exists():
-            model.load_replay_buffer(path.with_name(REPLAY))
+            model.load_replay_buffer(path.with_name(REPLAY))  # type: ignore[union-attr]
         return model
+    kwargs: dict[str, Any]
     if algo is PPO:
         # One minibatch = one rollout of all envs.
         kwargs = {**PPO_KWARGS, "batch_size": PPO_KWARGS["n_steps"] * cfg.workers}

@@ -6,7 +6,7 @@ import math
 import os
 from collections import deque
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -19,6 +19,9 @@ from ..physics.robot import Robot, RobotState
 from ..physics.simulator import Scorer
 from ..resources import preset
 from ..scoring.grading import grade_episode
+
+if TYPE_CHECKING:  # pygame and PIL load only when rendering
+    from .rendering import Renderer, Window
 
 PathOrLab = str | os.PathLike | Lab | None
 PathOrGrid = str | os.PathLike | Grid | None
@@ -146,10 +149,12 @@ class CiberRatoEnv(gym.Env):
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self.reward_weights: dict[str, float] = {}
         self._scorer_built = False
-        self.action_space = spaces.Box(-1.0, 1.0, (2 + len(self.leds),), np.float32)
+        self._n_actions = 2 + len(self.leds)
+        self.action_space = spaces.Box(-1.0, 1.0, (self._n_actions,), np.float32)
         self.observation_space = self._observation_space()
-        self._renderer = None
-        self._window = None
+        self._has_beacons = "beacons" in self.observation_space.spaces
+        self._renderer: Renderer | None = None
+        self._window: Window | None = None
         self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_LENGTH)
         self.ghost: tuple[float, float, float] | None = None
         self._robot: Robot | None = None
@@ -185,7 +190,9 @@ class CiberRatoEnv(gym.Env):
 
     # --- gymnasium API -------------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
         if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
             self.sim.scorer = self._make_scorer()
@@ -201,11 +208,11 @@ class CiberRatoEnv(gym.Env):
         # What the registration Reply tells a real agent: the number of beacons (= targets).
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self._robot is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
-        if len(a) != self.action_space.shape[0]:
+        if len(a) != self._n_actions:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {np.shape(action)}")
         if not all(map(math.isfinite, a)):
             raise ValueError(f"action contains NaN or infinity: {a}")
@@ -265,16 +272,16 @@ class CiberRatoEnv(gym.Env):
             "cycles": self.sim.time,
         }
 
-    def _obs(self) -> dict[str, np.ndarray]:
+    def _obs(self) -> dict[str, Any]:
         r, p = self.robot, self.params
-        obs = {
+        obs: dict[str, Any] = {
             "ir": np.array(r.ir, dtype=np.float32),
             "ground": r.ground + 1,
             "collision": int(r.collision_reading),
         }
         if p.compass_sensor:
             obs["compass"] = np.array([r.compass], dtype=np.float32)
-        if "beacons" in self.observation_space.spaces:
+        if self._has_beacons:
             obs["beacons"] = np.array([0.0 if b is None else b for b in r.beacons], dtype=np.float32)
             obs["beacon_visible"] = np.array([b is not None for b in r.beacons], dtype=np.int8)
         if p.gps:
@@ -300,11 +307,11 @@ class CiberRatoEnv(gym.Env):
         """An agent's estimated pose, drawn as a hollow robot in the next frame."""
         self.ghost = (x, y, math.radians(theta_deg))
 
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode is None:
             gym.logger.warn('render() called without a render_mode; use render_mode="rgb_array"')
             return None
-        from .rendering import Renderer, Window
+        from .rendering import Renderer, Window  # noqa: F811 - the runtime import of the TYPE_CHECKING names
 
         if self._renderer is None:
             self._renderer = Renderer(self.sim)

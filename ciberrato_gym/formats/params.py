@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 from .. import constants as C
 from .errors import FormatError
@@ -56,7 +57,7 @@ class SimParams:
     lab: str | None = None
     grid: str | None = None
 
-    def replace(self, **changes: object) -> SimParams:
+    def replace(self, **changes: Any) -> SimParams:
         """A copy with some fields changed (e.g. ``params.replace(motors_noise=0)``)."""
         return dataclasses.replace(self, **changes)
 

@@ -213,8 +213,8 @@ class Robot:
         collision = self.collided
         if self._delays is not None:
             d = self._delays
-            ir = [q.push(v) for q, v in zip(d["ir"], ir)]  # type: ignore[attr-defined]
-            beacons = [q.push(v) for q, v in zip(d["beacon"], beacons)]  # type: ignore[attr-defined]
+            ir = [q.push(v) for q, v in zip(d["ir"], ir)]  # type: ignore[call-overload]
+            beacons = [q.push(v) for q, v in zip(d["beacon"], beacons)]  # type: ignore[call-overload]
             compass = d["compass"].push(compass)  # type: ignore[attr-defined]
             ground = d["ground"].push(ground)  # type: ignore[attr-defined]
             collision = d["collision"].push(collision)  # type: ignore[attr-defined]

@@ -220,8 +220,10 @@ class Simulator:
         senders = [r for r in robots if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH]
         for robot in robots:
             robot.messages = tuple(
-                (s.id, s.say) for s in senders if math.hypot(s.x - robot.x, s.y - robot.y) <= MESSAGE_RANGE
-            )  # type: ignore[misc]
+                (s.id, s.say)  # type: ignore[misc]
+                for s in senders
+                if math.hypot(s.x - robot.x, s.y - robot.y) <= MESSAGE_RANGE
+            )
 
     def _update_state(self, robots: list[Robot]) -> None:
         if self.state is SimState.RUNNING and self.params.sim_time > 0 and self.time >= self.params.sim_time:

@@ -81,6 +81,17 @@ class World:
     """
 
     def __init__(self, lab: Lab, raw_queries: bool = True) -> None:
+        self._build(lab, raw_queries)
+
+    def __getstate__(self) -> dict[str, object]:
+        return {"lab": self.lab, "raw_queries": self.raw_queries}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        lab, raw = state["lab"], state["raw_queries"]
+        assert isinstance(lab, Lab)
+        self._build(lab, bool(raw))
+
+    def _build(self, lab: Lab, raw_queries: bool) -> None:
         self.lab = lab
         self.raw_queries = raw_queries
         self.solid_walls: tuple[Wall, ...] = tuple(w for w in lab.walls if not w.is_line)
@@ -106,12 +117,6 @@ class World:
         self._solid = _RawQueries(self.space, raw_queries)
         self._outline = _RawQueries(self.outline_space, raw_queries)
         self.has_lines = any(w.is_line for w in lab.walls)
-
-    def __getstate__(self) -> dict[str, object]:
-        return {"lab": self.lab, "raw_queries": self.raw_queries}
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__init__(state["lab"], bool(state["raw_queries"]))  # type: ignore[misc, arg-type]
 
     def _category(self, height: float) -> int:
         return 1 << bisect_left(self._heights, height)

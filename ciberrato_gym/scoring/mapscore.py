@@ -91,4 +91,4 @@ def score_map(reference_text: str, agent_text: str) -> MapScore:
         weighted = _shifted_score(marks, reference, di, dj) * MAP_SHIFT_FACTOR ** (abs(di) + abs(dj))
         if best is None or weighted > best:
             best, best_shift = weighted, (di, dj)
-    return MapScore(float(best), maximum, best_shift, warnings)
+    return MapScore(float(best or 0.0), maximum, best_shift, warnings)

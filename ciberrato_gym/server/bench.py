@@ -27,18 +27,18 @@ def agent(port: int, timeout: float = 5.0) -> None:
     sock.settimeout(timeout)
     sock.sendto(b'<Robot Name="bench" Id="0"/>', ("127.0.0.1", port))
     reply, addr = sock.recvfrom(4096)
-    sim_time = int(ET.fromstring(reply.rstrip(b"\0")).find("Parameters").get("SimTime"))
+    sim_time = int(ET.fromstring(reply.rstrip(b"\0")).find("Parameters").get("SimTime"))  # type: ignore[union-attr, arg-type]
     began, first, last, skipped = 0.0, 0, -1, 0
     while True:
         root = ET.fromstring(sock.recv(4096).rstrip(b"\0"))
-        t = int(root.get("Time"))
+        t = int(root.get("Time"))  # type: ignore[arg-type]
         if not began:
             began, first = time.perf_counter(), t
         skipped += last >= 0 and t != last + 1 and t != last
         last = t
         if t >= sim_time:
             break
-        ir = {el.get("Id"): float(el.get("Value")) for el in root.iter("IRSensor")}
+        ir = {el.get("Id"): float(el.get("Value")) for el in root.iter("IRSensor")}  # type: ignore[arg-type]
         left, right = (0.15, -0.05) if ir.get("0", 0.0) > 1.5 or ir.get("1", 0.0) > 2.5 else (0.15, 0.15)
         sock.sendto(f'<Actions LeftMotor="{left}" RightMotor="{right}"/>'.encode(), addr)
     print(t - first, time.perf_counter() - began, skipped, flush=True)

@@ -59,8 +59,9 @@ def measures_to_obs(text: str, n_beacons: int) -> tuple[dict[str, np.ndarray], i
         "ground": int(sensors.get("Ground", "-1")) + 1,  # type: ignore[dict-item]
         "collision": int(sensors.get("Collision", "No") == "Yes"),  # type: ignore[dict-item]
     }
-    if sensors.get("Compass") is not None:
-        obs["compass"] = np.array([float(sensors.get("Compass"))], dtype=np.float32)
+    compass = sensors.get("Compass")
+    if compass is not None:
+        obs["compass"] = np.array([float(compass)], dtype=np.float32)
     beacons = list(sensors.iter("BeaconSensor"))
     if beacons:
         values = np.zeros(n_beacons or len(beacons), dtype=np.float32)
