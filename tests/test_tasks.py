@@ -1,26 +1,15 @@
-"""The challenge tasks: registration, env checkers, rewards from the official scoring."""
+"""The challenge tasks: presets, named reward terms and weights, submissions, the official grade
+(the env checkers, determinism and copies of every registered id are in test_registry.py)."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import ciberrato_gym  # noqa: F401
 
 TASK_IDS = [f"ciberrato_gym:CiberRato-C{k}-v0" for k in range(1, 5)]
-
-
-@pytest.mark.parametrize("env_id", TASK_IDS)
-def test_task_passes_gymnasium_check_env(env_id: str) -> None:
-    check_env(gym.make(env_id).unwrapped, skip_render_check=True)
-
-
-@pytest.mark.parametrize("env_id", TASK_IDS)
-def test_task_passes_sb3_check_env(env_id: str) -> None:
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    sb3_checker.check_env(gym.make(env_id).unwrapped, warn=False)
 
 
 def test_task_defaults_are_the_2024_25_challenges() -> None:
@@ -75,3 +64,54 @@ def test_exploration_reward_counts_new_cells_once() -> None:
     for _ in range(12):  # from (3, 11) east at full power: crosses x = 4 into cell (2, 5)
         total += env.step(np.array([1.0, 1.0, -1.0], dtype=np.float32))[1]
     assert total == 1.0
+
+
+def test_reward_weights_are_documented_defaults_readable_back_and_overridable() -> None:
+    from ciberrato_gym.envs.tasks import C4Env
+
+    default = gym.make(TASK_IDS[3]).unwrapped
+    assert default.config["reward_weights"] == C4Env.default_config()["reward_weights"]
+    env = gym.make(TASK_IDS[2], noise_free=True, reward_weights={"explore": 0.5})
+    assert env.unwrapped.config["reward_weights"]["explore"] == 0.5
+    env.reset(seed=0)
+    total = sum(env.step(np.array([1.0, 1.0, -1.0], dtype=np.float32))[1] for _ in range(12))
+    assert total == 0.5  # the one new cell of test_exploration_reward_counts_new_cells_once, weighted
+    with pytest.raises(ValueError, match="unknown reward term"):
+        gym.make(TASK_IDS[3], reward_weights={"speed": 1.0})
+
+
+def test_submit_after_the_end_grades_the_files() -> None:
+    """The natural loop: run to the end, then hand in the files; submit returns the grade."""
+    env = gym.make(TASK_IDS[3], noise_free=True)
+    env.reset(seed=0)
+    assert env.unwrapped.submit(map_text="") is None  # while running: graded at the end
+    _, _, terminated, _, info = env.step(np.array([0.0, 0.0, 1.0], dtype=np.float32))
+    assert terminated and info["official"]["finished_at_start"]
+    reference = env.unwrapped.reference_planning
+    official = env.unwrapped.submit(map_text=reference)
+    assert official["map_submitted"] and official["map_score"] == official["map_max"] > 0
+    assert not official["path_submitted"] and official["path_score"] == 0
+
+
+def test_c4_finish_outside_the_start_cell_is_not_at_start() -> None:
+    """§8.4: return to the start and Finish; the start is (3, 11) in cell (1, 5) (§1 truncation)."""
+    env = gym.make(TASK_IDS[3], noise_free=True)
+    env.reset(seed=0)
+    info = {}
+    for _ in range(30):  # east at full power: past x = 4, into cell (2, 5)
+        _, _, _, _, info = env.step(np.array([1.0, 1.0, -1.0], dtype=np.float32))
+    assert info["pose"][0] > 4.0
+    _, reward, terminated, _, info = env.step(np.array([0.0, 0.0, 1.0], dtype=np.float32))
+    assert terminated and info["official"]["finished"] and not info["official"]["finished_at_start"]
+    assert info["rewards"]["map"] == info["rewards"]["path"] == 0.0
+
+
+def test_c1_grade_counts_laps_of_the_loop() -> None:
+    env = gym.make(TASK_IDS[0], noise_free=True)
+    env.reset(seed=0)
+    for _ in range(60):
+        _, _, _, _, info = env.step(np.array([1.0, 1.0], dtype=np.float32))
+    official = env.unwrapped.official_scores()
+    # §14: +10 at t = 8, 21, 35, 48 driving straight: 4 loop cells, no lap yet.
+    assert official["score"] == info["score"] == 40 and official["laps"] == 0
+    assert official["loop_cells"] == len(env.unwrapped.loop) > 4
