@@ -227,7 +227,7 @@ class MazeMap:
 
         ``targets`` defaults to the ones the ground sensor found.
         """
-        from ciberrato_gym.scoring.mapfile import MapCanvas
+        from ciberrato_gym.scoring import MapCanvas
 
         canvas = MapCanvas()
         cells = self.reachable()

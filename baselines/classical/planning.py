@@ -17,7 +17,7 @@ def tour_path(m: MazeMap, start: Cell = (0, 0), targets: dict[int, Cell] | None 
 
     ``targets`` (id → cell) defaults to the ones the ground sensor found.
     """
-    from ciberrato_gym.scoring.reference import shortest_closed_tour
+    from ciberrato_gym.scoring import shortest_closed_tour
 
     chosen = m.targets if targets is None else targets
     cells = [c for k, c in sorted(chosen.items()) if k != 0 and c != start]
@@ -34,6 +34,6 @@ def tour_path(m: MazeMap, start: Cell = (0, 0), targets: dict[int, Cell] | None 
 
 
 def path_text(cells: list[Cell]) -> str:
-    from ciberrato_gym.scoring.mapfile import format_path
+    from ciberrato_gym.scoring import format_path
 
     return format_path(cells)

@@ -13,9 +13,9 @@ from .control import ControlScorer, c1_loop
 from .mapfile import MapCanvas, format_path
 from .mapscore import MapScore, score_map
 from .pathscore import PathScore, score_path
-from .reference import best_tour, mapping_out, planning_out, reference_map
+from .reference import best_tour, mapping_out, planning_out, reference_map, shortest_closed_tour
 
 __all__ = [
     "ControlScorer", "MapCanvas", "MapScore", "PathScore", "best_tour", "c1_loop", "format_path",
-    "mapping_out", "planning_out", "reference_map", "score_map", "score_path",
+    "mapping_out", "planning_out", "reference_map", "score_map", "score_path", "shortest_closed_tour",
 ]  # fmt: skip

@@ -22,12 +22,11 @@ import math
 import string
 from dataclasses import dataclass, field
 
-from ..constants import MAP_LINES
+from ..constants import CELL_SIZE, MAP_LINES
 from ..formats.errors import FormatError
 from .mapfile import OPEN, MapCanvas, map_lines
 
 PATH_MAX_SCORE = 1.0
-PATH_STEP = 2  # units between neighbouring cell centres
 PATH_ERROR = "Error in path"
 
 
@@ -92,7 +91,7 @@ def _gap(canvas: MapCanvas, a: tuple[float, float], b: tuple[float, float]) -> s
 
 def _is_cell_step(a: tuple[float, float], b: tuple[float, float]) -> bool:
     dx, dy = abs(b[0] - a[0]), abs(b[1] - a[1])
-    return (dx, dy) in ((PATH_STEP, 0), (0, PATH_STEP))
+    return (dx, dy) in ((CELL_SIZE, 0), (0, CELL_SIZE))  # neighbouring cell centres
 
 
 def _visited(canvas: MapCanvas, points: list[tuple[float, float]]) -> list[int]:
@@ -124,7 +123,7 @@ def score_path(planning_text: str, path_text: str, reference_name: str = "planni
         if not _is_cell_step(a, b) or _gap(canvas, a, b) != OPEN:
             where = f"point {number} ({b[0]:g} {b[1]:g}) is not a neighbour of ({a[0]:g} {a[1]:g})"
             return PathScore(0.0, error=f"{PATH_ERROR}: {where} through an open gap")
-    length = float(PATH_STEP * (len(points) - 1))
+    length = float(CELL_SIZE * (len(points) - 1))
     if length == 0:
         return PathScore(0.0, error="the path has no step", visited=_visited(canvas, points))
     visited = _visited(canvas, points)

@@ -19,11 +19,11 @@ from __future__ import annotations
 from collections import deque
 from functools import cache
 
+from ..constants import CELL_SIZE
 from ..formats.lab import Lab
 from .cells import DIRECTIONS, Cell, CellGraph, cell_of
 from .mapfile import EMPTY, OPEN, START, WALL_HORIZONTAL, WALL_VERTICAL, MapCanvas
 
-STEP_LENGTH = 2.0  # one cell step, in units (§8.3)
 MAX_TOUR_TARGETS = 12  # targets besides target 0; the exact tour search is O(2^n n^2)
 
 
@@ -111,7 +111,7 @@ def _tour(lab: Lab, graph: CellGraph) -> tuple[list[int], float]:
     nodes = [0, *others]
     dist = [[steps[a][cells[b]] for b in nodes] for a in nodes]
     order, total = shortest_closed_tour(dist)
-    return [nodes[k] for k in order], STEP_LENGTH * total
+    return [nodes[k] for k in order], CELL_SIZE * total  # one cell step is CELL_SIZE units (§8.3)
 
 
 def shortest_closed_tour(dist: list[list[int]]) -> tuple[list[int], int]:
