@@ -59,8 +59,8 @@ def test_maze_resolution_and_summary() -> None:
     assert len(resolve_mazes("named")) == 6
     rows = summarise(
         [
-            {"maze": "a/x-lab.xml", "finished": True, "finished_at_start": True, "cycles": c, "collisions": 0, "map_score": 1.0,
-             "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
+            {"maze": "a/x-lab.xml", "finished": True, "finished_at_start": True, "cycles": c, "collisions": 0,
+             "map_score": 1.0, "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
             for c in (10, 30, 20)
         ]
     )  # fmt: skip

@@ -171,3 +171,15 @@ def test_reset_observation_carries_sensor_noise_like_every_measures():
     firsts = [env.reset(seed=s)[0] for s in range(30)]
     assert len({obs["compass"].item() for obs in firsts}) > 1  # P(30 draws all round to 0°) ≈ 0.2^30
     assert len({tuple(obs["ir"].tolist()) for obs in firsts}) > 1
+
+
+def test_a_rendering_env_copies_without_its_renderer_and_renders_again() -> None:
+    import copy
+    import pickle
+
+    env = CiberRatoEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        assert twin._renderer is None
+        assert np.array_equal(twin.render(), frame)
