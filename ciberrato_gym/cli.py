@@ -10,7 +10,7 @@ import sys
 
 # name -> (module, function, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
-    "rollout": ("ciberrato_gym.rollout", "main", "run an episode on a maze and print what happened"),
+    "rollout": ("ciberrato_gym.rollout", "main", "run an episode of any task with any policy and grade it"),
     "replay": ("ciberrato_gym.replay", "main", "replay a reference trace; --check compares it"),
     "bench": ("ciberrato_gym.bench", "main", "measure env steps/s and reset time"),
     "reference": ("ciberrato_gym.scoring.cli", "reference_main", "write mapping.out / planning.out for a lab"),

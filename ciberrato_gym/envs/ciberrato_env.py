@@ -140,7 +140,7 @@ class CiberRatoEnv(gym.Env):
         self.metadata = dict(self.metadata, render_fps=1000.0 / p.cycle_time)
         self.config: dict[str, Any] = {
             "lab": self.lab.name, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
-            "gps_offset": gps_offset, "render_mode": render_mode,
+            "gps_offset": gps_offset, "render_mode": render_mode, "reward_weights": {},
         }  # fmt: skip
         # The line observation exists only in labs with painted lines; elsewhere it would be
         # pure noise, so the env does not pay for computing it.
