@@ -29,6 +29,9 @@ ENV_SPECS: dict[str, tuple[str, dict[str, Any]]] = {
     "CiberRato-C4-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2425"}),
     "CiberRato-C1-2122-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2122", "loop_order": "2122"}),
     "CiberRato-C4-2122-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2122"}),
+    # The line years' C1: painted-line loops, scored by that year's mode (4: 2022/23, 7: 2023/24).
+    "CiberRato-C1-2223-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2223"}),
+    "CiberRato-C1-2324-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2324"}),
 }
 ENV_IDS: dict[str, str] = {env_id: entry for env_id, (entry, _) in ENV_SPECS.items()}
 

@@ -61,6 +61,8 @@ def summary(official: dict[str, Any]) -> list[str]:
     lines = []
     if "laps" in official:
         lines.append(f"live score {official['score']:g}, {official['laps']} laps of {official['loop_cells']} cells")
+    elif "score" in official:
+        lines.append(f"live score {official['score']:g}")
     if "map_score" in official:
         lines.append(f"map score {official['map_score']:g} / {official['map_max']:g}")
     if "path_score" in official:

@@ -25,31 +25,14 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from ..formats import Lab, SimParams
 from ..physics.simulator import Scorer
-from ..resources import DEFAULT_YEAR, preset
+from ..resources import DEFAULT_YEAR, challenge, preset
 from ..scoring.cells import Cell, cell_of
 from ..scoring.grading import grade_episode, map_ratio
+from ..scoring.live import make_scorer
 from .ciberrato_env import CiberRatoEnv
 
 YEAR = DEFAULT_YEAR
-
-
-def make_scorer(mode: int | None, lab: Lab, params: SimParams, loop_order: str = "2425") -> Scorer | None:
-    """The live scorer of scoring mode ``mode`` (§8): 1 control, 2/3 mapping/planning, else none.
-
-    A local adapter over today's scorers with the signature of the coming
-    ``ciberrato_gym.scoring.live.make_scorer`` (the swap is one import).
-    """
-    if mode == 1:
-        from ..scoring.control import ControlScorer
-
-        return ControlScorer(lab, params.collision_wall_penalty, loop_order)
-    if mode in (2, 3):
-        from ..scoring.competitive import MappingPlanningScorer
-
-        return MappingPlanningScorer(params.collision_wall_penalty)
-    return None
 
 
 class ChallengeEnv(CiberRatoEnv):
@@ -57,8 +40,10 @@ class ChallengeEnv(CiberRatoEnv):
 
     ## Arguments
     As :class:`CiberRatoEnv`, plus ``year`` (the shipped preset folder, e.g. ``"rmi-2425"``;
-    ``lab``/``grid``/``params`` override its files), ``scoring`` (the live scoring mode, §8;
-    default the challenge's own) and ``reward_weights`` (overrides of :meth:`default_config`).
+    ``lab``/``grid``/``params`` override its files), ``scoring`` (the live scoring mode 0–7 of
+    §8, from :func:`ciberrato_gym.scoring.live.make_scorer`; default the mode that year's
+    challenge used, :func:`ciberrato_gym.resources.challenge`) and ``reward_weights``
+    (overrides of :meth:`default_config`).
     """
 
     challenge: ClassVar[str] = ""
@@ -88,7 +73,7 @@ class ChallengeEnv(CiberRatoEnv):
             params = param_p if params is None else params
         super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
         self.year = year
-        self.scoring = self.default_scoring if scoring is None else int(scoring)
+        self.scoring = self._official_scoring(year) if scoring is None else int(scoring)
         weights = dict(self.default_config()["reward_weights"])
         unknown = sorted(set(reward_weights or {}) - set(weights))
         if unknown:
@@ -99,6 +84,14 @@ class ChallengeEnv(CiberRatoEnv):
         self._submitted: dict[str, str] = {}
         self._ended = False
         self._references: dict[str, str] = {}
+
+    @classmethod
+    def _official_scoring(cls, year: str) -> int | None:
+        """The scoring mode the year's challenge ran with (§8.5.1); the class's own if not shipped."""
+        try:
+            return challenge(year, cls.challenge).scoring
+        except FileNotFoundError:
+            return cls.default_scoring
 
     # --- submissions ---------------------------------------------------------------------------
 
@@ -129,7 +122,9 @@ class ChallengeEnv(CiberRatoEnv):
     # --- hooks ---------------------------------------------------------------------------------
 
     def _make_scorer(self) -> Scorer | None:
-        return make_scorer(self.scoring, self.lab, self.params)
+        if self.scoring is None:
+            return None
+        return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, world=self.sim.world)
 
     def _reset_task(self) -> None:
         robot = self.robot
@@ -197,8 +192,9 @@ class C1ControlEnv(ChallengeEnv):
     ## Observation space
     As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons).
     ## Rewards
-    One term, ``score``: the official live score's change this cycle (+10 per next loop cell
-    entered in order, −CollisionWallPenalty (5) per collision episode, scoring mode 1), weight 1.
+    One term, ``score``: the official live score's change this cycle, weight 1 (in scoring
+    mode 1: +10 per next loop cell entered in order, −CollisionWallPenalty (5) per collision
+    episode; the line years' modes 4 and 7 score their loops as §8.5 says).
     ## Starting state
     The grid's slot 1 pose; ``info["score"]`` is the live score from then on.
     ## Episode end
@@ -210,6 +206,9 @@ class C1ControlEnv(ChallengeEnv):
     ## Registered configurations
     * ``CiberRato-C1-v0``: ``year="rmi-2425"`` (loop order 2425).
     * ``CiberRato-C1-2122-v0``: ``year="rmi-2122", loop_order="2122"``.
+    * ``CiberRato-C1-2223-v0``: ``year="rmi-2223"`` (line loop, scoring mode 4, §8.5.3; the
+      grade has the live ``score`` but no ``laps``).
+    * ``CiberRato-C1-2324-v0``: ``year="rmi-2324"`` (45° line loop, scoring mode 7, §8.5.4).
     """
 
     challenge = "C1"
@@ -226,7 +225,9 @@ class C1ControlEnv(ChallengeEnv):
         self.config["loop_order"] = loop_order
 
     def _make_scorer(self) -> Scorer | None:
-        return make_scorer(self.scoring, self.lab, self.params, self.loop_order)
+        assert self.scoring is not None
+        order = self.loop_order if self.scoring == 1 else None
+        return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, order=order, world=self.sim.world)
 
     def _reset_task(self) -> None:
         super()._reset_task()
@@ -252,13 +253,14 @@ class C1ControlEnv(ChallengeEnv):
     def official_scores(self) -> dict[str, Any]:
         from ..scoring.control import CONTROL_CELL_REWARD
 
-        grade = super().official_scores()
-        score = self.robot.score.score
+        grade = {**super().official_scores(), "score": self.robot.score.score}
+        if self.scoring != 1:  # the line modes (4, 7) count their own way: the live score only
+            return grade
         # The live score is +10 per loop cell minus the penalty per collision episode (§8.1);
         # after Finish only the penalty is left, and so no lap counts.
         penalty = self.params.collision_wall_penalty * grade["collisions"]
-        cells = 0 if self.robot.end_led else round((score + penalty) / CONTROL_CELL_REWARD)
-        return {**grade, "score": score, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
+        cells = 0 if self.robot.end_led else round((grade["score"] + penalty) / CONTROL_CELL_REWARD)
+        return {**grade, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
 
 
 class C2MappingEnv(ChallengeEnv):
