@@ -133,3 +133,15 @@ def test_missed_measures_are_predicted_with_the_persisting_command() -> None:
     x, y, _ = info["pose"]
     assert agent.time == 3
     assert agent.pose_estimate[:2] == pytest.approx((x - 3.0, y - 11.0), abs=1e-6)
+
+
+def test_the_navigator_changes_phase_only_through_its_table() -> None:
+    """Explore → return (nothing worth the time) → done (home); out of time ends either."""
+    from baselines.classical.agent import PHASE_TABLE, Event, Phase
+
+    assert PHASE_TABLE[Phase.EXPLORE, Event.NOTHING_WORTH_THE_TIME] is Phase.RETURN
+    assert PHASE_TABLE[Phase.RETURN, Event.HOME] is Phase.DONE
+    assert {PHASE_TABLE[p, Event.OUT_OF_TIME] for p in (Phase.EXPLORE, Phase.RETURN)} == {Phase.DONE}
+    assert not any(phase is Phase.DONE for phase, _ in PHASE_TABLE)  # done is final
+    source = Path(importlib.util.find_spec("baselines.classical.agent").origin).read_text()
+    assert source.count("self.phase = ") == 2  # the reset and _change_phase, nothing else

@@ -1,8 +1,9 @@
 """``ClassicalAgent``: observation dict in, 3-dim action out — explores a C4 maze, returns home, finishes.
 
-Each cycle: predict the heading filter and odometry with the command sent last cycle, correct the
-heading with the compass and the position with IR recalibration, vote the map from the IR
-readings, then follow a route of cells. Moves are straight runs along cell-centre lines (P on the
+Each cycle the :class:`~baselines.classical.estimator.Estimator` folds the observation in (heading
+filter and odometry predicted with the command sent last cycle, compass and IR recalibration
+corrections, the voted map, targets); then the navigator here follows a route of cells, its
+phase changing only as :data:`PHASE_TABLE` says. Moves are straight runs along cell-centre lines (P on the
 distance, small adjustments on the cross-track error, heading hold); turns through known cells
 are radius-1 arcs; other direction changes happen at a cell centre by rotating in place (PD),
 except that reversing needs no rotation at all because the IR sensors sit symmetrically at 0°,
@@ -19,20 +20,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ciberrato_gym.scoring.cells import relative_cell, relative_centre
+from ciberrato_gym.scoring.cells import relative_centre
 
 from .beacons import BeaconLocator
 from .control import MAX_POWER, Gains, RotationController, StraightController
+from .estimator import Estimator
 from .exploration import next_route, shortest_route, worth_visiting
 from .heading import HeadingFilter, wrap
-from .mapping import DIRS, OPEN, WALL, Cell, Geometry, MazeMap, sensor_geometry
+from .mapping import DIRS, OPEN, WALL, Cell, MazeMap
 from .odometry import Odometry
 from .planning import path_text, tour_path
-from .recalibration import Recalibrator
 
 IR_ANGLES_DEG = (0.0, 90.0, -90.0, 180.0)
 START: Cell = (0, 0)
-VISIT_RADIUS = 0.3  # a visit must bring the centre within the ground sensor's 0.5 of a target
 OPTIMISM = 1.2  # extra run length assumed past a new cell that may lead on (units)
 ARRIVE = 0.4  # a route cell counts as reached this far before its centre
 SETTLED_DISTANCE, SETTLED_SPEED = 0.3, 0.2
@@ -43,7 +43,6 @@ ROTATED_ERROR_DEG, ROTATED_SPEED = 15, 0.3
 ARC_RADIUS = 1.0
 ARC_POWER = 0.1  # forward power: the outer wheel runs at full power on a radius-1 arc
 ARC_EXIT_DEG = 8.0
-MAX_CORRECTION = 0.6  # larger IR corrections mean a misread wall: ignore them
 # Time model for the return-home check (cycles): per cell, per turn, plus a safety margin.
 CYCLES_PER_CELL, CYCLES_PER_TURN, RETURN_MARGIN = 16, 14, 120
 
@@ -52,6 +51,21 @@ class Phase(str, Enum):
     EXPLORE = "explore"
     RETURN = "return"
     DONE = "done"
+
+
+class Event(str, Enum):
+    NOTHING_WORTH_THE_TIME = "no route to a useful cell fits in the time left with the way home"
+    HOME = "settled at the start's centre"
+    OUT_OF_TIME = "the last cycle of SimTime"
+
+
+# The navigator's phases: (phase, event) -> next phase. Nothing else changes the phase.
+PHASE_TABLE: dict[tuple[Phase, Event], Phase] = {
+    (Phase.EXPLORE, Event.NOTHING_WORTH_THE_TIME): Phase.RETURN,
+    (Phase.EXPLORE, Event.OUT_OF_TIME): Phase.DONE,
+    (Phase.RETURN, Event.HOME): Phase.DONE,
+    (Phase.RETURN, Event.OUT_OF_TIME): Phase.DONE,
+}
 
 
 class Motion(str, Enum):
@@ -86,7 +100,6 @@ class ClassicalAgent:
         maze_size: tuple[int, int] = (14, 7),
     ) -> None:
         self.gains, self.sim_time, self.maze_size = gains, sim_time, maze_size
-        self._angles = tuple(math.radians(a) for a in self.ir_angles)
         self._n_targets_default = n_targets
         self.reset()
 
@@ -95,12 +108,9 @@ class ClassicalAgent:
     def reset(self, seed: int | None = None, n_targets: int | None = None) -> None:
         """Forget everything; ``n_targets`` is NBeacons from the registration Reply if known."""
         del seed  # the agent is deterministic
-        self.n_targets = n_targets if n_targets is not None else self._n_targets_default
+        known = n_targets if n_targets is not None else self._n_targets_default
+        self.estimator = Estimator(self.ir_angles, self.maze_size, known)
         self.time = -1
-        self.heading = HeadingFilter()
-        self.odometry = Odometry()
-        self.recalibrator = Recalibrator(len(self.ir_angles))
-        self._map = MazeMap(*self.maze_size)
         self.rotation = RotationController(self.gains)
         self.straight = StraightController(self.gains)
         self.phase = Phase.EXPLORE
@@ -113,8 +123,32 @@ class ClassicalAgent:
         self._plan_version = -1
         self._revisited = False
         self._checked_version = -1  # map version the route was last checked against
-        self.locator: BeaconLocator | None = None
         self._arc_centre, self._arc_sign = (0.0, 0.0), 1.0
+
+    # The estimator's parts, as the navigator and the notebooks read them.
+    @property
+    def heading(self) -> HeadingFilter:
+        return self.estimator.heading
+
+    @property
+    def odometry(self) -> Odometry:
+        return self.estimator.odometry
+
+    @property
+    def _map(self) -> MazeMap:
+        return self.estimator.map
+
+    @property
+    def locator(self) -> BeaconLocator | None:
+        return self.estimator.locator
+
+    @property
+    def n_targets(self) -> int | None:
+        return self.estimator.n_targets
+
+    def targets(self) -> dict[int, Cell]:
+        """Target cells: found by the ground sensor, else located by beacon bearings."""
+        return self.estimator.targets()
 
     @property
     def pose_estimate(self) -> tuple[float, float, float]:
@@ -157,90 +191,21 @@ class ClassicalAgent:
         """
         cycles = 1 if time is None or self.time < 0 else max(1, time - self.time)
         self.time = 0 if self.time < 0 else self.time + cycles
-        self._estimate(obs, cycles)
-        self._sense(obs)
+        self.estimator.update(obs, self.time == 0, self._last, cycles)
         left, right, finish = self._navigate()
         self._last = (left, right)
         return np.array([left / MAX_POWER, right / MAX_POWER, 1.0 if finish else -1.0], dtype=np.float32)
 
-    # --- estimation ------------------------------------------------------------------------------
-
-    def _estimate(self, obs: dict[str, np.ndarray], cycles: int = 1) -> None:
-        compass = obs.get("compass")
-        if self.time == 0:
-            if "beacon_visible" in obs:
-                self.locator = BeaconLocator(len(obs["beacon_visible"]))
-                if self.n_targets is None:
-                    self.n_targets = len(obs["beacon_visible"])
-            self.heading.reset(math.radians(float(compass[0])) if compass is not None else 0.0)
-            return
-        for k in range(cycles):
-            theta_old = self.heading.theta
-            self.heading.predict(*self._last)
-            collided = k == cycles - 1 and bool(obs.get("collision", 0))  # only this cycle's bumper is known
-            self.odometry.step(*self._last, theta_old, collided=collided)
-        if compass is not None:
-            self.heading.update(float(compass[0]))
-
-    def _sense(self, obs: dict[str, np.ndarray]) -> None:
-        x, y, theta = self.odometry.x, self.odometry.y, self.heading.theta
-        ir = obs["ir"]
-        geometries = [sensor_geometry(x, y, theta, alpha) for alpha in self._angles]
-        self._map.observe_ir(geometries, ir, self._angles)
-        self._recalibrate(ir, geometries)
-        x, y = self.odometry.x, self.odometry.y
-        cell = relative_cell(x, y)
-        if self.locator is not None:
-            self._locate_beacons(obs, x, y, theta)
-        # Ground > 0 itself says the centre is within 0.5 of a target (a cell centre).
-        self._map.observe_ground(cell, int(obs.get("ground", 0)))
-        cx, cy = relative_centre(cell)
-        if math.hypot(x - cx, y - cy) < VISIT_RADIUS:
-            self._map.visit(cell)
-
-    def _locate_beacons(self, obs: dict[str, np.ndarray], x: float, y: float, theta: float) -> None:
-        visible, bearings = obs["beacon_visible"], obs["beacons"]
-        assert self.locator is not None  # made at the first cycle when there are beacons
-        for k in range(1, len(visible)):  # beacon 0 stands on the start
-            if visible[k] and k not in self._map.targets:
-                self.locator.add(k, x, y, theta + math.radians(float(bearings[k])))
-
-    def targets(self) -> dict[int, Cell]:
-        """Target cells: found by the ground sensor, else located by beacon bearings."""
-        found = dict(self._map.targets)
-        if self.locator is not None and self.n_targets is not None:
-            for k in range(1, self.n_targets):
-                cell = None if k in found else self.locator.cell(k)
-                if cell is not None:
-                    found[k] = cell
-        return found
-
-    def _unconfirmed(self) -> frozenset[Cell]:
-        """Cells where beacons put a target the ground sensor has not seen yet."""
-        return frozenset(c for k, c in self.targets().items() if k not in self._map.targets)
-
-    def _recalibrate(self, ir: np.ndarray, geometries: list[Geometry | None]) -> None:
-        odo = self.odometry
-        for k, g in enumerate(geometries):
-            if g is None:
-                self.recalibrator.reset([k])
-                continue
-            cell, d, along, perpendicular, deviation = g
-            face = (self._map.wall_face(cell, d) or 0.0) if self._map.side(cell, d) == WALL else None
-            corr = self.recalibrator.observe(k, float(ir[k]), deviation, along, perpendicular, face)
-            if corr is None or abs(corr) > MAX_CORRECTION:
-                continue
-            odo.x += corr * DIRS[d][0]
-            odo.y += corr * DIRS[d][1]
-            # The other windows hold offsets against the old estimate (and this step's geometry is
-            # stale now): start them afresh.
-            self.recalibrator.reset([j for j in range(len(geometries)) if j != k])
-            return
-
     # --- decisions -------------------------------------------------------------------------------
 
     def _need_visits(self) -> bool:
-        return self.n_targets is None or len(self.targets()) < self.n_targets
+        return self.estimator.need_visits()
+
+    def _unconfirmed(self) -> frozenset[Cell]:
+        return self.estimator.unconfirmed()
+
+    def _change_phase(self, event: Event) -> None:
+        self.phase = PHASE_TABLE[self.phase, event]
 
     def _return_cost(self) -> int:
         home = shortest_route(self._map, self.cell, START) or []
@@ -269,7 +234,7 @@ class ClassicalAgent:
                 if self.time + leg + self._return_cost() < self.sim_time:
                     self.route = deque(route)
                     return
-            self.phase = Phase.RETURN
+            self._change_phase(Event.NOTHING_WORTH_THE_TIME)
         if self.phase is Phase.RETURN:
             self.route = deque(shortest_route(self._map, self.cell, START) or [])
 
@@ -327,7 +292,7 @@ class ClassicalAgent:
         if self.phase is Phase.DONE:
             return 0.0, 0.0, True
         if self.time >= self.sim_time - 1:  # out of time: finish wherever we are
-            self.phase = Phase.DONE
+            self._change_phase(Event.OUT_OF_TIME)
             return 0.0, 0.0, True
         if self.motion is Motion.ARC:
             return self._arc_step()
@@ -437,6 +402,6 @@ class ClassicalAgent:
         if not self._settled():
             return self._drive_to(self.cell)
         if self.phase is Phase.RETURN and self.cell == START:
-            self.phase = Phase.DONE
+            self._change_phase(Event.HOME)
             return 0.0, 0.0, True
         return 0.0, 0.0, False
