@@ -61,6 +61,19 @@ def test_the_shipped_policies_are_known_by_name() -> None:
     assert callable(load_factory("wander")) and callable(load_factory("classical"))
 
 
+def test_installed_packages_register_policies_by_entry_point(monkeypatch) -> None:
+    """A package's ``[project.entry-points."ciberrato_gym.policies"]`` names its policy."""
+    from importlib.metadata import EntryPoint
+
+    import ciberrato_gym.policies as policies
+
+    theirs = EntryPoint(name="theirs", value="ciberrato_gym.policies:WanderPolicy", group=policies.GROUP)
+    monkeypatch.setattr(policies, "entry_points", lambda group: [theirs] if group == policies.GROUP else [])
+    assert available()["theirs"] == "ciberrato_gym.policies:WanderPolicy"
+    assert {"wander", "classical"} <= set(available())  # the shipped ones without metadata
+    assert load_factory("theirs") is policies.WanderPolicy
+
+
 @pytest.mark.parametrize(
     ("spec", "message"),
     [
