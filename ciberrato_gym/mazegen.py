@@ -150,7 +150,7 @@ def write_maze(
 ) -> None:
     """Write a wall maze, or with ``line`` (keyword arguments of
     :func:`~ciberrato_gym.linegen.generate_line_lab`) a line-following lab."""
-    lab, grid = generate_lab(seed, beacons, loops) if line is None else generate_line_lab(seed, beacons, **line)
+    lab, grid = generate_lab(seed, beacons, loops) if line is None else generate_line_lab(seed, beacons, **line)  # type: ignore[arg-type]
     lab_path.write_text(lab_to_xml(lab), encoding="utf-8")
     grid_path.write_text(grid_to_xml(grid), encoding="utf-8")
 

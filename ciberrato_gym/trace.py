@@ -127,7 +127,7 @@ def compare_records(ref: Iterable[dict[str, Any]], ours: Iterable[dict[str, Any]
         if "collisions" in r:
             cmp.add("collisions", r["collisions"] == o["collisions"], f"t={t}: {r['collisions']} vs {o['collisions']}")
         if "next_score" in r:
-            ours = o.get("next_score")
+            ours = o.get("next_score")  # type: ignore[assignment]
             cmp.add("next_score", r["next_score"] == ours, f"t={t}: {r['next_score']} vs {ours}")
         rm, om, raw = r.get("measures", {}), o.get("measures", {}), o.get("raw", {})
         for key in ("collision", "ground", "line"):

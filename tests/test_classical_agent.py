@@ -15,7 +15,7 @@ from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode, summar
 from ciberrato_gym.mazegen import named_mazes
 from ciberrato_gym.server.protocol import parse_actions
 
-CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "agent" / "client.py"
+CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "udp" / "client.py"
 
 
 def _client():
@@ -28,7 +28,7 @@ def _client():
 @pytest.mark.parametrize("name", NAMED_C4)
 def test_noisy_episode_is_perfect(name: str, tmp_path: Path) -> None:
     r = run_episode(named_mazes()[name], seed=7, out_base=tmp_path / "sol")
-    assert r["finished"] and r["at_start"]
+    assert r["finished"] and r["finished_at_start"]
     assert r["cycles"] < 5000
     assert r["collisions"] == 0
     assert r["map_score"] == r["map_max"]
@@ -59,8 +59,8 @@ def test_maze_resolution_and_summary() -> None:
     assert len(resolve_mazes("named")) == 6
     rows = summarise(
         [
-            {"maze": "a/x-lab.xml", "finished": True, "at_start": True, "cycles": c, "collisions": 0, "map_score": 1.0,
-             "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
+            {"maze": "a/x-lab.xml", "finished": True, "finished_at_start": True, "cycles": c, "collisions": 0,
+             "map_score": 1.0, "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
             for c in (10, 30, 20)
         ]
     )  # fmt: skip
@@ -133,3 +133,15 @@ def test_missed_measures_are_predicted_with_the_persisting_command() -> None:
     x, y, _ = info["pose"]
     assert agent.time == 3
     assert agent.pose_estimate[:2] == pytest.approx((x - 3.0, y - 11.0), abs=1e-6)
+
+
+def test_the_navigator_changes_phase_only_through_its_table() -> None:
+    """Explore → return (nothing worth the time) → done (home); out of time ends either."""
+    from baselines.classical.agent import PHASE_TABLE, Event, Phase
+
+    assert PHASE_TABLE[Phase.EXPLORE, Event.NOTHING_WORTH_THE_TIME] is Phase.RETURN
+    assert PHASE_TABLE[Phase.RETURN, Event.HOME] is Phase.DONE
+    assert {PHASE_TABLE[p, Event.OUT_OF_TIME] for p in (Phase.EXPLORE, Phase.RETURN)} == {Phase.DONE}
+    assert not any(phase is Phase.DONE for phase, _ in PHASE_TABLE)  # done is final
+    source = Path(importlib.util.find_spec("baselines.classical.agent").origin).read_text()
+    assert source.count("self.phase = ") == 2  # the reset and _change_phase, nothing else

@@ -177,9 +177,9 @@ class LineFollower:
             self.mode, self.turn_from = Mode.JUNCTION, self.heading
             return self._pivot(RIGHT)
         error = reading.position
-        steer = g.kp * error + g.kd * (error - self.last_error)
-        self.last_error = error
-        closeness = 1.0 - min(abs(error) / 0.24, 1.0)
+        steer = g.kp * error + g.kd * (error - self.last_error)  # type: ignore[operator]
+        self.last_error = error  # type: ignore[assignment]
+        closeness = 1.0 - min(abs(error) / 0.24, 1.0)  # type: ignore[arg-type]
         speed = g.speed * (g.slow + (1.0 - g.slow) * closeness)
         if self.corner.side is not None or self.corner.tied:
             speed = min(speed, g.speed * g.slow)

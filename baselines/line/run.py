@@ -30,21 +30,19 @@ def c1_files(year: str, lab: str = "C1") -> tuple[Path, Path, Path]:
 
 
 def make_env(year: str, lab: str = "C1", mode: int | None = None, files: tuple[Path, Path, Path] | None = None):
-    """The bare env on the year's C1 files (or ``files``: lab, grid, config) with the live score
-    of ``mode`` (default: the year's)."""
-    from ciberrato_gym.envs.ciberrato_env import CiberRatoEnv
-    from ciberrato_gym.scoring.live import make_scorer
+    """The C1 task on the year's C1 files (or ``files``: lab, grid, config) with the live score
+    of ``mode`` (default: the year's), through the public registration."""
+    import gymnasium as gym
+
+    import ciberrato_gym  # noqa: F401 - registers the envs
 
     scoring = YEAR_MODE[year] if mode is None else mode
-
-    class LiveScoreEnv(CiberRatoEnv):
-        def _make_scorer(self):
-            return make_scorer(scoring, self.lab, self.params, grid=self.grid, world=None)
-
     lab_path, grid_path, params_path = files if files is not None else c1_files(year, lab)
-    env = LiveScoreEnv(lab_path, grid_path, params_path)
-    env.scoring = scoring
-    return env
+    env = gym.make(
+        "ciberrato_gym:CiberRato-C1-v0",
+        year=f"rmi-{year}", lab=lab_path, grid=grid_path, params=params_path, scoring=scoring,
+    )  # fmt: skip
+    return env.unwrapped
 
 
 def run_episode(

@@ -18,11 +18,11 @@ from .live import make_scorer
 from .mapfile import MapCanvas, format_path
 from .mapscore import MapScore, score_map
 from .pathscore import PathScore, score_path
-from .reference import best_tour, mapping_out, planning_out, reference_file, reference_map
+from .reference import best_tour, mapping_out, planning_out, reference_file, reference_map, shortest_closed_tour
 from .scripts import SCRIPTS, choose_script
 
 __all__ = [
     "SCRIPTS", "ControlScorer", "MapCanvas", "MapScore", "PathScore", "best_tour", "c1_loop", "choose_script",
     "format_path", "make_scorer", "mapping_out", "planning_out", "reference_file", "reference_map", "score_map",
-    "score_path",
+    "score_path", "shortest_closed_tour",
 ]  # fmt: skip

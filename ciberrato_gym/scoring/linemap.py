@@ -208,7 +208,7 @@ def line_tour(lab: Lab, network: LineNetwork | None = None) -> tuple[list[int], 
         legs = [steps[a][b] for a, b in zip(tour, tour[1:])]
         if None in legs:
             continue
-        length = _length((sum(leg[0] for leg in legs), sum(leg[1] for leg in legs)))  # type: ignore[index]
+        length = _length((sum(leg[0] for leg in legs), sum(leg[1] for leg in legs)))  # type: ignore[index, misc]
         if length < best:
             best, best_order = length, tour
     return (list(best_order) if best_order else []), best

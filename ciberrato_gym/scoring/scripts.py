@@ -20,6 +20,7 @@ Without a name, :func:`choose_script` picks ``2311`` for a reference whose map l
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..constants import LINE_MAP_COLUMNS, LINE_MAP_LINES, MAP_COLUMNS, MAP_LINES
 from .awk import records
@@ -54,7 +55,7 @@ class ScoringScript:
         return (self.columns + 1) / 2
 
 
-_LINE = {"columns": LINE_MAP_COLUMNS, "lines": LINE_MAP_LINES, "midpoint": MIDPOINT_NOT_SPACE}
+_LINE: dict[str, Any] = {"columns": LINE_MAP_COLUMNS, "lines": LINE_MAP_LINES, "midpoint": MIDPOINT_NOT_SPACE}
 SCRIPTS: dict[str, ScoringScript] = {
     "head": ScoringScript("head", "0e69ad1", "2024/25 and the current scripts", MAP_COLUMNS, MAP_LINES),
     "2122": ScoringScript(

@@ -118,7 +118,7 @@ async def _socket(request: web.Request) -> web.StreamResponse:
 
 
 async def _close_sockets(app: web.Application) -> None:
-    for ws in list(app[SOCKETS_KEY]):
+    for ws in list(app[SOCKETS_KEY]):  # type: ignore[index]
         await ws.close(code=WSCloseCode.GOING_AWAY, message=b"viewer stopped")
 
 

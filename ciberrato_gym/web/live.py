@@ -69,7 +69,7 @@ class _Protocol(asyncio.DatagramProtocol):
         self.hub.datagram(data, addr)
 
     def error_received(self, exc: Exception) -> None:  # ICMP port unreachable: nobody listens yet
-        self.hub.set_status(f"no simulator at {self.hub.target[0]}:{self.hub.target[1]} yet ({exc.strerror})")
+        self.hub.set_status(f"no simulator at {self.hub.target[0]}:{self.hub.target[1]} yet ({exc.strerror})")  # type: ignore[attr-defined]
 
 
 class LiveHub:
@@ -100,7 +100,7 @@ class LiveHub:
         loop = asyncio.get_running_loop()
         host, port = self.target
         info = await loop.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
-        self.target = info[0][4][:2]
+        self.target = info[0][4][:2]  # type: ignore[assignment]
         local = "127.0.0.1" if ipaddress.ip_address(self.target[0]).is_loopback else "0.0.0.0"
         self._transport, _ = await loop.create_datagram_endpoint(lambda: _Protocol(self), local_addr=(local, 0))
         with contextlib.suppress(OSError):  # room for the cycles of a sync run while the loop is busy
@@ -251,7 +251,7 @@ class LiveHub:
             "trail": trail,
         }
         if fresh:
-            msg["scene"] = self.scene()
+            msg["scene"] = self.scene()  # type: ignore[assignment]
         return msg
 
     def _with_ir(self, robots: list[dict[str, Any]]) -> list[dict[str, Any]]:
