@@ -191,7 +191,7 @@ class ProcessWatch:
         """Is a datagram (the Measures) still queued, unread, on the agent's socket?"""
         table = self._udp.read()
         at = table.find(self._inode) if table else -1
-        if at < 0:
+        if table is None or at < 0:
             return False  # the socket is closed
         line = table[table.rfind("\n", 0, at) + 1 : at].split()
         return len(line) > 4 and line[4].partition(":")[2].strip("0") != ""  # tx_queue:rx_queue
