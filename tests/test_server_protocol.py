@@ -144,8 +144,12 @@ def test_viewer_commands() -> None:
         P.parse_viewer_command(b'<Robot Id="2"/>')
 
 
-def test_score_and_pose_use_percent_g() -> None:
-    assert P.score_attrs(ScoreInfo(1234567, 3, 0, 2, False, "01")).startswith('Score="1.23457e+06"')
+def test_the_score_prints_signed_in_measures_and_unsigned_for_viewers_and_the_log() -> None:
+    """The simulator keeps the score unsigned 32-bit; Measures print it %d, the log and the
+    viewer %u (§8.1): −100 is ``-100`` in Measures and ``4294967196`` elsewhere."""
+    assert P.score_attrs(ScoreInfo(1234567, 3, 0, 2, False, "01")).startswith('Score="1234567" ArrivalTime="3"')
+    assert P.score_attrs(ScoreInfo(-100)).startswith('Score="-100"')
+    assert P.score_attrs(ScoreInfo(-100), unsigned=True).startswith('Score="4294967196"')
 
 
 def test_warnings_are_rate_limited() -> None:

@@ -156,6 +156,9 @@ def main(argv: list[str] | None = None) -> int:
     except (FormatError, FileNotFoundError) as err:
         print(f"ciberrato-gym serve: {err}", file=sys.stderr)
         return 2
+    except ValueError as err:  # a lab the scoring mode cannot score (a beacon off the line network)
+        print(f"ciberrato-gym serve: --scoring {args.scoring}: {err}", file=sys.stderr)
+        return 2
     except OSError as err:
         print(f"ciberrato-gym serve: {_bind_problem(args.host, args.port, err)}", file=sys.stderr)
         return 2

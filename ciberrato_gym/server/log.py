@@ -14,23 +14,15 @@ from pathlib import Path
 from typing import TextIO
 
 from ..formats.xmlio import fmt_g
-from ..physics.robot import Measures, Robot, RobotState, ScoreInfo
-from .protocol import LED_FIELDS, format_measures, on_off, pose_attrs, robot_head
+from ..physics.robot import Measures, Robot, RobotState
+from .protocol import LED_FIELDS, format_measures, on_off, pose_attrs, robot_head, score_attrs
 
 FLUSH_EVERY = 200  # entries between flushes
 
 
-def logged_score_attrs(score: ScoreInfo) -> str:
-    """The ``<Scores>`` attributes as the log prints them: the score unsigned (%u, §8.1, §10)."""
-    return (
-        f'Score="{score.unsigned}" ArrivalTime="{score.arrival_time}" ReturningTime="{score.returning_time}" '
-        f'Collisions="{score.collisions}" Collision="{score.collision}" VisitedMask="{score.visited_mask}"'
-    )
-
-
 def record_head(robot: Robot, state: RobotState | None = None) -> str:
     """``<Robot>``, ``<Pos>`` and ``<Scores>`` lines of one robot's record."""
-    scores = logged_score_attrs(robot.score)
+    scores = score_attrs(robot.score, unsigned=True)
     return f"\t{robot_head(robot, state)}\n\t\t<Pos {pose_attrs(robot)}/>\n\t\t<Scores {scores}/>\n"
 
 

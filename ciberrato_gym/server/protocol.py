@@ -21,7 +21,7 @@ from ..constants import (
 )
 from ..formats.params import SimParams, params_to_xml
 from ..formats.xmlio import fmt_g
-from ..physics.robot import Action, Measures, Robot, RobotState, ScoreInfo
+from ..physics.robot import Action, Measures, Robot, RobotState, ScoreInfo, signed_score
 
 MAX_REQUESTS = 64  # sensor-request attributes read from one datagram
 REPLY_REFUSED = '<Reply Status="Refused"></Reply>'
@@ -218,10 +218,14 @@ def parse_viewer_command(data: bytes) -> ViewerCommand:
 # --- what clients receive -----------------------------------------------------------------
 
 
-def score_attrs(score: ScoreInfo) -> str:
-    """The six score attributes shared by Measures ``<Score>``, log ``<Scores>`` and viewer states."""
+def score_attrs(score: ScoreInfo, unsigned: bool = False) -> str:
+    """The six score attributes shared by Measures ``<Score>``, log ``<Scores>`` and viewer states.
+
+    The simulator keeps the score unsigned 32-bit: Measures print it signed (%d), the log and the
+    viewer unsigned (%u), so −100 is ``-100`` in one and ``4294967196`` in the others (§8.1)."""
+    value = score.unsigned if unsigned else signed_score(score.score)
     return (
-        f'Score="{fmt_g(score.score)}" ArrivalTime="{score.arrival_time}" ReturningTime="{score.returning_time}" '
+        f'Score="{value}" ArrivalTime="{score.arrival_time}" ReturningTime="{score.returning_time}" '
         f'Collisions="{score.collisions}" Collision="{score.collision}" VisitedMask="{score.visited_mask}"'
     )
 
@@ -270,7 +274,7 @@ def pose_attrs(robot: Robot) -> str:
 def format_viewer_robot(robot: Robot, time: int) -> str:
     """The per-cycle robot state a viewer receives (§9.5)."""
     return (
-        f'<Robot Name="{_attr(robot.name)}" Id="{robot.id}" Time="{time}" {score_attrs(robot.score)} '
+        f'<Robot Name="{_attr(robot.name)}" Id="{robot.id}" Time="{time}" {score_attrs(robot.score, unsigned=True)} '
         f'State="{robot.state.value}">\n\t<Position {pose_attrs(robot)}/>\n</Robot>\n'
     )
 

@@ -29,6 +29,7 @@ from ..formats.lab import Lab, lab_to_xml
 from ..formats.params import SimParams, params_to_xml
 from ..physics.robot import Action, Measures, Robot, RobotState
 from ..physics.simulator import RegistrationError, Scorer, SimState, Simulator
+from ..scoring.reference import reference_file
 from . import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
 from .log import LogWriter, action_line, record_body, record_head
@@ -170,7 +171,10 @@ class Server:
     def __init__(self, config: ServerConfig, stderr: TextIO | None = None) -> None:
         self.config = config
         self.complain = Complaints(stderr, quiet=config.quiet)
-        scorer = make_scorer(config.scoring, config.lab, config.params, self.complain)
+        # Built with the grid so that a lab the mode cannot score (no loop in modes 1/4/7, a
+        # beacon off the line network in mode 6) is refused now, not at the Start (§8.5.2, §8.5.6).
+        scorer = make_scorer(config.scoring, config.lab, config.params, self.complain, grid=config.grid)
+        reference_file(config.scoring, config.lab, config.grid)
         # line_sensor=True: the original computes (and flips, §5.7) the line sensor in every lab
         self.sim = Simulator(
             config.lab,
@@ -501,25 +505,23 @@ class Server:
         self._start_pending = self._stop_pending = False
 
     def _write_reference_files(self) -> None:
-        """mapping.out (``--scoring 2``) or planning.out (3), as the robot first runs (§7.4)."""
-        mode = self.config.scoring
-        if mode not in (2, 3) or not self.robots:
-            return
-        try:
-            from ..scoring import reference
-        except ImportError as err:
-            self.complain(f"--scoring {mode} needs ciberrato_gym.scoring ({err}); no reference file written")
+        """mapping.out (``--scoring`` 2, 5) or planning.out (3, 6), as the robot first runs (§7.4),
+        from the first registered robot's grid slot."""
+        if not self.robots:
             return
         slot = self.sim.grid.positions[min(self.robots) - 1]
-        name, make = ("mapping.out", reference.mapping_out) if mode == 2 else ("planning.out", reference.planning_out)
+        made = reference_file(self.config.scoring, self.sim.lab, (slot.x, slot.y))
+        if made is None:
+            return
+        name, text = made
         try:
-            (self.config.workdir / name).write_text(make(self.sim.lab, (slot.x, slot.y)))
+            (self.config.workdir / name).write_text(text)
         except OSError as err:
             self.complain(f"cannot write {name}: {err}")
 
     def _note_reference_file(self, since: float) -> None:
         """Remember mapping.out / planning.out if this start wrote it (for the summary)."""
-        name = {2: "mapping.out", 3: "planning.out"}.get(self.config.scoring)
+        name = {2: "mapping.out", 3: "planning.out", 5: "mapping.out", 6: "planning.out"}.get(self.config.scoring)
         path = self.config.workdir / name if name else None
         with contextlib.suppress(OSError):
             if path is not None and path.stat().st_mtime >= since - 1.0 and str(path) not in self.written:
