@@ -45,6 +45,7 @@ ARC_POWER = 0.1  # forward power: the outer wheel runs at full power on a radius
 ARC_EXIT_DEG = 8.0
 # Time model for the return-home check (cycles): per cell, per turn, plus a safety margin.
 CYCLES_PER_CELL, CYCLES_PER_TURN, RETURN_MARGIN = 16, 14, 120
+MIN_EVIDENCE_CYCLES = 10  # no "nothing left to explore" before this many cycles of readings
 
 
 class Phase(str, Enum):
@@ -229,6 +230,11 @@ class ClassicalAgent:
                 self._revisited = True
                 self._map.forget_visits()
                 route = next_route(self._map, self.cell, self.run_dir, True)
+            if route is None and self.time < MIN_EVIDENCE_CYCLES:
+                # The map rests on a handful of readings: one noisy IR value at Time 0 can close
+                # the start cell's only open side. Hold still and keep reading instead of giving up.
+                self.route = deque()
+                return
             if route is not None:
                 leg = CYCLES_PER_CELL * len(route) + CYCLES_PER_TURN * turns([self.cell, *route])
                 if self.time + leg + self._return_cost() < self.sim_time:
