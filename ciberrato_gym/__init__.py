@@ -29,9 +29,21 @@ ENV_SPECS: dict[str, tuple[str, dict[str, Any]]] = {
     "CiberRato-C4-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2425"}),
     "CiberRato-C1-2122-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2122", "loop_order": "2122"}),
     "CiberRato-C4-2122-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2122"}),
-    # The line years' C1: painted-line loops, scored by that year's mode (4: 2022/23, 7: 2023/24).
+    # The line years (§8.5.1): painted lines, each challenge scored by its year's mode (C1: 4 in
+    # 2022/23, 7 in 2023/24; C2: 5; C3, C4: 6) and graded with its year's script (§8.5.8).
     "CiberRato-C1-2223-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2223"}),
     "CiberRato-C1-2324-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2324"}),
+    "CiberRato-C1a-2324-v0": (f"{_TASKS}:C1ControlEnv", {"year": "rmi-2324", "challenge": "C1a"}),
+    "CiberRato-C2-2223-v0": (f"{_TASKS}:C2MappingEnv", {"year": "rmi-2223"}),
+    "CiberRato-C2a-2223-v0": (f"{_TASKS}:C2MappingEnv", {"year": "rmi-2223", "challenge": "C2a"}),
+    "CiberRato-C2-2324-v0": (f"{_TASKS}:C2MappingEnv", {"year": "rmi-2324"}),
+    "CiberRato-C2min-2324-v0": (f"{_TASKS}:C2MappingEnv", {"year": "rmi-2324", "challenge": "C2-min"}),
+    "CiberRato-C3-2223-v0": (f"{_TASKS}:C3PlanningEnv", {"year": "rmi-2223"}),
+    "CiberRato-C3-2324-v0": (f"{_TASKS}:C3PlanningEnv", {"year": "rmi-2324"}),
+    "CiberRato-C3min-2324-v0": (f"{_TASKS}:C3PlanningEnv", {"year": "rmi-2324", "challenge": "C3-min"}),
+    "CiberRato-C4-2223-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2223"}),
+    "CiberRato-C4XL-2223-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2223", "challenge": "C4XL"}),
+    "CiberRato-C4-2324-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2324"}),
 }
 ENV_IDS: dict[str, str] = {env_id: entry for env_id, (entry, _) in ENV_SPECS.items()}
 

@@ -13,6 +13,17 @@ them to the env with :meth:`ChallengeEnv.submit` (text or file paths), before th
 after it (then ``submit`` returns the grade), and ``info["official"]`` of the last step
 carries the official-equivalent scores, from :func:`ciberrato_gym.scoring.grading.grade_episode`.
 
+**Years, variants and modes.** ``year`` picks the shipped preset folder (``rmi-2122``, ``rmi-2223``,
+``rmi-2324``, ``rmi-2425``), ``challenge`` a variant of the task's challenge in that year (C1a, C2a,
+C2-min, C3-min, C4XL; :func:`ciberrato_gym.resources.official_challenges`), and ``scoring`` the live
+scoring mode, by default the one the year's challenge ran with (§8.5.1). In the line modes (4–7) the
+tasks grade against the line years' 49 × 21 reference files (``mapping.out`` of mode 5,
+``planning.out`` of mode 6, §8.5.6) with the year's script version (``2223`` in 2022/23, ``2311`` in
+2023/24; ``script=`` names another, §8.5.8); agents write line maps with
+:class:`ciberrato_gym.scoring.linemap.LineMap` and line paths with
+:func:`ciberrato_gym.scoring.mapfile.format_path` (``scale=1``). Each year/variant is also a
+registered id ``CiberRato-<challenge>-<yyyy>-v0`` (hyphens dropped: ``CiberRato-C2min-2324-v0``).
+
 Rewards are ``sum(reward_weights[name] * info["rewards"][name])``; the weights' defaults are
 each class's :meth:`~ChallengeEnv.default_config` and a ``reward_weights={...}`` kwarg
 overrides any of them; ``env.unwrapped.config["reward_weights"]`` reads them back.
@@ -25,14 +36,24 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
+from ..formats.errors import FormatError
+from ..formats.lab import Lab
 from ..physics.simulator import Scorer
 from ..resources import DEFAULT_YEAR, challenge, preset
 from ..scoring.cells import Cell, cell_of
-from ..scoring.grading import grade_episode, map_ratio
+from ..scoring.grading import grade_episode, map_ratio, year_script
 from ..scoring.live import make_scorer
+from ..scoring.reference import reference_file
 from .ciberrato_env import CiberRatoEnv
 
 YEAR = DEFAULT_YEAR
+LINE_MODES = (4, 5, 6, 7)  # the line years' modes: their reference files are the 49 x 21 line maps (§8.5.6)
+CELL_FILES, LINE_FILES = (2, 3), (5, 6)  # the modes that write (mapping.out, planning.out)
+
+
+def challenge_base(name: str) -> str:
+    """The challenge a variant belongs to: ``C1a`` → ``C1``, ``C2-min`` → ``C2``, ``C4XL`` → ``C4``."""
+    return name.split("-")[0].removesuffix("XL").removesuffix("a")
 
 
 class ChallengeEnv(CiberRatoEnv):
@@ -40,10 +61,14 @@ class ChallengeEnv(CiberRatoEnv):
 
     ## Arguments
     As :class:`CiberRatoEnv`, plus ``year`` (the shipped preset folder, e.g. ``"rmi-2425"``;
-    ``lab``/``grid``/``params`` override its files), ``scoring`` (the live scoring mode 0–7 of
-    §8, from :func:`ciberrato_gym.scoring.live.make_scorer`; default the mode that year's
-    challenge used, :func:`ciberrato_gym.resources.challenge`) and ``reward_weights``
-    (overrides of :meth:`default_config`).
+    ``lab``/``grid``/``params`` override its files), ``challenge`` (a variant of the task's
+    challenge in that year, e.g. ``"C1a"``, ``"C2-min"``, ``"C4XL"``; default the challenge
+    itself), ``scoring`` (the live scoring mode 0–7 of §8, from
+    :func:`ciberrato_gym.scoring.live.make_scorer`; default the mode that year's challenge used,
+    :func:`ciberrato_gym.resources.challenge`), ``script`` (the scoring-script version that grades
+    the files, :data:`ciberrato_gym.scoring.scripts.SCRIPTS`; default the year's in the line
+    modes, :func:`ciberrato_gym.scoring.grading.year_script`) and ``reward_weights`` (overrides
+    of :meth:`default_config`). ``info["score"]`` is the live score.
     """
 
     challenge: ClassVar[str] = ""
@@ -64,32 +89,43 @@ class ChallengeEnv(CiberRatoEnv):
         leds: Any = None,
         scoring: int | None = None,
         reward_weights: Mapping[str, float] | None = None,
+        challenge: str | None = None,
+        script: str | None = None,
         **kwargs: Any,
     ) -> None:
+        variant = self.challenge if challenge is None else challenge
+        if challenge_base(variant) != self.challenge:
+            raise ValueError(f"challenge {variant!r} is not a {self.challenge} challenge; make the "
+                             f"CiberRato-{challenge_base(variant)}-v0 task for it")  # fmt: skip
         if lab is None or grid is None or params is None:
-            lab_p, grid_p, param_p = preset(year, self.challenge)
+            lab_p, grid_p, param_p = preset(year, variant)
             lab = lab_p if lab is None else lab
             grid = grid_p if grid is None else grid
             params = param_p if params is None else params
+        self._lab_source = lab.name if isinstance(lab, Lab) else str(lab)
         super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
-        self.year = year
-        self.scoring = self._official_scoring(year) if scoring is None else int(scoring)
+        self.year, self.variant = year, variant
+        self.scoring = self._official_scoring(year, variant) if scoring is None else int(scoring)
+        self.line_files = self.scoring in LINE_MODES
+        self.script = script if script is not None or not self.line_files else year_script(year)
         weights = dict(self.default_config()["reward_weights"])
         unknown = sorted(set(reward_weights or {}) - set(weights))
         if unknown:
             raise ValueError(f"unknown reward term(s) {unknown}; {type(self).__name__} has {sorted(weights)}")
         weights.update({k: float(v) for k, v in (reward_weights or {}).items()})
         self.reward_weights = weights
-        self.config.update(challenge=self.challenge, year=year, scoring=self.scoring, reward_weights=dict(weights))
+        self.config.update(
+            challenge=variant, year=year, scoring=self.scoring, script=self.script, reward_weights=dict(weights)
+        )
         self._submitted: dict[str, str] = {}
         self._ended = False
-        self._references: dict[str, str] = {}
+        self._references: dict[int, str] = {}
 
     @classmethod
-    def _official_scoring(cls, year: str) -> int | None:
+    def _official_scoring(cls, year: str, variant: str) -> int | None:
         """The scoring mode the year's challenge ran with (§8.5.1); the class's own if not shipped."""
         try:
-            return challenge(year, cls.challenge).scoring
+            return challenge(year, variant).scoring
         except FileNotFoundError:
             return cls.default_scoring
 
@@ -124,7 +160,18 @@ class ChallengeEnv(CiberRatoEnv):
     def _make_scorer(self) -> Scorer | None:
         if self.scoring is None:
             return None
-        return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, world=self.sim.world)
+        return self._checked_scorer()
+
+    def _checked_scorer(self, order: str | None = None) -> Scorer:
+        """The mode's scorer; a lab without the mode's loop (4, 7) fails naming the lab file (§8.5.2)."""
+        assert self.scoring is not None
+        try:
+            return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, order=order, world=self.sim.world)
+        except FormatError as err:
+            raise type(err)(f"{self._lab_source} (--scoring {self.scoring})", err.message) from None
+
+    def _task_info(self) -> dict[str, Any]:
+        return {"score": self.robot.score.score}
 
     def _reset_task(self) -> None:
         robot = self.robot
@@ -160,27 +207,30 @@ class ChallengeEnv(CiberRatoEnv):
             path_reference=path_reference,
             map_text=self._submitted.get("map"),
             path_text=self._submitted.get("path"),
+            script=self.script,
         )
 
     # --- references (built on first use, the lab never changes) -------------------------------
 
+    def _reference(self, which: int) -> str:
+        """Reference file ``which`` (0: mapping.out, 1: planning.out) of this lab and start, in the
+        cell years' form (modes 2/3, §8.2–8.3) or, in the line modes, the line years' (5/6, §8.5.6)."""
+        mode = (LINE_FILES if self.line_files else CELL_FILES)[which]
+        if mode not in self._references:
+            written = reference_file(mode, self.lab, self.start_xy)
+            assert written is not None
+            self._references[mode] = written[1]
+        return self._references[mode]
+
     @property
     def reference_map(self) -> str:
-        """``mapping.out`` for this lab and start (§8.2)."""
-        if "mapping" not in self._references:
-            from ..scoring.reference import mapping_out
-
-            self._references["mapping"] = mapping_out(self.lab, self.start_xy)
-        return self._references["mapping"]
+        """``mapping.out`` for this lab and start (§8.2; the 49 × 21 line map in the line modes)."""
+        return self._reference(0)
 
     @property
     def reference_planning(self) -> str:
-        """``planning.out`` for this lab and start (§8.3)."""
-        if "planning" not in self._references:
-            from ..scoring.reference import planning_out
-
-            self._references["planning"] = planning_out(self.lab, self.start_xy)
-        return self._references["planning"]
+        """``planning.out`` for this lab and start (§8.3; the line map and tour in the line modes)."""
+        return self._reference(1)
 
 
 class C1ControlEnv(ChallengeEnv):
@@ -190,25 +240,34 @@ class C1ControlEnv(ChallengeEnv):
     ``Box(-1, 1, (2,))``: left/right motor power × 0.15 (Finish is not offered: in C1 it wipes
     the score, spec §8.1; pass ``leds=("end",)`` to get it anyway).
     ## Observation space
-    As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons).
+    As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons);
+    in the line labs also ``line``, the 7-element line sensor (official noise:
+    LineSensorTrueProb 0.98).
     ## Rewards
-    One term, ``score``: the official live score's change this cycle, weight 1 (in scoring
-    mode 1: +10 per next loop cell entered in order, −CollisionWallPenalty (5) per collision
-    episode; the line years' modes 4 and 7 score their loops as §8.5 says).
+    One term, ``score``: the official live score's change this cycle, weight 1, so the
+    cumulative reward is the live score at every cycle, in any mode (mode 1: +10 per next loop
+    cell entered in order, −CollisionWallPenalty (5) per collision episode; the line years'
+    mode 4: +10 per next 1 × 1 loop cell, −10 per cycle off the loop, §8.5.3; mode 7 the same
+    on the 45° loop of points 0.5 apart, §8.5.4; modes 5/6: +10 per cycle away from the lines).
     ## Starting state
     The grid's slot 1 pose; ``info["score"]`` is the live score from then on.
     ## Episode end
     Truncated at SimTime (5000 cycles). ``info["official"]``: ``score`` (the live score),
-    ``loop_cells``, ``laps`` (completed laps), ``collisions``, ``cycles`` and ``finished``.
+    ``loop_cells`` (the loop's cells, or points in mode 7), ``laps`` (completed laps: mode 1
+    from the score, modes 4/7 from the loop points paid, 0 after Finish), ``collisions``,
+    ``cycles`` and ``finished``.
     ## Arguments
     As :class:`ChallengeEnv`, plus ``loop_order`` ("2425": straight/right/left, or "2122":
-    right/straight/left, §8.1).
+    right/straight/left, §8.1). ``scoring=4`` or ``7`` works with any lab; one without a loop
+    of the mode fails at ``reset`` with :class:`~ciberrato_gym.scoring.line_control.NoLoopError`
+    naming the lab file.
     ## Registered configurations
     * ``CiberRato-C1-v0``: ``year="rmi-2425"`` (loop order 2425).
     * ``CiberRato-C1-2122-v0``: ``year="rmi-2122", loop_order="2122"``.
-    * ``CiberRato-C1-2223-v0``: ``year="rmi-2223"`` (line loop, scoring mode 4, §8.5.3; the
-      grade has the live ``score`` but no ``laps``).
-    * ``CiberRato-C1-2324-v0``: ``year="rmi-2324"`` (45° line loop, scoring mode 7, §8.5.4).
+    * ``CiberRato-C1-2223-v0``: ``year="rmi-2223"`` (line loop of 116 cells, scoring mode 4, §8.5.3).
+    * ``CiberRato-C1-2324-v0``: ``year="rmi-2324"`` (45° line loop of 228 points, scoring mode 7, §8.5.4).
+    * ``CiberRato-C1a-2324-v0``: ``year="rmi-2324", challenge="C1a"`` (the C1a lab, C1 grid and
+      config; 220 points, mode 7).
     """
 
     challenge = "C1"
@@ -225,21 +284,18 @@ class C1ControlEnv(ChallengeEnv):
         self.config["loop_order"] = loop_order
 
     def _make_scorer(self) -> Scorer | None:
-        assert self.scoring is not None
-        order = self.loop_order if self.scoring == 1 else None
-        return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, order=order, world=self.sim.world)
+        return self._checked_scorer(self.loop_order if self.scoring == 1 else None)
 
     def _reset_task(self) -> None:
         super()._reset_task()
         self._last_score = self.robot.score.score
+        self._paid = 0  # loop points paid (modes 4, 7): the cycles whose score rose
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         score = self.robot.score.score
         delta, self._last_score = float(score - self._last_score), score
+        self._paid += delta > 0
         return {"score": delta}
-
-    def _task_info(self) -> dict[str, Any]:
-        return {"score": self.robot.score.score}
 
     @property
     def loop(self) -> list[Cell]:
@@ -254,13 +310,23 @@ class C1ControlEnv(ChallengeEnv):
         from ..scoring.control import CONTROL_CELL_REWARD
 
         grade = {**super().official_scores(), "score": self.robot.score.score}
-        if self.scoring != 1:  # the line modes (4, 7) count their own way: the live score only
+        if self.scoring in (4, 7):
+            return {**grade, **self._line_laps()}
+        if self.scoring != 1:  # modes 0, 2, 3, 5, 6 have no loop: the live score only
             return grade
         # The live score is +10 per loop cell minus the penalty per collision episode (§8.1);
         # after Finish only the penalty is left, and so no lap counts.
         penalty = self.params.collision_wall_penalty * grade["collisions"]
         cells = 0 if self.robot.end_led else round((grade["score"] + penalty) / CONTROL_CELL_REWARD)
         return {**grade, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
+
+    def _line_laps(self) -> dict[str, int]:
+        """Modes 4 and 7: the loop's length and the laps paid. The score rises only when a loop
+        point pays (+10; the off-loop −10 and a payment never meet, and CollisionWallPenalty is
+        below 10), so the paid points are the rising cycles, this step's included (§8.5.3–8.5.4)."""
+        loop = self.sim.scorer.loop_for(self.start_xy)  # type: ignore[union-attr]
+        paid = self._paid + (self.robot.score.score > self._last_score)
+        return {"loop_cells": len(loop), "laps": 0 if self.robot.end_led else paid // len(loop)}
 
 
 class C2MappingEnv(ChallengeEnv):
@@ -269,20 +335,29 @@ class C2MappingEnv(ChallengeEnv):
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0.
     ## Observation space
-    C2 config: IR, compass, beacon, ground, collision and GPS (with its per-run offset).
+    C2 config: IR, compass, beacon, ground, collision and GPS (with its per-run offset); in
+    the line labs also ``line`` (the line sensor, official noise kept).
     ## Rewards
     ``explore`` (weight 1) per cell entered for the first time, ``collision`` (weight −1) per
     collision episode; at the episode's end ``map`` (weight 100): map score / maximum of the
     submitted map (official mapping_score.awk rules against ``mapping.out``).
     ## Starting state
-    The grid's slot 1 pose; the live score is the mode-2 one (collision penalties, §8.2).
+    The grid's slot 1 pose; the live score is the mode-2 one (collision penalties, §8.2); in
+    mode 5 it counts up, +10 per cycle away from the lines (§8.5.7), and is not graded.
     ## Episode end
     Terminated on Finish, truncated at SimTime. ``info["official"]``: ``map_score``,
-    ``map_max``, ``map_submitted``, ``finished``, ``collisions``, ``cycles``.
+    ``map_max``, ``map_submitted``, ``script``, ``finished``, ``collisions``, ``cycles``.
     ## Arguments
-    As :class:`ChallengeEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``.
+    As :class:`ChallengeEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``. In
+    mode 5 the map is the 49 × 21 line map (:class:`~ciberrato_gym.scoring.linemap.LineMap`),
+    graded against the line ``mapping.out`` with the year's script (§8.5.8).
     ## Registered configurations
     * ``CiberRato-C2-v0``: ``year="rmi-2425"``.
+    * ``CiberRato-C2-2223-v0``: ``year="rmi-2223"`` (line map, mode 5, script 2223).
+    * ``CiberRato-C2a-2223-v0``: ``year="rmi-2223", challenge="C2a"`` (mode 5, script 2223).
+    * ``CiberRato-C2-2324-v0``: ``year="rmi-2324"`` (45° line map, mode 5, script 2311).
+    * ``CiberRato-C2min-2324-v0``: ``year="rmi-2324", challenge="C2-min"`` (the small lab, mode 5,
+      script 2311).
     """
 
     challenge = "C2"
@@ -308,20 +383,28 @@ class C3PlanningEnv(ChallengeEnv):
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0.
     ## Observation space
-    C3 config: IR, compass, beacons, ground, collision and GPS.
+    C3 config: IR, compass, beacons, ground, collision and GPS; in the line labs also ``line``.
     ## Rewards
     ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
     ``collision`` (−1) per collision episode; at the end ``path`` (100): the official path
     score (planning_score.awk, maximum 1) of the submitted path.
     ## Starting state
-    The grid's slot 1 pose; the live score is the mode-3 one (collision penalties, §8.3).
+    The grid's slot 1 pose; the live score is the mode-3 one (collision penalties, §8.3); in
+    mode 6 the §8.5.7 one (+10 per cycle away from the lines, not graded).
     ## Episode end
     Terminated on Finish, truncated at SimTime. ``info["official"]``: ``path_score``,
-    ``path_max``, ``path_error``, ``path_submitted``, ``finished``, ``collisions``, ``cycles``.
+    ``path_max``, ``path_error``, ``path_submitted``, ``script``, ``finished``, ``collisions``,
+    ``cycles``.
     ## Arguments
-    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(path_text=...)``.
+    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(path_text=...)``. In mode 6
+    the path is of line nodes (units, every 2, relative to the start node; ``format_path(nodes,
+    scale=1)``), graded against the line ``planning.out`` with the year's script (§8.5.8).
     ## Registered configurations
     * ``CiberRato-C3-v0``: ``year="rmi-2425"``.
+    * ``CiberRato-C3-2223-v0``: ``year="rmi-2223"`` (line tour, mode 6, script 2223).
+    * ``CiberRato-C3-2324-v0``: ``year="rmi-2324"`` (45° line tour, mode 6, script 2311).
+    * ``CiberRato-C3min-2324-v0``: ``year="rmi-2324", challenge="C3-min"`` (the small lab, mode 6,
+      script 2311).
     """
 
     challenge = "C3"
@@ -347,23 +430,29 @@ class C4Env(ChallengeEnv):
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0. The
     agent must return to the start and Finish.
     ## Observation space
-    C4 config: IR (σ 0.1), compass (σ 2°), beacons (σ 2°), ground, collision; motors 1.5 %.
+    C4 config: IR (σ 0.1), compass (σ 2°), beacons (σ 2°), ground, collision; motors 1.5 %;
+    in the line labs also ``line``.
     ## Rewards
     ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
     ``collision`` (−1) per collision episode; at the end ``map`` (50): map score / maximum and
     ``path`` (50): path score of the submitted files, both 0 unless the robot finished inside
     the start cell.
     ## Starting state
-    The grid's slot 1 pose; the live score is the mode-3 one (§8.4: "same simulator mode").
+    The grid's slot 1 pose; the live score is the mode-3 one (§8.4: "same simulator mode"),
+    in the line years the mode-6 one (§8.5.7).
     ## Episode end
     Terminated on Finish, truncated at SimTime. ``info["official"]``: map and path scores
-    (both against ``planning.out``), ``collisions``, ``cycles``, ``finished`` and
-    ``finished_at_start``.
+    (both against ``planning.out``, the line one in mode 6), ``script``, ``collisions``,
+    ``cycles``, ``finished`` and ``finished_at_start``.
     ## Arguments
     As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(map_text=..., path_text=...)``.
     ## Registered configurations
     * ``CiberRato-C4-v0``: ``year="rmi-2425"`` (beacons on).
     * ``CiberRato-C4-2122-v0``: ``year="rmi-2122"``.
+    * ``CiberRato-C4-2223-v0``: ``year="rmi-2223"`` (line map and tour, mode 6, script 2223).
+    * ``CiberRato-C4XL-2223-v0``: ``year="rmi-2223", challenge="C4XL"`` (the XL lab, mode 6,
+      script 2223).
+    * ``CiberRato-C4-2324-v0``: ``year="rmi-2324"`` (45° lines, mode 6, script 2311).
     """
 
     challenge = "C4"

@@ -13,6 +13,9 @@ start" or "the map ratio" cannot mean two things in two places:
 * **path score** — ``planning_score.awk`` against ``planning.out`` (§8.3), maximum 1;
 * **collisions** and **cycles** — the graders penalise collisions from the counter (§8.4).
 
+The line years (§8.5.8) grade the same way against the 49 × 21 line reference files, with the script
+version of their year (:func:`year_script`: ``2223`` for 2022/23, ``2311`` for 2023/24); ``script``
+names another (:data:`~.scripts.SCRIPTS`), and without one the reference's width decides.
 A file that was not handed in scores 0 (``*_submitted`` says which were).
 """
 
@@ -24,14 +27,24 @@ from typing import Any
 from .cells import same_cell
 from .mapscore import score_map
 from .pathscore import score_path
+from .scripts import choose_script
 
 Point = tuple[float, float]
 
+# The scripts the line years graded with (§8.5.8): 2022/23 the cf2ce28 version, 2023/24 from
+# 2023-11 on (the version its C2-C4 deliveries met) e533b73.
+YEAR_SCRIPTS = {"rmi-2223": "2223", "rmi-2324": "2311"}
+
+
+def year_script(year: str) -> str | None:
+    """The scoring-script version a line year graded with; ``None`` (the reference decides) otherwise."""
+    return YEAR_SCRIPTS.get(year)
+
 
 @lru_cache(maxsize=64)
-def map_maximum(reference: str) -> int:
+def map_maximum(reference: str, script: str | None = None) -> int:
     """The best map score against ``reference``: the reference scored against itself."""
-    return score_map(reference, reference).max
+    return score_map(reference, reference, script).max
 
 
 def finished_at_start(finished: bool, position: Point, start: Point) -> bool:
@@ -39,18 +52,18 @@ def finished_at_start(finished: bool, position: Point, start: Point) -> bool:
     return bool(finished) and same_cell(position, start)
 
 
-def map_grade(reference: str, map_text: str | None) -> dict[str, Any]:
+def map_grade(reference: str, map_text: str | None, script: str | None = None) -> dict[str, Any]:
     """``map_score`` (0 without a map), ``map_max`` and ``map_submitted``."""
     return {
-        "map_score": float(score_map(reference, map_text).score) if map_text is not None else 0.0,
-        "map_max": float(map_maximum(reference)),
+        "map_score": float(score_map(reference, map_text, script).score) if map_text is not None else 0.0,
+        "map_max": float(map_maximum(reference, script)),
         "map_submitted": map_text is not None,
     }
 
 
-def path_grade(planning: str, path_text: str | None) -> dict[str, Any]:
+def path_grade(planning: str, path_text: str | None, script: str | None = None) -> dict[str, Any]:
     """``path_score`` (0 without a path), ``path_max`` (1), ``path_error`` and ``path_submitted``."""
-    result = score_path(planning, path_text) if path_text is not None else None
+    result = score_path(planning, path_text, script=script) if path_text is not None else None
     return {
         "path_score": float(result.score) if result else 0.0,
         "path_max": 1.0,
@@ -70,10 +83,12 @@ def grade_episode(
     path_reference: str | None = None,
     map_text: str | None = None,
     path_text: str | None = None,
+    script: str | None = None,
 ) -> dict[str, Any]:
     """The official grade of an episode: always ``finished``, ``finished_at_start``,
     ``collisions`` and ``cycles``; the map keys when ``map_reference`` is given (C2, C4), the
-    path keys when ``path_reference`` (the ``planning.out`` text) is given (C3, C4)."""
+    path keys when ``path_reference`` (the ``planning.out`` text) is given (C3, C4), and then
+    ``script``, the name of the scoring-script version that graded them."""
     grade: dict[str, Any] = {
         "finished": bool(finished),
         "finished_at_start": finished_at_start(finished, position, start),
@@ -81,9 +96,12 @@ def grade_episode(
         "cycles": int(cycles),
     }
     if map_reference is not None:
-        grade.update(map_grade(map_reference, map_text))
+        grade.update(map_grade(map_reference, map_text, script))
     if path_reference is not None:
-        grade.update(path_grade(path_reference, path_text))
+        grade.update(path_grade(path_reference, path_text, script))
+    reference = map_reference if map_reference is not None else path_reference
+    if reference is not None:
+        grade["script"] = choose_script(reference, script).name
     return grade
 
 

@@ -13,6 +13,12 @@
   kept; ids written `` i``, the length ``%f``. A beacon on a separate piece of line is FLT_MAX away, so no
   tour beats 2147483647: the tour line is empty and the length ``2147483647.000000``.
 
+**Agents** write their line map with the same class: :meth:`LineMap.blank` is an empty 49 × 21 map whose
+nodes are given relative to the start node, in units (even numbers, nodes are 2 apart);
+:meth:`LineMap.mark_line` draws the line between two neighbouring nodes (``-`` ``|`` ``/`` ``\\`` half-way),
+:meth:`LineMap.mark_start` the ``I`` and :meth:`LineMap.mark_target` a digit. Line paths are
+:func:`~ciberrato_gym.scoring.mapfile.format_path` with ``scale=1`` (points already in units).
+
 Where the simulator has undefined behaviour this module chooses:
 
 * a beacon that is not a node (no line touches it) aborts the simulator after the map lines
@@ -30,6 +36,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from ..constants import LINE_MAP_COLUMNS, LINE_MAP_LINES
 from ..formats.lab import Lab
 from ..physics.world import point_in_polygon
 
@@ -68,13 +75,29 @@ def map_size(lab: Lab) -> tuple[int, int]:
 
 
 class LineMap:
-    """The character grid of a line map, (lx, ly) with ly = 0 at the bottom, centred on the start's node."""
+    """The character grid of a line map, (lx, ly) with ly = 0 at the bottom, centred on the start's node.
 
-    def __init__(self, lab: Lab, start: tuple[float, float]) -> None:
-        self.columns, self.lines = map_size(lab)
+    ``origin`` (ix, iy) is the start's node in node steps: node (2cx, 2cy) is drawn at
+    (2(cx − ix) + 24, 2(cy − iy) + 10). :meth:`for_lab` places a lab's reference map; :meth:`blank`
+    (origin (0, 0)) is an agent's map, whose nodes are relative to the start node.
+    """
+
+    def __init__(self, columns: int = LINE_MAP_COLUMNS, lines: int = LINE_MAP_LINES, origin: Node = (0, 0)) -> None:
+        self.columns, self.lines = columns, lines
         self.centre = (self.columns // 2, self.lines // 2)
-        self.origin = (math.floor(start[0] / NODE_STEP), math.floor(start[1] / NODE_STEP))  # (ix, iy)
+        self.origin = origin
         self._chars = [[" "] * self.columns for _ in range(self.lines)]
+
+    @classmethod
+    def for_lab(cls, lab: Lab, start: tuple[float, float]) -> LineMap:
+        """The empty map of ``lab``'s size, centred on the node at or below-left of ``start`` (§8.5.6)."""
+        columns, lines = map_size(lab)
+        return cls(columns, lines, (math.floor(start[0] / NODE_STEP), math.floor(start[1] / NODE_STEP)))
+
+    @classmethod
+    def blank(cls, columns: int = LINE_MAP_COLUMNS, lines: int = LINE_MAP_LINES) -> LineMap:
+        """An agent's empty map (49 × 21): nodes are given in units relative to the start node."""
+        return cls(columns, lines)
 
     def position(self, cx: int, cy: int) -> tuple[int, int]:
         """(lx, ly) of the node (2cx, 2cy)."""
@@ -83,6 +106,31 @@ class LineMap:
     def put(self, lx: int, ly: int, char: str) -> None:
         if 0 <= lx < self.columns and 0 <= ly < self.lines:  # the simulator writes outside its array
             self._chars[ly][lx] = char
+
+    # --- an agent's map: nodes in units relative to the start node -------------------------------
+
+    def _node(self, node: tuple[int, int]) -> tuple[int, int]:
+        """(lx, ly) of a node given in units relative to the start node (both even)."""
+        if node[0] % NODE_STEP or node[1] % NODE_STEP:
+            raise ValueError(f"line node {node} is not a node: nodes are every {NODE_STEP} units (even x and y)")
+        return self.centre[0] + node[0], self.centre[1] + node[1]
+
+    def mark_line(self, a: tuple[int, int], b: tuple[int, int]) -> None:
+        """The line from node ``a`` to its neighbour ``b`` (2 units apart on an axis or a 45° diagonal)."""
+        (ax, ay), (bx, by) = self._node(a), self._node(b)
+        dx, dy = bx - ax, by - ay
+        if (dx, dy) == (0, 0) or abs(dx) not in (0, NODE_STEP) or abs(dy) not in (0, NODE_STEP):
+            raise ValueError(f"line nodes {a} and {b} are not neighbours (2 units apart, straight or at 45°)")
+        char = LINE_VERTICAL if dx == 0 else LINE_HORIZONTAL if dy == 0 else LINE_RISING if dx == dy else LINE_FALLING
+        self.put((ax + bx) // 2, (ay + by) // 2, char)
+
+    def mark_start(self) -> None:
+        """The ``I`` at the start node."""
+        self.put(*self.centre, LINE_START)
+
+    def mark_target(self, target: int, node: tuple[int, int]) -> None:
+        """Target ``target``'s digit at a node (units relative to the start node); target 0 replaces the ``I``."""
+        self.put(*self._node(node), chr(48 + target))
 
     def to_text(self) -> str:
         return "".join("".join(self._chars[ly]) + "\n" for ly in reversed(range(self.lines)))
@@ -110,7 +158,7 @@ def _draw_lines(grid: LineMap, network: LineNetwork, lab: Lab) -> None:
 def line_map(lab: Lab, start: tuple[float, float], digits: bool, network: LineNetwork | None = None) -> str:
     """The map lines (with a newline each) of mapping.out (``digits=False``) or planning.out."""
     network = network or LineNetwork(lab)
-    grid = LineMap(lab, start)
+    grid = LineMap.for_lab(lab, start)
     _draw_lines(grid, network, lab)
     grid.put(*grid.centre, LINE_START)
     if digits:

@@ -106,6 +106,10 @@ def map_lines(text: str) -> list[str]:
     return lines
 
 
-def format_path(cells: Iterable[Offset]) -> str:
-    """``.path`` text from relative cell offsets: ``x y`` in units (2 per cell), y up, one per line."""
-    return "".join(f"{2 * dx} {2 * dy}\n" for dx, dy in cells)
+def format_path(cells: Iterable[Offset], scale: int = 2) -> str:
+    """``.path`` text from relative offsets: ``x y`` in units, y up, one per line.
+
+    Offsets are cells (``scale`` 2 units each) or, with ``scale=1``, units: the line years' paths
+    are nodes 2 units apart, relative to the start node (§8.5.8).
+    """
+    return "".join(f"{scale * dx} {scale * dy}\n" for dx, dy in cells)
