@@ -13,10 +13,10 @@ keyword arguments the env must be made with for this policy (``ciberrato-gym rol
 them to ``gym.make``). A plain class works as a factory (``MyAgent(env)``).
 
 Names are looked up in the installed packages' entry points of group ``ciberrato_gym.policies``
-(this project registers ``wander`` and ``classical`` in ``pyproject.toml``); a checkout that
+(this project registers ``wander``, ``classical`` and ``line`` in ``pyproject.toml``); a checkout that
 was not re-installed knows the shipped ones from :data:`SHIPPED`. Anything with a colon is
 ``MODULE:NAME`` (``my_agent:Agent``, or a file: ``path/to/my_agent.py:Agent``). The core
-imports no baseline: ``classical`` is only a name here, resolved when asked for.
+imports no baseline: ``classical`` and ``line`` are only names here, resolved when asked for.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ GROUP = "ciberrato_gym.policies"
 SHIPPED: dict[str, str] = {
     "wander": "ciberrato_gym.policies:wander",
     "classical": "baselines.classical.policy:classical",
+    "line": "baselines.line.controller:make_policy",
 }
 
 

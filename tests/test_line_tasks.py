@@ -75,7 +75,7 @@ def test_c1_cumulative_reward_is_the_official_live_score_at_every_cycle(trace: P
     assert env.unwrapped.scoring == header["scoring"]
     scores = [(rec["time"], total, info["score"], rec["next_score"]) for rec, total, info in _replay(env, records)]
     assert len(scores) == len(records) and any(expected for *_, expected in scores)
-    bad = [(t, total, score, expected) for t, total, score, expected in scores if total != expected or score != expected]
+    bad = [row for row in scores if row[1] != row[3] or row[2] != row[3]]
     assert not bad, f"first mismatch (time, cumulative reward, info score, next_score): {bad[0]}"
 
 

@@ -19,7 +19,7 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-YEAR_MODE = {"2223": 4, "2324": 7}  # the C1 scoring mode of each line year (§8.5.1)
+YEARS = ("2223", "2324")  # the line years; their C1 modes (4, 7, §8.5.1) are the task's defaults
 
 
 def c1_files(year: str, lab: str = "C1") -> tuple[Path, Path, Path]:
@@ -30,19 +30,19 @@ def c1_files(year: str, lab: str = "C1") -> tuple[Path, Path, Path]:
 
 
 def make_env(year: str, lab: str = "C1", mode: int | None = None, files: tuple[Path, Path, Path] | None = None):
-    """The C1 task on the year's C1 files (or ``files``: lab, grid, config) with the live score
-    of ``mode`` (default: the year's), through the public registration."""
+    """The C1 task of the year (``challenge=lab``: C1 or C1a) with the live score of ``mode`` (default:
+    the year's, §8.5.1), through the public registration; ``files`` (lab, grid, config) replace the
+    shipped ones."""
     import gymnasium as gym
 
     import ciberrato_gym  # noqa: F401 - registers the envs
 
-    scoring = YEAR_MODE[year] if mode is None else mode
-    lab_path, grid_path, params_path = files if files is not None else c1_files(year, lab)
-    env = gym.make(
-        "ciberrato_gym:CiberRato-C1-v0",
-        year=f"rmi-{year}", lab=lab_path, grid=grid_path, params=params_path, scoring=scoring,
-    )  # fmt: skip
-    return env.unwrapped
+    kwargs: dict[str, Any] = {"year": f"rmi-{year}", "challenge": lab}
+    if mode is not None:
+        kwargs["scoring"] = mode
+    if files is not None:
+        kwargs.update(zip(("lab", "grid", "params"), files))
+    return gym.make("ciberrato_gym:CiberRato-C1-v0", **kwargs).unwrapped
 
 
 def run_episode(
@@ -60,8 +60,7 @@ def run_episode(
     begin = time.perf_counter()
     obs, info = env.reset(seed=seed)
     policy.reset(obs, info)
-    start = info["pose"][:2]
-    loop_length = len(env.sim.scorer.loop_for(start))
+    loop_length = env.official_scores()["loop_cells"]
     score = paid = off_loop = cycles = 0
     done = False
     while not done and (max_cycles is None or cycles < max_cycles):
@@ -124,7 +123,7 @@ def print_summary(row: dict[str, Any]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.line.run", description=__doc__.split("\n")[0])
-    parser.add_argument("--year", choices=sorted(YEAR_MODE), required=True, help="course year of the C1 lab")
+    parser.add_argument("--year", choices=YEARS, required=True, help="course year of the C1 lab")
     parser.add_argument("--lab", default="C1", choices=("C1", "C1a"), help="C1 (default) or C1a (2324 only)")
     parser.add_argument("--episodes", type=int, default=10, help="seeds to run (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
