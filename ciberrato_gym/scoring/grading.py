@@ -33,11 +33,13 @@ Point = tuple[float, float]
 
 # The scripts the line years graded with (§8.5.8): 2022/23 the cf2ce28 version, 2023/24 from
 # 2023-11 on (the version its C2-C4 deliveries met) e533b73.
-YEAR_SCRIPTS = {"rmi-2223": "2223", "rmi-2324": "2311"}
+# The scripts each year's students were graded with (§8.3 "Older versions", §8.5.8); 2024/25 uses
+# the current one (``None``: chosen from the reference file's shape).
+YEAR_SCRIPTS = {"rmi-2122": "2122", "rmi-2223": "2223", "rmi-2324": "2311"}
 
 
 def year_script(year: str) -> str | None:
-    """The scoring-script version a line year graded with; ``None`` (the reference decides) otherwise."""
+    """The scoring-script version a year graded with; ``None`` (the reference decides) for 2024/25."""
     return YEAR_SCRIPTS.get(year)
 
 
