@@ -1,12 +1,16 @@
 """The ``ciberrato-gym`` command line: one sub-command per job, each a module's ``main``.
 
 Sub-commands are resolved lazily, so ``ciberrato-gym replay`` does not import the server.
+Every sub-command runs through :func:`ciberrato_gym.errors.guarded`: bad input ends in one
+``error: …`` line and exit 2, Ctrl-C in one line and exit 130; ``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+
+from .errors import guarded, split_debug
 
 # name -> (module, function, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
@@ -23,12 +27,12 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 def _usage() -> str:
     lines = ["usage: ciberrato-gym COMMAND [ARGS...]", "", "commands:"]
     lines += [f"  {name:10s} {text}" for name, (_, _, text) in COMMANDS.items()]
-    lines.append("\n'ciberrato-gym COMMAND --help' describes a command's arguments.")
+    lines.append("\n'ciberrato-gym COMMAND --help' describes a command's arguments; --debug shows tracebacks.")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
+    args, debug = split_debug(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
         print(_usage())
         return 0
@@ -42,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ImportError, AttributeError) as err:
         print(f"ciberrato-gym: command {name!r} is not available ({err})", file=sys.stderr)
         return 2
-    return int(entry(rest) or 0)
+    return guarded(entry, rest, debug)
 
 
 if __name__ == "__main__":

@@ -70,6 +70,12 @@ MAX_REGISTRATION_BYTES = 1023
 MAX_ACTION_BYTES = 1023
 MAX_VIEWER_COMMAND_BYTES = 63
 
+# --- limits of this implementation (the original accepts anything and then hangs or crashes) ---
+# A lab side longer than this is refused when the file is read: the official labs are 28×14, and
+# a 1e9-unit lab would make the cell grid the scorers search (and the renderer) unbounded.
+MAX_LAB_SIZE = 200.0  # units per side (100 cells); also what the GPS observation's bounds cover
+MAX_SENSOR_LATENCY = 1000  # cycles; every sensor keeps a FIFO of this length (§5.1)
+
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1
 MAP_LINES = 27  # 4 * 7 - 1

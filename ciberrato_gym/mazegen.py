@@ -11,7 +11,6 @@ walls; the others 2) and target Radius 1.0. Everything is drawn from
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -181,13 +180,12 @@ def named_mazes() -> dict[str, Path]:
 
 
 def grid_for(lab_path: Path) -> Path:
-    """The grid file that goes with a shipped lab (the seed mazes use the 2024/25 C4 grid)."""
+    """The grid file that goes with a lab: :func:`default_grid_path` (what ``generate`` writes),
+    except for the shipped seed mazes, which use the 2024/25 C4 grid."""
     lab_path = Path(lab_path)
     if lab_path.parent.name == "seed-c4":
         return labs_dir() / "rmi-2425" / "C4-grid.xml"
-    if not lab_path.name.endswith("-lab.xml"):
-        raise ValueError(f"{lab_path}: not a '<name>-lab.xml' file, no matching grid known")
-    return lab_path.with_name(lab_path.name[: -len("-lab.xml")] + "-grid.xml")
+    return default_grid_path(lab_path)
 
 
 # --- command line --------------------------------------------------------------------------------------
@@ -205,6 +203,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def default_grid_path(lab_path: Path) -> Path:
+    """The one naming rule of a lab's grid: ``X-lab.xml`` -> ``X-grid.xml``, any other ``X.xml`` -> ``X-grid.xml``."""
+    lab_path = Path(lab_path)
     name = lab_path.name
     stem = name[: -len("-lab.xml")] if name.endswith("-lab.xml") else lab_path.stem
     return lab_path.with_name(f"{stem}-grid.xml")
@@ -224,13 +224,13 @@ def main(argv: list[str]) -> int:
         write_maze(args.seed, args.output, grid_path, args.beacons, args.loops)
     except ValueError as err:
         parser.error(str(err))
-    except OSError as err:
-        where = FormatError(str(err.filename or args.output), f"cannot be written ({err.strerror})")
-        print(f"ciberrato-gym: {where}", file=sys.stderr)
-        return 2
+    except OSError as err:  # printed as one "error:" line by ciberrato_gym.errors
+        raise FormatError(str(err.filename or args.output), f"cannot be written ({err.strerror})") from None
     print(f"wrote {args.output} and {grid_path}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)

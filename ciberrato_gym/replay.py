@@ -225,4 +225,6 @@ def _shipped_labs() -> Path:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)

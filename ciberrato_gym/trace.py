@@ -31,7 +31,9 @@ def read_trace(path: str | Path) -> Trace:
     """Read and validate a trace file; errors name the file and line."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise FormatError(str(path), f"is not a text file (a {TRACE_FORMAT} trace is UTF-8 JSON lines)") from None
     except OSError as err:
         raise FormatError(str(path), f"cannot be read ({err.strerror})") from None
     rows = []

@@ -254,9 +254,9 @@ def test_self_intersecting_free_wall_is_rejected():
     assert "bowtie.xml" in str(err.value) and "Wall" in str(err.value) and "Corner" in str(err.value)
 
 
-def test_lab_defaults_name_size_beacon_height_and_target_radius():
-    lab = parse_lab('<Lab><Beacon X="1" Y="2"/><Target X="1" Y="2"/></Lab>')
-    assert (lab.name, lab.width, lab.height) == ("NO NAMED LAB", 16.0, 16.0)
+def test_lab_defaults_name_beacon_height_and_target_radius():
+    lab = parse_lab('<Lab Width="16" Height="16"><Beacon X="1" Y="2"/><Target X="1" Y="2"/></Lab>')
+    assert lab.name == "NO NAMED LAB"
     assert lab.beacons[0].height == 0.0 and lab.targets[0].radius == 2.0
     assert sorted(lab.border) == [(0, 0), (0, 16), (16, 0), (16, 16)]
 

@@ -13,10 +13,11 @@ import numpy as np
 from gymnasium import spaces
 
 from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
-from ..formats import Grid, Lab, SimParams, parse_grid, parse_lab, parse_params
+from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import RobotState
 from ..resources import preset
+from . import validation as check
 
 PathOrLab = str | os.PathLike | Lab | None
 PathOrGrid = str | os.PathLike | Grid | None
@@ -101,7 +102,16 @@ class CiberRatoEnv(gym.Env):
         leds: Sequence[str] = (),
         render_mode: str | None = None,
     ) -> None:
+        lab = check.check_file_argument("lab", lab, Lab)
+        grid = check.check_file_argument("grid", grid, Grid)
+        params = check.check_file_argument("params", params, SimParams)
+        ir_angles = check.check_ir_angles(ir_angles)
+        noise = check.check_noise(noise)
+        noise_free = check.check_flag("noise_free", noise_free)
+        gps = check.check_flag("gps", gps, optional=True)
+        gps_offset = check.check_gps_offset(gps_offset)
         self.lab, self.grid = load_lab(lab), load_grid(grid)
+        check_grid_in_lab(self.grid, self.lab)
         p = load_params(params)
         if noise_free:
             p = p.without_noise()

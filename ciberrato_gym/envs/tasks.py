@@ -14,6 +14,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..formats import require_finite_run
 from ..physics.robot import RobotState
 from ..resources import preset
 from .ciberrato_env import CiberRatoEnv
@@ -45,6 +46,7 @@ class ChallengeEnv(CiberRatoEnv):
             leds=self.default_leds if leds is None else leds,
             **kwargs,
         )
+        require_finite_run(self.params, f"the {self.challenge} task (scored at the episode's end)")
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self._submitted: dict[str, str] = {}
         self._map_max: int | None = None

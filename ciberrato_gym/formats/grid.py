@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from .errors import FormatError
 from .xmlio import XmlSource, fmt_g, get_float, read_root
+
+if TYPE_CHECKING:
+    from .lab import Lab
 
 
 @dataclass(frozen=True)
@@ -22,6 +26,7 @@ class Grid:
     """Start slots; slot k (1-based) is robot Id k. Their number caps the number of robots."""
 
     positions: tuple[Position, ...]
+    source: str = field(default="<grid>", compare=False)  # the file it was read from, for error messages
 
 
 def parse_grid(source: XmlSource, name: str | None = None) -> Grid:
@@ -34,7 +39,25 @@ def parse_grid(source: XmlSource, name: str | None = None) -> Grid:
     )
     if not positions:
         raise FormatError(label, "the grid has no start slot", "Grid", "Position")
-    return Grid(positions)
+    return Grid(positions, label)
+
+
+def check_grid_in_lab(grid: Grid, lab: Lab) -> None:
+    """Refuse start slots whose centre is not strictly inside the lab's arena (0, Width) × (0, Height).
+
+    A grid and its lab are separate files (§7.3), so this is checked where both are known (the
+    env, the server): a start at (100, 100) in a 28×14 lab would drive a robot in the void.
+    """
+    for k, p in enumerate(grid.positions, 1):
+        for attr, value, side in (("X", p.x, lab.width), ("Y", p.y, lab.height)):
+            if not 0.0 < value < side:
+                raise FormatError(
+                    grid.source,
+                    f"slot {k} at ({p.x:g}, {p.y:g}) lies outside the arena of lab {lab.name!r} "
+                    f"({lab.width:g}×{lab.height:g}): {attr} must lie strictly between 0 and {side:g}",
+                    "Position",
+                    attr,
+                )
 
 
 def grid_to_xml(grid: Grid) -> str:

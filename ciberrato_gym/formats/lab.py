@@ -19,6 +19,7 @@ from ..constants import (
     DEFAULT_LAB_HEIGHT,
     DEFAULT_LAB_NAME,
     DEFAULT_LAB_WIDTH,
+    MAX_LAB_SIZE,
     ROW_LAST_COLUMN,
     TARGET_DEFAULT_RADIUS,
     WALL_DEFAULT_HEIGHT,
@@ -204,34 +205,64 @@ def order_counter_clockwise(corners: list[Point], label: str) -> tuple[Point, ..
 
 
 def parse_lab(source: XmlSource, name: str | None = None) -> Lab:
-    """Read a Lab XML file (path or XML text). Raises :class:`FormatError` naming the fault."""
+    """Read a Lab XML file (path or XML text). Raises :class:`FormatError` naming the fault.
+
+    Besides the format itself, values that make no physical sense are refused here, at the
+    boundary: a missing or non-positive ``Width``/``Height``, a side beyond ``MAX_LAB_SIZE``, and
+    beacons or targets outside the arena.
+    """
     root, label = read_root(source, "Lab", name)
-    width = get_float(root, "Width", DEFAULT_LAB_WIDTH, label)
-    height = get_float(root, "Height", DEFAULT_LAB_HEIGHT, label)
-    if width <= 0 or height <= 0:
-        raise FormatError(label, "the arena must have a positive size", "Lab", "Width/Height")
+    width = _arena_side(root, "Width", DEFAULT_LAB_WIDTH, label)
+    height = _arena_side(root, "Height", DEFAULT_LAB_HEIGHT, label)
     beacons: list[Beacon] = []
     targets: list[Target] = []
     layout: list[Row | Wall] = []
     for el in root:
         if el.tag == "Beacon":
-            beacons.append(
-                Beacon(
-                    get_float(el, "X", None, label),
-                    get_float(el, "Y", None, label),
-                    get_float(el, "Height", BEACON_DEFAULT_HEIGHT, label),
-                )
-            )
+            x, y = _point_in_arena(el, width, height, label)
+            beacons.append(Beacon(x, y, get_float(el, "Height", BEACON_DEFAULT_HEIGHT, label)))
         elif el.tag == "Target":
             radius = get_float(el, "Radius", TARGET_DEFAULT_RADIUS, label)
             if radius < 0:
                 raise FormatError(label, "radius must not be negative", "Target", "Radius")
-            targets.append(Target(get_float(el, "X", None, label), get_float(el, "Y", None, label), radius))
+            targets.append(Target(*_point_in_arena(el, width, height, label), radius))
         elif el.tag == "Row":
             layout.append(_parse_row(el, height, label))
         elif el.tag == "Wall":
             layout.append(_parse_wall(el, label))
     return Lab(root.get("Name", DEFAULT_LAB_NAME), width, height, tuple(beacons), tuple(targets), tuple(layout))
+
+
+def _arena_side(root: ET.Element, attr: str, official_default: float, label: str) -> float:
+    """``Width`` or ``Height``: required, positive and at most ``MAX_LAB_SIZE``.
+
+    The official simulator silently assumes its default 16×16 lab (§1) when the attribute is
+    missing; a lab file without its size is almost always a mistake, so it is refused here.
+    """
+    if root.get(attr) is None:
+        raise FormatError(
+            label,
+            f"required attribute is missing (the official simulator would assume {official_default:g}, "
+            f'the size of its default 16×16 lab; the official labs say Width="28" Height="14")',
+            "Lab",
+            attr,
+        )
+    value = get_float(root, attr, None, label)
+    if value <= 0:
+        raise FormatError(label, f"the arena's size must be positive, got {root.get(attr)!r}", "Lab", attr)
+    if value > MAX_LAB_SIZE:
+        limit = f"the limit of {MAX_LAB_SIZE:g} units (the official labs are 28×14)"
+        raise FormatError(label, f"{root.get(attr)!r} is beyond {limit}", "Lab", attr)
+    return value
+
+
+def _point_in_arena(el: ET.Element, width: float, height: float, label: str) -> Point:
+    """The required ``X``, ``Y`` of a beacon or target, which must lie in [0, Width] × [0, Height]."""
+    point = get_float(el, "X", None, label), get_float(el, "Y", None, label)
+    for attr, value, side in (("X", point[0], width), ("Y", point[1], height)):
+        if not 0.0 <= value <= side:
+            raise FormatError(label, f"{el.get(attr)!r} lies outside the arena (0..{side:g})", el.tag, attr)
+    return point
 
 
 def _parse_row(el: ET.Element, lab_height: float, label: str) -> Row:

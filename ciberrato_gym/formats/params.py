@@ -9,7 +9,7 @@ layout, as in its registration Reply and its log.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import constants as C
 from .errors import FormatError
@@ -55,6 +55,7 @@ class SimParams:
     home_reward: float = C.DEFAULT_HOME_REWARD
     lab: str | None = None
     grid: str | None = None
+    source: str = field(default="<parameters>", compare=False)  # the file it was read from, for error messages
 
     def replace(self, **changes: object) -> SimParams:
         """A copy with some fields changed (e.g. ``params.replace(motors_noise=0)``)."""
@@ -114,6 +115,12 @@ _NON_NEGATIVE = {
     "gps_lin_noise", "gps_dir_noise", "n_requests_per_cycle", "obstacle_latency", "beacon_latency",
     "ground_latency", "compass_latency", "collision_latency", "beacon_aperture",
 }  # fmt: skip
+_POSITIVE = {"cycle_time"}  # a cycle of 0 ms has no rate (the env's render rate is 1000 / CycleTime)
+_AT_MOST = {  # fields with an upper limit of this implementation (constants.py)
+    "obstacle_latency": C.MAX_SENSOR_LATENCY, "beacon_latency": C.MAX_SENSOR_LATENCY,
+    "ground_latency": C.MAX_SENSOR_LATENCY, "compass_latency": C.MAX_SENSOR_LATENCY,
+    "collision_latency": C.MAX_SENSOR_LATENCY,
+}  # fmt: skip
 _FIELD_TYPES = {f.name: f.type for f in dataclasses.fields(SimParams)}
 
 
@@ -133,8 +140,7 @@ def parse_params(source: XmlSource, name: str | None = None, base: SimParams | N
             value = get_int(root, attr, default, label)
         else:
             value = get_float(root, attr, default, label)
-        if fname in _NON_NEGATIVE and value < 0:  # type: ignore[operator]
-            raise FormatError(label, f"must not be negative, got {root.get(attr)!r}", "Parameters", attr)
+        _check_range(fname, value, attr, root.get(attr), label)
         changes[fname] = value
     prob = changes.get("line_sensor_true_prob", current.line_sensor_true_prob)
     if not 0.0 <= prob <= 1.0:  # type: ignore[operator]
@@ -142,7 +148,35 @@ def parse_params(source: XmlSource, name: str | None = None, base: SimParams | N
     for attr, fname in (("Lab", "lab"), ("Grid", "grid")):
         if attr in root.attrib:
             changes[fname] = root.get(attr)
-    return current.replace(**changes)
+    return current.replace(**changes, source=label)
+
+
+def _check_range(fname: str, value: object, attr: str, raw: str | None, label: str) -> None:
+    """Refuse a value outside the physically meaningful range of its parameter (§6.1)."""
+    if fname in _POSITIVE and value <= 0:  # type: ignore[operator]
+        raise FormatError(label, f"must be positive, got {raw!r}", "Parameters", attr)
+    if fname in _NON_NEGATIVE and value < 0:  # type: ignore[operator]
+        raise FormatError(label, f"must not be negative, got {raw!r}", "Parameters", attr)
+    if fname in _AT_MOST and value > _AT_MOST[fname]:  # type: ignore[operator]
+        raise FormatError(label, f"{raw!r} is beyond the limit of {_AT_MOST[fname]} cycles", "Parameters", attr)
+
+
+def require_finite_run(params: SimParams, consumer: str) -> None:
+    """Refuse ``SimTime <= 0`` where an episode must end (``consumer`` says who needs it).
+
+    ``SimTime="0"`` is valid for the official simulator and means an endless run: it stops only
+    "if SimTime > 0 and curCycle >= SimTime" (§2.2). The drop-in server keeps that meaning; a
+    task scored at its episode's end, or a command that runs an episode to its end, would never
+    finish, so it calls this before it starts.
+    """
+    if params.sim_time <= 0:
+        raise FormatError(
+            params.source,
+            f"{params.sim_time} means an endless run (the simulator stops only if SimTime > 0, §2.2); "
+            f"{consumer} needs a finite episode: set SimTime to the number of cycles, e.g. 5000",
+            "Parameters",
+            "SimTime",
+        )
 
 
 def _on(flag: bool) -> str:

@@ -1,0 +1,92 @@
+"""Checks of the env's keyword arguments: one function per argument, each raising ``ValueError`` naming it.
+
+``CiberRatoEnv.__init__`` calls these before it builds anything, so a bad argument fails at
+``gym.make`` with a message that names the argument and the accepted values, rather than deep in
+the simulator (``cannot convert float NaN to integer``) or never (a negative noise σ).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from ..constants import GPS_OFFSET_RANGE, NUM_IR_SENSORS
+
+# The parameters ``noise=`` may override (§6.1): the σ of every noise term, and the line sensor's
+# probability of a true reading (``noise_free=True`` sets that to 1).
+NOISE_SIGMAS = ("compass_noise", "beacon_noise", "obstacle_noise", "motors_noise", "gps_lin_noise", "gps_dir_noise")
+NOISE_PROBABILITIES = ("line_sensor_true_prob",)
+NOISE_KEYS = NOISE_SIGMAS + NOISE_PROBABILITIES
+
+
+def _finite_number(value: Any, what: str) -> float:
+    """``value`` as a float; a bool, a non-number, NaN or ±inf is refused naming ``what``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{what} must be a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(f"{what} must be a finite number, got {value!r}")
+    return number
+
+
+def check_noise(noise: Mapping[str, Any] | None) -> dict[str, float]:
+    """``noise=``: a mapping of known noise names to finite σ ≥ 0 (probabilities in [0, 1])."""
+    if noise is None:
+        return {}
+    if not isinstance(noise, Mapping):
+        raise ValueError(f"noise must be a dict such as {{'motors_noise': 0.0}}, got {noise!r}")
+    unknown = sorted(str(k) for k in noise if k not in NOISE_KEYS)
+    if unknown:
+        raise ValueError(f"noise: unknown key(s) {unknown}; choose from {list(NOISE_KEYS)}")
+    checked: dict[str, float] = {}
+    for key, value in noise.items():
+        number = _finite_number(value, f"noise[{key!r}]")
+        if key in NOISE_PROBABILITIES and not 0.0 <= number <= 1.0:
+            raise ValueError(f"noise[{key!r}] is a probability and must lie in [0, 1], got {value!r}")
+        if number < 0.0:
+            raise ValueError(f"noise[{key!r}] is a standard deviation and must not be negative, got {value!r}")
+        checked[key] = number
+    return checked
+
+
+def check_gps_offset(gps_offset: Sequence[Any] | None) -> tuple[float, float] | None:
+    """``gps_offset=``: ``None`` (drawn per episode, §5.4) or two finite numbers in [0, 1000)."""
+    if gps_offset is None:
+        return None
+    if isinstance(gps_offset, (str, bytes)) or not isinstance(gps_offset, Sequence) or len(gps_offset) != 2:
+        raise ValueError(f"gps_offset must be None or a pair (x, y) of numbers, got {gps_offset!r}")
+    pair = tuple(_finite_number(v, f"gps_offset[{k}]") for k, v in enumerate(gps_offset))
+    for k, value in enumerate(pair):
+        if not 0.0 <= value < GPS_OFFSET_RANGE:
+            limit = f"[0, {GPS_OFFSET_RANGE:g})"
+            raise ValueError(f"gps_offset[{k}] must lie in {limit}, as the simulator's offsets do, got {value!r}")
+    return pair  # type: ignore[return-value]
+
+
+def check_ir_angles(ir_angles: Sequence[Any]) -> tuple[float, ...]:
+    """``ir_angles=``: 1 to 4 finite mounting angles in degrees (the robot has 4 IR sensors, §5.2)."""
+    if isinstance(ir_angles, (str, bytes)) or not isinstance(ir_angles, Sequence):
+        raise ValueError(f"ir_angles must be a sequence of angles in degrees, got {ir_angles!r}")
+    if not 1 <= len(ir_angles) <= NUM_IR_SENSORS:
+        raise ValueError(f"ir_angles must hold 1 to {NUM_IR_SENSORS} angles (one per IR sensor), got {len(ir_angles)}")
+    return tuple(_finite_number(a, f"ir_angles[{k}]") for k, a in enumerate(ir_angles))
+
+
+def check_flag(name: str, value: Any, optional: bool = False) -> bool | None:
+    """A boolean argument (``noise_free=``, ``gps=``); ``optional`` also allows ``None``."""
+    if value is None and optional:
+        return None
+    if isinstance(value, bool) or type(value).__name__ == "bool_":  # numpy's bool too
+        return bool(value)
+    allowed = "True, False or None" if optional else "True or False"
+    raise ValueError(f"{name} must be {allowed}, got {value!r}")
+
+
+def check_file_argument(name: str, value: Any, parsed: type) -> Any:
+    """``lab=``/``grid=``/``params=``: ``None``, a path, XML text or an already parsed ``parsed`` object."""
+    if value is None or isinstance(value, (str, bytes, os.PathLike, parsed)):
+        return value
+    raise ValueError(f"{name} must be a file path, XML text or a {parsed.__name__}, got {type(value).__name__}")

@@ -1,0 +1,83 @@
+"""How every command ends on bad input: one ``error: …`` line on stderr and exit status 2.
+
+``ciberrato-gym COMMAND`` (``cli.main``) and every ``python -m ciberrato_gym.X`` /
+``python -m baselines.…`` entry point run their ``main`` through :func:`guarded`, so a
+:class:`~ciberrato_gym.formats.FormatError`, a ``ValueError`` or ``OSError`` raised for the
+user's input, or a missing optional dependency prints one line instead of a traceback; Ctrl-C
+prints one line and exits 130. ``--debug`` anywhere on the command line shows the traceback too.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from typing import NoReturn
+
+EXIT_USAGE = 2  # bad input, as argparse uses
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
+DEBUG_FLAG = "--debug"
+
+# The top-level module of each optional dependency -> the pyproject extra that installs it.
+OPTIONAL_EXTRAS = {
+    "filterpy": "classical",
+    "stable_baselines3": "rl",
+    "torch": "rl",
+    "optuna": "rl",
+    "cma": "rl",
+    "matplotlib": "rl",
+    "pygame": "render",
+    "nbclient": "notebooks",
+    "nbformat": "notebooks",
+    "jupytext": "notebooks",
+}
+
+Main = Callable[[list[str]], "int | None"]
+
+
+def missing_extra(err: ImportError) -> str | None:
+    """``pip install "ciberrato-gym[X]"`` advice when ``err`` is a missing optional dependency."""
+    top = (err.name or "").split(".")[0]
+    extra = OPTIONAL_EXTRAS.get(top)
+    if extra is None:
+        return None
+    return f'{top} is not installed (an optional dependency); install it with: pip install "ciberrato-gym[{extra}]"'
+
+
+def describe(err: BaseException) -> str:
+    """The one-line message for a user-input error."""
+    if isinstance(err, ImportError):
+        return missing_extra(err) or str(err)
+    if isinstance(err, OSError) and err.strerror:
+        return f"{err.filename}: {err.strerror}" if err.filename else err.strerror
+    return str(err) or type(err).__name__
+
+
+def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
+    """``argv`` without ``--debug``, and whether it was there."""
+    args = [a for a in argv if a != DEBUG_FLAG]
+    return args, len(args) != len(argv)
+
+
+def guarded(main: Main, argv: list[str], debug: bool = False) -> int:
+    """Run ``main(argv)``; user-input errors become one ``error:`` line and exit 2, Ctrl-C exit 130."""
+    try:
+        return int(main(argv) or 0)
+    except KeyboardInterrupt:
+        if debug:
+            traceback.print_exc()
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (ValueError, OSError, ImportError) as err:  # FormatError is a ValueError
+        if isinstance(err, ImportError) and missing_extra(err) is None:
+            raise  # a broken install or a bug, not the user's input: keep the traceback
+        if debug:
+            traceback.print_exc()
+        print(f"error: {describe(err)}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def run_cli(main: Main, argv: Sequence[str] | None = None) -> NoReturn:
+    """The ``if __name__ == "__main__":`` body of every command module."""
+    args, debug = split_debug(sys.argv[1:] if argv is None else argv)
+    sys.exit(guarded(main, args, debug))

@@ -1,0 +1,4 @@
+<Lab Name="beacon outside" Width="28" Height="14">
+	<Beacon X="30" Y="11" Height="5"/>
+	<Target X="3" Y="11" Radius="1"/>
+</Lab>

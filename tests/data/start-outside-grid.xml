@@ -1,0 +1,3 @@
+<Grid>
+	<Position X="100" Y="100" Dir="0"/>
+</Grid>

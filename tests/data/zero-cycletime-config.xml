@@ -1,0 +1,1 @@
+<Parameters SimTime="5000" CycleTime="0"/>

@@ -1,0 +1,2 @@
+<Lab Name="flat" Width="28" Height="0">
+</Lab>
