@@ -9,14 +9,17 @@ prints one line and exits 130. ``--debug`` anywhere on the command line shows th
 
 from __future__ import annotations
 
+import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import NoReturn
 
 EXIT_USAGE = 2  # bad input, as argparse uses
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 DEBUG_FLAG = "--debug"
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".webp", ".tif", ".tiff")  # what --png may write
 
 # The top-level module of each optional dependency -> the pyproject extra that installs it.
 OPTIONAL_EXTRAS = {
@@ -51,6 +54,27 @@ def describe(err: BaseException) -> str:
     if isinstance(err, OSError) and err.strerror:
         return f"{err.filename}: {err.strerror}" if err.filename else err.strerror
     return str(err) or type(err).__name__
+
+
+def check_output_path(path: str | os.PathLike | None, flag: str, suffixes: Sequence[str] = ()) -> None:
+    """Refuse an output file that cannot be written, before a long run rather than after it.
+
+    ``suffixes``: the accepted extensions (``--png``: ``IMAGE_SUFFIXES``, formats Pillow writes).
+    """
+    if path is None:
+        return
+    from .formats.errors import FormatError
+
+    path = Path(path)
+    folder = path.parent
+    if path.is_dir():
+        raise FormatError(str(path), f"is a folder; {flag} needs a file name")
+    if not folder.is_dir():
+        raise FormatError(str(path), f"cannot be written: the folder {folder} does not exist ({flag})")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise FormatError(str(path), f"cannot be written: permission denied ({flag})")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise FormatError(str(path), f"{flag} needs one of the extensions {', '.join(suffixes)}")
 
 
 def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:

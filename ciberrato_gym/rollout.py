@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import ciberrato_gym  # noqa: F401  (registers the envs)
+from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path
 
 
 class WanderPolicy:
@@ -60,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--png", type=Path, help="save the final frame (trajectory, walls, robot) here")
     args = ap.parse_args(argv)
+    check_output_path(args.png, "--png", IMAGE_SUFFIXES)  # before the episode, not after it
     try:
         policy = make_policy(args.policy)
     except ImportError as err:

@@ -2,7 +2,10 @@
 
 ``M`` is a lab file, a folder of ``*-lab.xml``/``C4_maze_*.xml`` files, a name from
 ``ciberrato_gym.mazegen.named_mazes()`` (``rmi-2425-C4``, ``seed-1`` …), ``named`` (the six C4
-mazes), or ``test``/``train`` (the generated benchmark sets). Prints one table row per maze and
+mazes), or ``test``/``train`` (the generated benchmark sets). A lab's grid is found by the
+naming rule of ``ciberrato-gym generate`` (``X.xml`` or ``X-lab.xml`` -> ``X-grid.xml``), so
+``generate -o X.xml`` then ``run --maze X.xml`` works; ``--lab L --grid G --param P`` runs files
+of any names. Every file is checked before the first episode. Prints one table row per maze and
 optionally writes every episode as JSON. ``run_episode`` is the entry point for tuning.
 """
 
@@ -17,7 +20,6 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-from .agent import ClassicalAgent
 from .control import GAIN_SETS, Gains
 
 NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
@@ -47,6 +49,8 @@ def run_episode(
     from ciberrato_gym.scoring.mapscore import score_map
     from ciberrato_gym.scoring.pathscore import score_path
     from ciberrato_gym.scoring.reference import planning_out
+
+    from .agent import ClassicalAgent  # filterpy: the optional "classical" extra
 
     lab_path = Path(lab_path)
     grid = Path(grid) if grid is not None else grid_for(lab_path)
@@ -88,6 +92,7 @@ def run_episode(
 
 def resolve_mazes(spec: str) -> list[Path]:
     """Lab paths for a file, folder, maze name, ``named``, ``test`` or ``train``."""
+    from ciberrato_gym.formats import FormatError
     from ciberrato_gym.mazegen import benchmark_set, named_mazes
 
     names = named_mazes()
@@ -101,15 +106,44 @@ def resolve_mazes(spec: str) -> list[Path]:
     if path.is_dir():
         labs = sorted(path.glob("*-lab.xml")) + sorted(path.glob("C4_maze_*.xml"))
         if not labs:
-            raise SystemExit(f"{path}: no *-lab.xml or C4_maze_*.xml files")
+            raise FormatError(spec, "no *-lab.xml or C4_maze_*.xml files in this folder")
         return labs
     if path.is_file():
         return [path]
-    raise SystemExit(f"{spec}: not a lab file, folder or maze name ({', '.join(sorted(names))}, named, test, train)")
+    choices = ", ".join(sorted(names))
+    raise FormatError(spec, f"not a lab file, folder or maze name ({choices}, named, test, train)")
 
 
-def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
-    return run_episode(job[0], job[1], GAIN_SETS[job[2]])
+Job = tuple[str, int, str, "str | None", "str | None"]  # (lab, seed, gain set, grid or None, params or None)
+
+
+def _run_job(job: Job) -> dict[str, Any]:
+    lab, seed, gains, grid, params = job
+    return run_episode(lab, seed, GAIN_SETS[gains], grid=grid, params=params)
+
+
+def episode_files(lab: Path, grid: Path | None, params: Path | None) -> tuple[Path, Path, Path]:
+    """The (lab, grid, params) an episode uses, each parsed and cross-checked so that a bad file
+    fails before any episode runs. Without ``grid``/``params``: the lab's own (naming rule)."""
+    from ciberrato_gym.formats import (
+        FormatError,
+        check_grid_in_lab,
+        parse_grid,
+        parse_lab,
+        parse_params,
+        require_finite_run,
+    )
+    from ciberrato_gym.mazegen import grid_for
+
+    parsed_lab = parse_lab(lab)
+    if grid is None:
+        grid = grid_for(lab)
+        if not grid.is_file():
+            raise FormatError(str(grid), f"not found: the grid that goes with {lab} by name; give it with --grid G")
+    check_grid_in_lab(parse_grid(grid), parsed_lab)
+    params = params if params is not None else default_params(lab)
+    require_finite_run(parse_params(params), "the classical agent's C4 episode")
+    return lab, grid, params
 
 
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -148,19 +182,43 @@ def print_table(rows: list[dict[str, Any]]) -> None:
         )
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m baselines.classical.run", description=__doc__.split("\n")[0])
-    parser.add_argument("--maze", default="named", help="lab file, folder, maze name, 'named', 'test' or 'train'")
+    mazes = parser.add_mutually_exclusive_group()
+    mazes.add_argument("--maze", help="lab file, folder, maze name, 'named' (default), 'test' or 'train'")
+    mazes.add_argument("--lab", type=Path, help="one lab file of any name (with --grid and --param)")
+    parser.add_argument("--grid", type=Path, help="grid file for every maze (default: each lab's own, X-grid.xml)")
+    parser.add_argument("--param", type=Path, help="parameters file for every maze (default: each lab's C4 config)")
     parser.add_argument("--episodes", type=int, default=10, help="seeds per maze (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, help="write every episode's result to this JSON file")
     parser.add_argument("--gains", choices=sorted(GAIN_SETS), default="hand",
                         help="the slides' hand gains (default) or the tuned set of docs/tuning.md")  # fmt: skip
-    args = parser.parse_args(argv)
+    return parser
+
+
+def plan_jobs(args: argparse.Namespace) -> list[Job]:
+    """Every episode to run, after checking every file it needs (a bad file fails before the first)."""
+    labs = [args.lab] if args.lab is not None else resolve_mazes(args.maze or "named")
+    files = [episode_files(Path(lab), args.grid, args.param) for lab in labs]
+    return [
+        (str(lab), args.seed + k, args.gains, str(grid), str(params))
+        for lab, grid, params in files
+        for k in range(args.episodes)
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     from tqdm import tqdm
 
-    jobs = [(str(m), args.seed + k, args.gains) for m in resolve_mazes(args.maze) for k in range(args.episodes)]
+    from ciberrato_gym.errors import check_output_path
+
+    from .agent import ClassicalAgent  # noqa: F401 - a missing filterpy fails here, before any episode
+
+    check_output_path(args.out, "--out")
+    jobs = plan_jobs(args)
     if args.jobs > 1:
         with Pool(args.jobs) as pool:
             results = list(tqdm(pool.imap(_run_job, jobs), total=len(jobs), desc="episodes"))
@@ -173,4 +231,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)
