@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ class RunConfig:
     params: str | None = None
     storage: str | None = None
     study: str = "ciberrato-gains"
+    spec: str = "train"  # the --mazes spec ``mazes`` was resolved from (recorded in run.json)
 
     @property
     def evaluations(self) -> int:
@@ -60,3 +62,8 @@ def evaluate_action(cfg: RunConfig, index: int, action: Any) -> dict[str, Any]:
     action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
     evaluation = evaluate_gains(action_to_gains(action), cfg.episodes(index), cfg.params)
     return record(index, action, evaluation.reward, evaluation.results, evaluation.wall_s)
+
+
+def ignore_sigint() -> None:
+    """In a worker process: leave Ctrl-C to the main process, which stops the run and reports it once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -127,6 +127,14 @@ def optimize(cfg: RunConfig, worker: int) -> None:
             bar.update()
 
 
+def _worker(cfg: RunConfig, worker: int) -> None:
+    """A worker process: :func:`optimize`, ending quietly on Ctrl-C (the main process reports it)."""
+    try:
+        optimize(cfg, worker)
+    except KeyboardInterrupt:
+        raise SystemExit(130) from None
+
+
 def sync_log(cfg: RunConfig) -> None:
     """Add complete trials of the study missing from the log (those of other machines)."""
     from optuna.trial import TrialState
@@ -147,7 +155,7 @@ def run_optuna(cfg: RunConfig) -> dict[str, Any]:
     else:
         # Fresh processes, each with its own storage connection (connections must not be forked).
         context = multiprocessing.get_context("spawn")
-        procs = [context.Process(target=optimize, args=(cfg, w)) for w in range(cfg.workers)]
+        procs = [context.Process(target=_worker, args=(cfg, w)) for w in range(cfg.workers)]
         for p in procs:
             p.start()
         for p in procs:

@@ -22,7 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from .config import RunConfig, record
+from .config import RunConfig, ignore_sigint, record
 from .env import GainTuningEnv
 from .gains import action_to_gains, gains_to_dict
 from .log import RunLog
@@ -44,10 +44,19 @@ POLICY_KWARGS = {"net_arch": [64, 64]}
 PPO_LOG_STD_INIT = -1.0
 
 
+def _worker_env(*args: Any, **kwargs: Any) -> GainTuningEnv:
+    """A ``SubprocVecEnv`` worker's env; the worker leaves Ctrl-C to the main process."""
+    ignore_sigint()
+    return GainTuningEnv(*args, **kwargs)
+
+
 def make_vec_env(cfg: RunConfig, seed: int) -> Any:
     fixed = cfg.episodes(0) if cfg.common_episodes else None
-    make = partial(GainTuningEnv, list(cfg.mazes), cfg.episodes_per_eval, cfg.params, fixed_episodes=fixed)
-    vec = SubprocVecEnv([make] * cfg.workers) if cfg.workers > 1 else DummyVecEnv([make])
+    args = (list(cfg.mazes), cfg.episodes_per_eval, cfg.params)
+    if cfg.workers > 1:
+        vec = SubprocVecEnv([partial(_worker_env, *args, fixed_episodes=fixed)] * cfg.workers)
+    else:
+        vec = DummyVecEnv([partial(GainTuningEnv, *args, fixed_episodes=fixed)])
     vec.seed(seed)
     return vec
 

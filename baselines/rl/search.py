@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from .config import RunConfig, evaluate_action
+from .config import RunConfig, evaluate_action, ignore_sigint
 from .gains import GAIN_NAMES, HAND_ACTION, action_to_gains, gains_to_dict
 from .log import RunLog
 
@@ -34,11 +34,17 @@ def evaluate_batch(cfg: RunConfig, log: RunLog, jobs: Iterable[tuple[int, Any]],
             log.append(evaluate_action(cfg, index, action))
             bar.update(cfg.episodes_per_eval)
         return
-    with ProcessPoolExecutor(cfg.workers) as pool:
+    with ProcessPoolExecutor(cfg.workers, initializer=ignore_sigint) as pool:
         futures = [pool.submit(evaluate_action, cfg, index, action) for index, action in jobs]
-        for future in as_completed(futures):
-            log.append(future.result())
-            bar.update(cfg.episodes_per_eval)
+        try:
+            for future in as_completed(futures):
+                log.append(future.result())
+                bar.update(cfg.episodes_per_eval)
+        except KeyboardInterrupt:  # Ctrl-C: stop now; the evaluations still running were not logged, drop them
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def progress(cfg: RunConfig, log: RunLog) -> tqdm:
