@@ -1,0 +1,47 @@
+"""The README's set-up and tuning commands say what they do (issue 12).
+
+The tuning command must reproduce the README's table: its settings are checked against the
+``best.json`` of the campaign the table reports (``baselines/rl/results/cma``). The CPU build of
+torch comes from PyTorch's own CPU index, and constraints.txt must not claim that a version pin
+picks a CPU build.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+TEST_COMMAND = 'pip install -q -e ".[dev,classical,rl,notebooks]" -c constraints.txt && python -m pytest -q'
+CPU_INDEX = "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu"
+
+
+def test_the_readme_says_how_to_get_the_cpu_build_before_the_test_command() -> None:
+    assert TEST_COMMAND in README  # .ci/run greps for it verbatim
+    assert CPU_INDEX in README
+    assert README.index(CPU_INDEX) < README.index(TEST_COMMAND)
+
+
+def test_constraints_pin_the_version_and_do_not_promise_a_cpu_build() -> None:
+    text = (ROOT / "constraints.txt").read_text(encoding="utf-8")
+    assert re.search(r"^torch==2\.13\.0$", text, re.M)
+    assert "is a CPU build" not in text and "download.pytorch.org/whl/cpu" in text
+
+
+def test_the_readme_tuning_command_has_the_settings_of_the_table_it_reports() -> None:
+    from baselines.rl.tune import _parser
+
+    line = next(x for x in README.splitlines() if x.startswith("python -m baselines.rl.tune "))
+    args = _parser().parse_args(shlex.split(line)[3:])
+    best = json.loads((ROOT / "baselines" / "rl" / "results" / args.method / "best.json").read_text(encoding="utf-8"))
+    for key in ("budget", "workers", "seed", "episodes_per_eval"):
+        assert getattr(args, key) == best[key], key
+
+
+def test_the_readme_and_the_tuning_doc_explain_the_reward_in_cycles() -> None:
+    tuning = (ROOT / "docs" / "tuning.md").read_text(encoding="utf-8")
+    for text in (README, tuning):
+        assert "−cycles/1000" in text and "best reward -2." in text
