@@ -18,7 +18,9 @@ from typing import Any
 import gymnasium as gym
 
 import ciberrato_gym
+from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, run_cli
 from ciberrato_gym.formats import FormatError
+from ciberrato_gym.formats.params import require_finite_run
 from ciberrato_gym.policies import PolicyError, available, env_kwargs, load_factory, make_policy
 
 DEFAULT_ENV = "CiberRato-C4-v0"
@@ -93,13 +95,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:12s} {target}")
         return 0
     try:
+        check_output_path(args.png, "--png", IMAGE_SUFFIXES)  # before the episode, not after it
         factory = load_factory(args.policy)
         kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
         kwargs = {k: v for k, v in kwargs.items() if v is not None}
         env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
         task: Any = env.unwrapped
-        if task.params.sim_time <= 0:
-            raise ValueError(f"SimTime is {task.params.sim_time}: the episode would never end")
+        require_finite_run(task.params, "rollout")
         policy = make_policy(factory, env)
     except (PolicyError, FormatError, ValueError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
@@ -120,4 +122,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_cli(main)

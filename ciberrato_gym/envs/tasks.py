@@ -36,6 +36,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
+from ..formats import require_finite_run
 from ..formats.errors import FormatError
 from ..formats.lab import Lab
 from ..physics.simulator import Scorer
@@ -107,7 +108,7 @@ class ChallengeEnv(CiberRatoEnv):
         self.year, self.variant = year, variant
         self.scoring = self._official_scoring(year, variant) if scoring is None else int(scoring)
         self.line_files = self.scoring in LINE_MODES
-        self.script = script if script is not None or not self.line_files else year_script(year)
+        self.script = script if script is not None else year_script(year)
         weights = dict(self.default_config()["reward_weights"])
         unknown = sorted(set(reward_weights or {}) - set(weights))
         if unknown:
@@ -117,6 +118,7 @@ class ChallengeEnv(CiberRatoEnv):
         self.config.update(
             challenge=variant, year=year, scoring=self.scoring, script=self.script, reward_weights=dict(weights)
         )
+        require_finite_run(self.params, f"the {self.challenge} task (scored at the episode's end)")
         self._submitted: dict[str, str] = {}
         self._ended = False
         self._references: dict[int, str] = {}
