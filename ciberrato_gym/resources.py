@@ -56,8 +56,12 @@ def _standard(year: str, name: str, scoring: int, lab: str = "", config: str = "
 _CHALLENGES: tuple[Challenge, ...] = (
     _standard("rmi-2122", "C1", 1),
     _standard("rmi-2122", "C2", 2),
+    _standard("rmi-2122", "C2-min", 2, lab="C2-lab-min.xml", config="C2-config-min.xml"),
     _standard("rmi-2122", "C3", 3),
+    _standard("rmi-2122", "C3-2", 3, lab="C3-lab-2.xml"),
+    _standard("rmi-2122", "C3-min", 3, lab="C3-lab-min.xml", config="C3-config-min.xml"),
     _standard("rmi-2122", "C4", 3),
+    _standard("rmi-2122", "C5", 3),
     _standard("rmi-2223", "C1", 4),
     _standard("rmi-2223", "C2", 5),
     Challenge("rmi-2223", "C2a", "rmi-2223/C2a-lab.xml", "rmi-2223/C2a-grid.xml", "rmi-2223/C2a-config.xml", 5),

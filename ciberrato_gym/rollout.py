@@ -10,7 +10,6 @@ map score, C3 the path score, C4 both and whether the robot finished at the star
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -19,9 +18,8 @@ import gymnasium as gym
 
 import ciberrato_gym
 from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, run_cli
-from ciberrato_gym.formats import FormatError
 from ciberrato_gym.formats.params import require_finite_run
-from ciberrato_gym.policies import PolicyError, available, env_kwargs, load_factory, make_policy
+from ciberrato_gym.policies import available, env_kwargs, load_factory, make_policy
 
 DEFAULT_ENV = "CiberRato-C4-v0"
 DEFAULT_POLICY = "classical"
@@ -94,18 +92,15 @@ def main(argv: list[str] | None = None) -> int:
         for name, target in available().items():
             print(f"{name:12s} {target}")
         return 0
-    try:
-        check_output_path(args.png, "--png", IMAGE_SUFFIXES)  # before the episode, not after it
-        factory = load_factory(args.policy)
-        kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
-        kwargs = {k: v for k, v in kwargs.items() if v is not None}
-        env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
-        task: Any = env.unwrapped
-        require_finite_run(task.params, "rollout")
-        policy = make_policy(factory, env)
-    except (PolicyError, FormatError, ValueError, OSError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    # Bad input raises here, before the episode; ciberrato_gym.errors prints it as one line (exit 2).
+    check_output_path(args.png, "--png", IMAGE_SUFFIXES)
+    factory = load_factory(args.policy)
+    kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
+    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
+    task: Any = env.unwrapped
+    require_finite_run(task.params, "rollout")
+    policy = make_policy(factory, env)
     official, info, terminated, wall = run_episode(env, policy, args.seed)
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
     print(f"{args.env}, lab {task.lab.name!r}, policy {args.policy}, seed {args.seed}")

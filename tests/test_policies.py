@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import ciberrato_gym
-from ciberrato_gym import rollout
+from ciberrato_gym import cli, rollout
 from ciberrato_gym.policies import PolicyError, available, load_factory
 from ciberrato_gym.resources import preset
 
@@ -145,7 +145,7 @@ def test_rollout_classical_gives_the_runners_grade(capsys) -> None:
     ],
 )
 def test_rollout_bad_input_is_one_error_line(argv, message, capsys) -> None:
-    assert rollout.main(argv) == 2
+    assert cli.main(["rollout", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and message in err and len(err.strip().splitlines()) == 1
 
@@ -154,8 +154,8 @@ def test_rollout_refuses_an_episode_that_never_ends(tmp_path, capsys) -> None:
     config = Path(preset()[2]).read_text()
     params = tmp_path / "never.xml"
     params.write_text(re.sub(r'SimTime="\d+"', 'SimTime="0"', config, count=1))
-    assert rollout.main(["--policy", "wander", "--param", str(params)]) == 2
-    assert "never end" in capsys.readouterr().err
+    assert cli.main(["rollout", "--policy", "wander", "--param", str(params)]) == 2
+    assert "endless run" in capsys.readouterr().err
 
 
 def test_the_readme_agent_loop_runs_as_written(tmp_path, monkeypatch, capsys) -> None:

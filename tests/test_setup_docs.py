@@ -15,7 +15,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
-TEST_COMMAND = 'pip install -q -e ".[dev,classical,rl,notebooks]" -c constraints.txt && python -m pytest -q'
+# The exact command .ci/run runs (and greps the README for).
+TEST_COMMAND = re.search(r"^TEST_COMMAND='(.*)'$", (ROOT / ".ci" / "run").read_text(), re.M).group(1)
 CPU_INDEX = "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu"
 
 
