@@ -1,6 +1,6 @@
 """Every number of the CiberRato specification, in one place, named as the spec names it.
 
-Sections refer to ``spec/ciberrato-model.md``. Lengths are in robot diameters (units),
+Sections refer to ``docs/spec.md``. Lengths are in robot diameters (units),
 angles in radians unless the name says ``_DEG``, time in cycles unless it says ``_MS``.
 """
 
@@ -88,6 +88,14 @@ MAX_REGISTRATION_BYTES = 1023
 MAX_ACTION_BYTES = 1023
 MAX_VIEWER_COMMAND_BYTES = 63
 
+# --- limits of this implementation (the original accepts anything and then hangs or crashes) ---
+# A lab side longer than this is refused when the file is read: the official labs are 28×14, and
+# a 1e9-unit lab would make the cell grid the scorers search (and the renderer) unbounded.
+MAX_LAB_SIZE = 200.0  # units per side (100 cells); also what the GPS observation's bounds cover
+MAX_SENSOR_LATENCY = 1000  # cycles; every sensor keeps a FIFO of this length (§5.1)
+
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1
 MAP_LINES = 27  # 4 * 7 - 1
+LINE_MAP_COLUMNS = 49  # §8.5.6: (28 / 2 - 2) * 4 + 1, the line years' linelength
+LINE_MAP_LINES = 21  # §8.5.6: (14 / 2 - 2) * 4 + 1, the line years' nlines

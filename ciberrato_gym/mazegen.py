@@ -11,7 +11,6 @@ walls; the others 2) and target Radius 1.0. Everything is drawn from
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,8 @@ from .constants import CELL_SIZE, WALL_DEFAULT_HEIGHT
 from .formats.errors import FormatError
 from .formats.grid import Grid, Position, grid_to_xml
 from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
-from .resources import labs_dir
+from .linegen import generate_line_lab
+from .resources import labs_dir, official_challenges
 from .scoring.cells import DIRECTIONS, cell_centre
 
 MAZE_COLUMNS = 14
@@ -144,8 +144,12 @@ def benchmark_set(split: str) -> list[Path]:
     return [benchmark_file(seed, "lab") for seed in BENCHMARK_SPLITS[split]]
 
 
-def write_maze(seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float) -> None:
-    lab, grid = generate_lab(seed, beacons, loops)
+def write_maze(
+    seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float, line: dict[str, float] | None = None
+) -> None:
+    """Write a wall maze, or with ``line`` (keyword arguments of
+    :func:`~ciberrato_gym.linegen.generate_line_lab`) a line-following lab."""
+    lab, grid = generate_lab(seed, beacons, loops) if line is None else generate_line_lab(seed, beacons, **line)  # type: ignore[arg-type]
     lab_path.write_text(lab_to_xml(lab), encoding="utf-8")
     grid_path.write_text(grid_to_xml(grid), encoding="utf-8")
 
@@ -164,30 +168,41 @@ def write_benchmark_set(folder: Path) -> list[Path]:
 
 # --- the official and seed mazes by name ---------------------------------------------------------------
 
-_OFFICIAL = {"rmi-2425": ("C1", "C2", "C3", "C4"), "rmi-2122": ("C1", "C4")}
+_NAMED_YEARS = ("rmi-2425", "rmi-2122", "rmi-2223", "rmi-2324")  # the 2021/22 C2/C3 are not named: C4 suffices
+_NAMED_2122 = ("C1", "C4")
 _SEED_MAZES = 4
 
 
 def named_mazes() -> dict[str, Path]:
     """Shipped official labs by name.
 
-    ``rmi-2425-C1`` … ``rmi-2425-C4``, ``rmi-2122-C1``, ``rmi-2122-C4`` and the four seed C4
-    mazes ``seed-1`` … ``seed-4``; :func:`grid_for` gives each one's grid.
+    ``rmi-2425-C1`` … ``rmi-2425-C4``, ``rmi-2122-C1``, ``rmi-2122-C4``, every line-year
+    challenge (``rmi-2223-C1`` … ``rmi-2223-C4XL``, ``rmi-2324-C1`` … ``rmi-2324-C4``, with
+    ``C1a``, ``C2a`` and the ``-min`` variants) and the four seed C4 mazes ``seed-1`` …
+    ``seed-4``; :func:`grid_for` gives each one's grid, ``resources.challenge`` its config and mode.
     """
+    names = {
+        key: c.paths()[0]
+        for key, c in official_challenges().items()
+        if c.year in _NAMED_YEARS and (c.year != "rmi-2122" or c.name in _NAMED_2122)
+    }
     root = labs_dir()
-    names = {f"{year}-{c}": root / year / f"{c}-lab.xml" for year, cs in _OFFICIAL.items() for c in cs}
     names.update({f"seed-{k}": root / "seed-c4" / f"C4_maze_{k}.xml" for k in range(1, _SEED_MAZES + 1)})
     return names
 
 
 def grid_for(lab_path: Path) -> Path:
-    """The grid file that goes with a shipped lab (the seed mazes use the 2024/25 C4 grid)."""
+    """The grid file that goes with a lab: an official challenge's own (C1a and the ``-min`` labs
+    share their challenge's), the 2024/25 C4 grid for the seed mazes, else
+    :func:`default_grid_path` (what ``generate`` writes)."""
     lab_path = Path(lab_path)
+    for c in official_challenges().values():
+        lab, grid, _ = c.paths()
+        if lab_path.resolve() == lab.resolve():
+            return grid
     if lab_path.parent.name == "seed-c4":
         return labs_dir() / "rmi-2425" / "C4-grid.xml"
-    if not lab_path.name.endswith("-lab.xml"):
-        raise ValueError(f"{lab_path}: not a '<name>-lab.xml' file, no matching grid known")
-    return lab_path.with_name(lab_path.name[: -len("-lab.xml")] + "-grid.xml")
+    return default_grid_path(lab_path)
 
 
 # --- command line --------------------------------------------------------------------------------------
@@ -198,6 +213,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, help="random seed (same seed, same files)")
     parser.add_argument("--beacons", type=int, default=4, help=f"targets and beacons, 1..{MAX_BEACONS} (default 4)")
     parser.add_argument("--loops", type=float, default=0.0, help="fraction of tree walls removed, 0..1 (default 0)")
+    parser.add_argument("--line", action="store_true", help="a line-following lab (the 2022/23, 2023/24 kind) instead")
+    parser.add_argument("--squares", type=int, default=20, help="--line: 2x2 squares inside the loop (default 20)")
+    parser.add_argument(
+        "--diagonals", type=float, default=0.5, help="--line: fraction of corners cut at 45 deg, 0 for mode 4 (0.5)"
+    )
     parser.add_argument("-o", "--output", type=Path, help="lab XML file to write")
     parser.add_argument("--grid-out", type=Path, help="grid XML file (default: next to -o, '-lab' -> '-grid')")
     parser.add_argument("--benchmark", type=Path, metavar="DIR", help="write the whole benchmark set into DIR instead")
@@ -205,13 +225,15 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def default_grid_path(lab_path: Path) -> Path:
+    """The one naming rule of a lab's grid: ``X-lab.xml`` -> ``X-grid.xml``, any other ``X.xml`` -> ``X-grid.xml``."""
+    lab_path = Path(lab_path)
     name = lab_path.name
     stem = name[: -len("-lab.xml")] if name.endswith("-lab.xml") else lab_path.stem
     return lab_path.with_name(f"{stem}-grid.xml")
 
 
 def main(argv: list[str]) -> int:
-    """``ciberrato-gym generate --seed N --beacons K [--loops P] -o lab.xml [--grid-out grid.xml]``."""
+    """``ciberrato-gym generate --seed N --beacons K [--loops P | --line [--squares S] [--diagonals D]] -o lab.xml``."""
     parser = _parser()
     args = parser.parse_args(argv)
     if args.benchmark is not None:
@@ -221,16 +243,17 @@ def main(argv: list[str]) -> int:
         parser.error("--seed and -o are required (or --benchmark DIR)")
     grid_path = args.grid_out or default_grid_path(args.output)
     try:
-        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops)
+        line = {"squares": args.squares, "diagonals": args.diagonals} if args.line else None
+        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops, line)
     except ValueError as err:
         parser.error(str(err))
-    except OSError as err:
-        where = FormatError(str(err.filename or args.output), f"cannot be written ({err.strerror})")
-        print(f"ciberrato-gym: {where}", file=sys.stderr)
-        return 2
+    except OSError as err:  # printed as one "error:" line by ciberrato_gym.errors
+        raise FormatError(str(err.filename or args.output), f"cannot be written ({err.strerror})") from None
     print(f"wrote {args.output} and {grid_path}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)

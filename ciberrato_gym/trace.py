@@ -33,7 +33,9 @@ def read_trace(path: str | Path) -> Trace:
     """Read and validate a trace file; errors name the file and line."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise FormatError(str(path), f"is not a text file (a {TRACE_FORMAT} trace is UTF-8 JSON lines)") from None
     except OSError as err:
         raise FormatError(str(path), f"cannot be read ({err.strerror})") from None
     rows = []
@@ -127,7 +129,7 @@ def compare_records(ref: Iterable[dict[str, Any]], ours: Iterable[dict[str, Any]
         if "collisions" in r:
             cmp.add("collisions", r["collisions"] == o["collisions"], f"t={t}: {r['collisions']} vs {o['collisions']}")
         if "next_score" in r:
-            ours = o.get("next_score")
+            ours = o.get("next_score")  # type: ignore[assignment]
             cmp.add("next_score", r["next_score"] == ours, f"t={t}: {r['next_score']} vs {ours}")
         rm, om, raw = r.get("measures", {}), o.get("measures", {}), o.get("raw", {})
         for key in ("collision", "ground", "line"):

@@ -15,7 +15,7 @@ from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode, summar
 from ciberrato_gym.mazegen import named_mazes
 from ciberrato_gym.server.protocol import parse_actions
 
-CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "agent" / "client.py"
+CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "udp" / "client.py"
 
 
 def _client():
@@ -28,7 +28,7 @@ def _client():
 @pytest.mark.parametrize("name", NAMED_C4)
 def test_noisy_episode_is_perfect(name: str, tmp_path: Path) -> None:
     r = run_episode(named_mazes()[name], seed=7, out_base=tmp_path / "sol")
-    assert r["finished"] and r["at_start"]
+    assert r["finished"] and r["finished_at_start"]
     assert r["cycles"] < 5000
     assert r["collisions"] == 0
     assert r["map_score"] == r["map_max"]
@@ -59,8 +59,8 @@ def test_maze_resolution_and_summary() -> None:
     assert len(resolve_mazes("named")) == 6
     rows = summarise(
         [
-            {"maze": "a/x-lab.xml", "finished": True, "at_start": True, "cycles": c, "collisions": 0, "map_score": 1.0,
-             "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
+            {"maze": "a/x-lab.xml", "finished": True, "finished_at_start": True, "cycles": c, "collisions": 0,
+             "map_score": 1.0, "map_max": 1.0, "path_score": 1.0, "wall_s": 0.1}
             for c in (10, 30, 20)
         ]
     )  # fmt: skip
@@ -133,3 +133,33 @@ def test_missed_measures_are_predicted_with_the_persisting_command() -> None:
     x, y, _ = info["pose"]
     assert agent.time == 3
     assert agent.pose_estimate[:2] == pytest.approx((x - 3.0, y - 11.0), abs=1e-6)
+
+
+def test_the_navigator_changes_phase_only_through_its_table() -> None:
+    """Explore → return (nothing worth the time) → done (home); out of time ends either."""
+    from baselines.classical.agent import PHASE_TABLE, Event, Phase
+
+    assert PHASE_TABLE[Phase.EXPLORE, Event.NOTHING_WORTH_THE_TIME] is Phase.RETURN
+    assert PHASE_TABLE[Phase.RETURN, Event.HOME] is Phase.DONE
+    assert {PHASE_TABLE[p, Event.OUT_OF_TIME] for p in (Phase.EXPLORE, Phase.RETURN)} == {Phase.DONE}
+    assert not any(phase is Phase.DONE for phase, _ in PHASE_TABLE)  # done is final
+    source = Path(importlib.util.find_spec("baselines.classical.agent").origin).read_text()
+    assert source.count("self.phase = ") == 2  # the reset and _change_phase, nothing else
+
+
+def test_one_noisy_reading_at_time_0_does_not_end_the_run() -> None:
+    """Seed 200 on the test maze gen-2000: the first front IR reading (0.9) says wall where the
+    start cell is open, so the first map closes the start cell. The agent must keep reading and
+    set off, not finish at cycle 1 with an empty map."""
+    from ciberrato_gym.mazegen import benchmark_set, grid_for
+
+    lab = next(p for p in benchmark_set("test") if p.name == "gen-2000-lab.xml")
+    agent = ClassicalAgent()
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab, grid=grid_for(lab), ir_angles=agent.ir_angles)
+    obs, info = env.reset(seed=200)
+    agent.reset(seed=200, n_targets=info["n_beacons"])
+    assert obs["ir"][0] > 0.8  # the misleading reading is still there
+    for _ in range(40):
+        obs, _, terminated, _, info = env.step(agent.act(obs))
+        assert not terminated
+    assert agent.phase.value == "explore" and info["pose"][0] > 3.2  # it has driven off east

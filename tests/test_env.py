@@ -9,7 +9,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import GLIBC_GPS_OFFSET, LABS_DIR, TRACES_DIR, requires_shared
+from conftest import GLIBC_GPS_OFFSET, LABS_DIR, TRACES_DIR
 from gymnasium.utils.env_checker import check_env
 
 from ciberrato_gym.envs import CiberRatoEnv
@@ -131,7 +131,6 @@ def trace_records(name):
     return json.loads(lines[0]), [json.loads(line) for line in lines[1:] if line.strip()]
 
 
-@requires_shared
 @pytest.mark.parametrize("name", ["c4-2425_r1_nonoise.jsonl", "c4-2425_s1_nonoise.jsonl"])
 def test_noise_free_env_reproduces_the_trace_and_agrees_with_the_simulator(name):
     header, records = trace_records(name)
@@ -171,3 +170,15 @@ def test_reset_observation_carries_sensor_noise_like_every_measures():
     firsts = [env.reset(seed=s)[0] for s in range(30)]
     assert len({obs["compass"].item() for obs in firsts}) > 1  # P(30 draws all round to 0°) ≈ 0.2^30
     assert len({tuple(obs["ir"].tolist()) for obs in firsts}) > 1
+
+
+def test_a_rendering_env_copies_without_its_renderer_and_renders_again() -> None:
+    import copy
+    import pickle
+
+    env = CiberRatoEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        assert twin._renderer is None
+        assert np.array_equal(twin.render(), frame)

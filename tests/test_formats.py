@@ -14,7 +14,6 @@ from conftest import (
     lab_xml,
     make_lab,
     rect,
-    requires_shared,
     row_walls,
     shared_files,
     signed_area,
@@ -65,7 +64,6 @@ def dashes(*cells: int, n: int = 41) -> str:
 # --- every official file parses --------------------------------------------------------------------
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_every_shared_lab_parses_with_arena_and_targets(path):
     lab = parse_lab(path)
@@ -76,7 +74,6 @@ def test_every_shared_lab_parses_with_arena_and_targets(path):
         assert (beacon.x, beacon.y) == (target.x, target.y)
 
 
-@requires_shared
 @pytest.mark.parametrize("path", GRID_FILES, ids=file_id)
 def test_every_shared_grid_parses_despite_its_stray_text(path):
     text = path.read_text()
@@ -87,7 +84,6 @@ def test_every_shared_grid_parses_despite_its_stray_text(path):
         assert 0 < p.x < 28 and 0 < p.y < 14
 
 
-@requires_shared
 @pytest.mark.parametrize("path", CONFIG_FILES, ids=file_id)
 def test_every_shared_config_parses_with_the_common_values_of_6_2(path):
     p = parse_params(path)
@@ -98,16 +94,12 @@ def test_every_shared_config_parses_with_the_common_values_of_6_2(path):
 
 
 def test_the_shared_globs_found_the_official_files():
-    if LAB_FILES or GRID_FILES or CONFIG_FILES:
-        assert len(LAB_FILES) >= 25 and len(GRID_FILES) >= 15 and len(CONFIG_FILES) >= 15
-    else:
-        pytest.skip("shared reference data not found")
+    assert len(LAB_FILES) >= 25 and len(GRID_FILES) >= 15 and len(CONFIG_FILES) >= 15
 
 
 # --- §6.2 per-challenge configuration values -------------------------------------------------------
 
 
-@requires_shared
 @pytest.mark.parametrize(
     ("config", "sim_time", "compass_noise", "gps", "compass", "beacon", "aperture", "wall_penalty"),
     [
@@ -254,9 +246,9 @@ def test_self_intersecting_free_wall_is_rejected():
     assert "bowtie.xml" in str(err.value) and "Wall" in str(err.value) and "Corner" in str(err.value)
 
 
-def test_lab_defaults_name_size_beacon_height_and_target_radius():
-    lab = parse_lab('<Lab><Beacon X="1" Y="2"/><Target X="1" Y="2"/></Lab>')
-    assert (lab.name, lab.width, lab.height) == ("NO NAMED LAB", 16.0, 16.0)
+def test_lab_defaults_name_beacon_height_and_target_radius():
+    lab = parse_lab('<Lab Width="16" Height="16"><Beacon X="1" Y="2"/><Target X="1" Y="2"/></Lab>')
+    assert lab.name == "NO NAMED LAB"
     assert lab.beacons[0].height == 0.0 and lab.targets[0].radius == 2.0
     assert sorted(lab.border) == [(0, 0), (0, 16), (16, 0), (16, 16)]
 
@@ -343,7 +335,6 @@ def test_grid_to_xml_is_byte_equal_to_the_log_grid(log_text):
     assert grid_to_xml(grid) == log_block(log_text, "<Grid>", "</Grid>")
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_compact_lab_xml_round_trips_exactly(path):
     lab = parse_lab(path)
@@ -352,7 +343,6 @@ def test_compact_lab_xml_round_trips_exactly(path):
     assert (again.beacons, again.targets, again.name) == (lab.beacons, lab.targets, lab.name)
 
 
-@requires_shared
 @pytest.mark.parametrize("path", LAB_FILES, ids=file_id)
 def test_expanded_lab_xml_round_trips_to_the_same_walls(path):
     """The expanded form writes %g (6 significant digits, as the simulator's log does), so the

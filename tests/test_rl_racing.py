@@ -19,7 +19,7 @@ from baselines.rl.episodes import training_mazes
 from baselines.rl.racing import IMPERFECT_COST, episode_cost, race_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
-PERFECT = {"finished": True, "at_start": True, "cycles": 2400, "collisions": 0,
+PERFECT = {"finished": True, "finished_at_start": True, "cycles": 2400, "collisions": 0,
            "map_score": 3150.0, "map_max": 3150.0, "path_score": 1.0}  # fmt: skip
 
 
@@ -29,7 +29,7 @@ def test_a_perfect_episode_costs_its_cycles() -> None:
 
 @pytest.mark.parametrize(
     "flaw",
-    [{"finished": False}, {"at_start": False}, {"collisions": 1}, {"map_score": 3140.0}, {"path_score": 0.99}],
+    [{"finished_at_start": False}, {"collisions": 1}, {"map_score": 3140.0}, {"path_score": 0.99}],
 )
 def test_every_imperfection_costs_more_than_any_perfect_run(flaw: dict) -> None:
     # the slowest perfect run takes the whole SimTime of C4 (5000 cycles)

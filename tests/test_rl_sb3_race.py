@@ -23,7 +23,7 @@ def stub(calls: list):
     def run(maze, seed, gains, config):
         calls.append((maze, seed, gains, config))
         perfect = maze == "a-lab.xml"
-        return {"finished": True, "at_start": True, "cycles": 2000 + seed, "collisions": 0,
+        return {"finished": True, "finished_at_start": True, "cycles": 2000 + seed, "collisions": 0,
                 "map_score": 10.0 if perfect else 5.0, "map_max": 10.0, "path_score": 1.0}  # fmt: skip
 
     return run

@@ -2,7 +2,10 @@
 
 ``M`` is a lab file, a folder of ``*-lab.xml``/``C4_maze_*.xml`` files, a name from
 ``ciberrato_gym.mazegen.named_mazes()`` (``rmi-2425-C4``, ``seed-1`` …), ``named`` (the six C4
-mazes), or ``test``/``train`` (the generated benchmark sets). Prints one table row per maze and
+mazes), or ``test``/``train`` (the generated benchmark sets). A lab's grid is found by the
+naming rule of ``ciberrato-gym generate`` (``X.xml`` or ``X-lab.xml`` -> ``X-grid.xml``), so
+``generate -o X.xml`` then ``run --maze X.xml`` works; ``--lab L --grid G --param P`` runs files
+of any names. Every file is checked before the first episode. Prints one table row per maze and
 optionally writes every episode as JSON. ``run_episode`` is the entry point for tuning.
 """
 
@@ -17,10 +20,20 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-from .agent import ClassicalAgent
 from .config import PARAMETER_SETS, AgentConfig
 from .control import Gains
 
+# What an episode's result keeps of the official grade (ciberrato_gym.scoring.grading).
+GRADE_KEYS = (
+    "finished",
+    "finished_at_start",
+    "cycles",
+    "collisions",
+    "map_score",
+    "map_max",
+    "path_score",
+    "path_error",
+)
 NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
 DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
 
@@ -40,56 +53,44 @@ def run_episode(
     out_base: str | Path | None = None,
     config: AgentConfig | None = None,
 ) -> dict[str, Any]:
-    """One seeded noisy episode; returns finished, cycles, collisions, map and path scores, wall time."""
+    """One seeded noisy C4 episode in ``CiberRato-C4-v0``; returns its official grade
+    (finished, finished_at_start, cycles, collisions, map and path scores) and the wall time."""
     import gymnasium as gym
 
     import ciberrato_gym  # noqa: F401 - registers the envs
-    from ciberrato_gym.formats import parse_lab
     from ciberrato_gym.mazegen import grid_for
-    from ciberrato_gym.scoring.mapscore import score_map
-    from ciberrato_gym.scoring.pathscore import score_path
-    from ciberrato_gym.scoring.reference import planning_out
+
+    from .agent import ClassicalAgent  # filterpy: the optional "classical" extra
 
     lab_path = Path(lab_path)
     grid = Path(grid) if grid is not None else grid_for(lab_path)
     params = Path(params) if params is not None else default_params(lab_path)
     agent = ClassicalAgent(gains, config=config or AgentConfig())
-    env = gym.make(
-        "ciberrato_gym:CiberRato-v0", lab=lab_path, grid=grid, params=params, leds=("end",), ir_angles=agent.ir_angles
-    )
-    lab = parse_lab(lab_path)
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab_path, grid=grid, params=params, ir_angles=agent.ir_angles)
     begin = time.perf_counter()
     obs, info = env.reset(seed=seed)
-    start_xy = info["pose"][:2]
-    agent.reset(seed=seed, n_targets=len(lab.targets))  # NBeacons: sent in the registration Reply
+    agent.reset(seed=seed, n_targets=info["n_beacons"])  # NBeacons: sent in the registration Reply
     terminated = truncated = False
     while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(agent.act(obs))
     wall = time.perf_counter() - begin
-    env.close()
-    reference = planning_out(lab, start_xy)
-    map_text, path = agent.map_text(), agent.path_text()
     if out_base is not None:
         agent.write_files(out_base)
-    ms, ps = score_map(reference, map_text), score_path(reference, path)
-    x, y, _ = info["pose"]
+    # The files an agent writes at the end are what the official graders score (§8.4).
+    task: Any = env.unwrapped  # the C4 task: submit() grades the files once the episode is over
+    official = task.submit(map_text=agent.map_text(), path_text=agent.path_text())
+    env.close()
     return {
         "maze": str(lab_path),
         "seed": seed,
-        "finished": bool(terminated),
-        "at_start": bool((x - start_xy[0]) ** 2 + (y - start_xy[1]) ** 2 <= 1.0),
-        "cycles": int(info["time"]),
-        "collisions": int(info["collisions"]),
-        "map_score": float(ms.score),
-        "map_max": float(ms.max),
-        "path_score": float(ps.score),
-        "path_error": ps.error,
+        **{key: official[key] for key in GRADE_KEYS},
         "wall_s": round(wall, 3),
     }
 
 
 def resolve_mazes(spec: str) -> list[Path]:
     """Lab paths for a file, folder, maze name, ``named``, ``test`` or ``train``."""
+    from ciberrato_gym.formats import FormatError
     from ciberrato_gym.mazegen import benchmark_set, named_mazes
 
     names = named_mazes()
@@ -103,23 +104,51 @@ def resolve_mazes(spec: str) -> list[Path]:
     if path.is_dir():
         labs = sorted(path.glob("*-lab.xml")) + sorted(path.glob("C4_maze_*.xml"))
         if not labs:
-            raise SystemExit(f"{path}: no *-lab.xml or C4_maze_*.xml files")
+            raise FormatError(spec, "no *-lab.xml or C4_maze_*.xml files in this folder")
         return labs
     if path.is_file():
         return [path]
-    raise SystemExit(f"{spec}: not a lab file, folder or maze name ({', '.join(sorted(names))}, named, test, train)")
+    choices = ", ".join(sorted(names))
+    raise FormatError(spec, f"not a lab file, folder or maze name ({choices}, named, test, train)")
 
 
-def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
-    gains, config = PARAMETER_SETS[job[2]]
-    return run_episode(job[0], job[1], gains, config=config)
+Job = tuple[str, int, str, "str | None", "str | None"]  # (lab, seed, gain set, grid or None, params or None)
+
+
+def _run_job(job: Job) -> dict[str, Any]:
+    lab, seed, gains, grid, params = job
+    gain_set, config = PARAMETER_SETS[gains]
+    return run_episode(lab, seed, gain_set, grid=grid, params=params, config=config)
+
+
+def episode_files(lab: Path, grid: Path | None, params: Path | None) -> tuple[Path, Path, Path]:
+    """The (lab, grid, params) an episode uses, each parsed and cross-checked so that a bad file
+    fails before any episode runs. Without ``grid``/``params``: the lab's own (naming rule)."""
+    from ciberrato_gym.formats import (
+        FormatError,
+        check_grid_in_lab,
+        parse_grid,
+        parse_lab,
+        parse_params,
+        require_finite_run,
+    )
+    from ciberrato_gym.mazegen import grid_for
+
+    parsed_lab = parse_lab(lab)
+    if grid is None:
+        grid = grid_for(lab)
+        if not grid.is_file():
+            raise FormatError(str(grid), f"not found: the grid that goes with {lab} by name; give it with --grid G")
+    check_grid_in_lab(parse_grid(grid), parsed_lab)
+    params = params if params is not None else default_params(lab)
+    require_finite_run(parse_params(params), "the classical agent's C4 episode")
+    return lab, grid, params
 
 
 def perfect(result: dict[str, Any]) -> bool:
     """Finished at the start with the full map score, path score 1 and no collision (the README's bar)."""
     full_map = result["map_max"] > 0 and result["map_score"] >= result["map_max"]
-    home = result["finished"] and result["at_start"]
-    return bool(home and full_map and result["path_score"] >= 1.0 and result["collisions"] == 0)
+    return bool(result["finished_at_start"] and full_map and result["path_score"] >= 1.0 and result["collisions"] == 0)
 
 
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -136,7 +165,7 @@ def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
             {
                 "maze": f"{Path(maze).parent.name}/{Path(maze).stem}",
                 "episodes": len(rs),
-                "finished_pct": 100.0 * sum(r["finished"] and r["at_start"] for r in rs) / len(rs),
+                "finished_pct": 100.0 * sum(r["finished_at_start"] for r in rs) / len(rs),
                 "cycles_median": statistics.median(cycles),
                 "cycles_worst": max(cycles),
                 "collisions": sum(r["collisions"] for r in rs),
@@ -161,9 +190,13 @@ def print_table(rows: list[dict[str, Any]]) -> None:
         )
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m baselines.classical.run", description=__doc__.split("\n")[0])
-    parser.add_argument("--maze", default="named", help="lab file, folder, maze name, 'named', 'test' or 'train'")
+    mazes = parser.add_mutually_exclusive_group()
+    mazes.add_argument("--maze", help="lab file, folder, maze name, 'named' (default), 'test' or 'train'")
+    mazes.add_argument("--lab", type=Path, help="one lab file of any name (with --grid and --param)")
+    parser.add_argument("--grid", type=Path, help="grid file for every maze (default: each lab's own, X-grid.xml)")
+    parser.add_argument("--param", type=Path, help="parameters file for every maze (default: each lab's C4 config)")
     parser.add_argument("--episodes", type=int, default=10, help="seeds per maze (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
@@ -171,10 +204,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gains", choices=sorted(PARAMETER_SETS), default="hand",
                         help="gains + structural parameters: the slides' hand set (default) or a tuned set of"
                              " docs/tuning.md")  # fmt: skip
-    args = parser.parse_args(argv)
+    return parser
+
+
+def plan_jobs(args: argparse.Namespace) -> list[Job]:
+    """Every episode to run, after checking every file it needs (a bad file fails before the first)."""
+    labs = [args.lab] if args.lab is not None else resolve_mazes(args.maze or "named")
+    files = [episode_files(Path(lab), args.grid, args.param) for lab in labs]
+    return [
+        (str(lab), args.seed + k, args.gains, str(grid), str(params))
+        for lab, grid, params in files
+        for k in range(args.episodes)
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     from tqdm import tqdm
 
-    jobs = [(str(m), args.seed + k, args.gains) for m in resolve_mazes(args.maze) for k in range(args.episodes)]
+    from ciberrato_gym.errors import check_output_path
+
+    from .agent import ClassicalAgent  # noqa: F401 - a missing filterpy fails here, before any episode
+
+    check_output_path(args.out, "--out")
+    jobs = plan_jobs(args)
     if args.jobs > 1:
         with Pool(args.jobs) as pool:
             results = list(tqdm(pool.imap(_run_job, jobs), total=len(jobs), desc="episodes"))
@@ -187,4 +240,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)

@@ -1,53 +1,135 @@
-"""The four RMI challenges as tasks: ``CiberRato-C1-v0`` … ``CiberRato-C4-v0``.
+"""The RMI challenges as tasks: ``CiberRato-C1-v0`` … ``CiberRato-C4-v0`` and their year variants.
 
-Each task is the faithful simulation of :class:`CiberRatoEnv` with the challenge's official
-lab, grid and parameters (RMI 2024/25, shipped in the package; any of them overridable by
-kwargs), the challenge's scoring (spec §8) and a reward shaped from the official criteria.
+Each task is the faithful simulation of :class:`CiberRatoEnv` with a challenge's official lab,
+grid and parameters (shipped in the package, chosen by ``year``; any of them overridable by
+kwargs), the challenge's live scorer (spec §8, chosen by ``scoring``), named reward terms and
+the official grade. A task is a handful of explicit hooks that ``reset`` and ``step`` call
+(never a constructor): ``_make_scorer``, ``_reset_task``, ``_reward_terms``, ``_task_info`` and
+``official_scores``. Years and scoring modes are *registrations* with ``kwargs`` (see
+``ciberrato_gym.ENV_SPECS`` and each class's "Registered configurations"), not subclasses.
+
 The official grades of C2–C4 come offline from the agent's map and path files: an agent hands
-them to the env with :meth:`ChallengeEnv.submit` (text or file paths) before the episode
-ends, and the final ``info["official"]`` carries the official-equivalent scores and maxima.
+them to the env with :meth:`ChallengeEnv.submit` (text or file paths), before the last step or
+after it (then ``submit`` returns the grade), and ``info["official"]`` of the last step
+carries the official-equivalent scores, from :func:`ciberrato_gym.scoring.grading.grade_episode`.
+
+**Years, variants and modes.** ``year`` picks the shipped preset folder (``rmi-2122``, ``rmi-2223``,
+``rmi-2324``, ``rmi-2425``), ``challenge`` a variant of the task's challenge in that year (C1a, C2a,
+C2-min, C3-min, C4XL; :func:`ciberrato_gym.resources.official_challenges`), and ``scoring`` the live
+scoring mode, by default the one the year's challenge ran with (§8.5.1). In the line modes (4–7) the
+tasks grade against the line years' 49 × 21 reference files (``mapping.out`` of mode 5,
+``planning.out`` of mode 6, §8.5.6) with the year's script version (``2223`` in 2022/23, ``2311`` in
+2023/24; ``script=`` names another, §8.5.8); agents write line maps with
+:class:`ciberrato_gym.scoring.linemap.LineMap` and line paths with
+:func:`ciberrato_gym.scoring.mapfile.format_path` (``scale=1``). Each year/variant is also a
+registered id ``CiberRato-<challenge>-<yyyy>-v0`` (hyphens dropped: ``CiberRato-C2min-2324-v0``).
+
+Rewards are ``sum(reward_weights[name] * info["rewards"][name])``; the weights' defaults are
+each class's :meth:`~ChallengeEnv.default_config` and a ``reward_weights={...}`` kwarg
+overrides any of them; ``env.unwrapped.config["reward_weights"]`` reads them back.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
-from ..physics.robot import RobotState
-from ..resources import preset
+from ..formats import require_finite_run
+from ..formats.errors import FormatError
+from ..formats.lab import Lab
+from ..physics.simulator import Scorer
+from ..resources import DEFAULT_YEAR, challenge, preset
+from ..scoring.cells import Cell, cell_of
+from ..scoring.grading import grade_episode, map_ratio, year_script
+from ..scoring.live import make_scorer
+from ..scoring.reference import reference_file
 from .ciberrato_env import CiberRatoEnv
 
-YEAR = "rmi-2425"
-EXPLORE_REWARD = 1.0  # per cell entered for the first time
-TARGET_REWARD = 10.0  # per target first stood on (ground sensor)
-COLLISION_REWARD = -1.0  # per collision episode (rising edge)
-FINAL_SCALE = 100.0  # the official score ratios are scaled by this at the episode's end
+YEAR = DEFAULT_YEAR
+LINE_MODES = (4, 5, 6, 7)  # the line years' modes: their reference files are the 49 x 21 line maps (§8.5.6)
+CELL_FILES, LINE_FILES = (2, 3), (5, 6)  # the modes that write (mapping.out, planning.out)
 
 
-def _cell(x: float, y: float) -> tuple[int, int]:
-    return int(x // 2), int(y // 2)
+def challenge_base(name: str) -> str:
+    """The challenge a variant belongs to: ``C1a`` → ``C1``, ``C2-min`` → ``C2``, ``C4XL`` → ``C4``."""
+    return name.split("-")[0].removesuffix("XL").removesuffix("a")
 
 
 class ChallengeEnv(CiberRatoEnv):
-    """Common machinery of the challenge tasks: presets, submissions, exploration rewards."""
+    """What the challenge tasks share: presets by year, the scorer by mode, submissions, weights.
 
-    challenge = ""
-    default_leds: tuple[str, ...] = ("end",)
-    rewards_targets = True  # C2 has no targets to find
+    ## Arguments
+    As :class:`CiberRatoEnv`, plus ``year`` (the shipped preset folder, e.g. ``"rmi-2425"``;
+    ``lab``/``grid``/``params`` override its files), ``challenge`` (a variant of the task's
+    challenge in that year, e.g. ``"C1a"``, ``"C2-min"``, ``"C4XL"``; default the challenge
+    itself), ``scoring`` (the live scoring mode 0–7 of §8, from
+    :func:`ciberrato_gym.scoring.live.make_scorer`; default the mode that year's challenge used,
+    :func:`ciberrato_gym.resources.challenge`), ``script`` (the scoring-script version that grades
+    the files, :data:`ciberrato_gym.scoring.scripts.SCRIPTS`; default the year's in the line
+    modes, :func:`ciberrato_gym.scoring.grading.year_script`) and ``reward_weights`` (overrides
+    of :meth:`default_config`). ``info["score"]`` is the live score.
+    """
 
-    def __init__(self, lab=None, grid=None, params=None, leds=None, **kwargs: Any) -> None:
-        lab_p, grid_p, param_p = preset(YEAR, self.challenge)
-        super().__init__(
-            lab=lab if lab is not None else lab_p,
-            grid=grid if grid is not None else grid_p,
-            params=params if params is not None else param_p,
-            leds=self.default_leds if leds is None else leds,
-            **kwargs,
+    challenge: ClassVar[str] = ""
+    default_scoring: ClassVar[int | None] = None
+    default_leds: ClassVar[tuple[str, ...]] = ("end",)
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        """The task's documented defaults: ``reward_weights`` by term name."""
+        return {"reward_weights": {}}
+
+    def __init__(
+        self,
+        year: str = YEAR,
+        lab: Any = None,
+        grid: Any = None,
+        params: Any = None,
+        leds: Any = None,
+        scoring: int | None = None,
+        reward_weights: Mapping[str, float] | None = None,
+        challenge: str | None = None,
+        script: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        variant = self.challenge if challenge is None else challenge
+        if challenge_base(variant) != self.challenge:
+            raise ValueError(f"challenge {variant!r} is not a {self.challenge} challenge; make the "
+                             f"CiberRato-{challenge_base(variant)}-v0 task for it")  # fmt: skip
+        if lab is None or grid is None or params is None:
+            lab_p, grid_p, param_p = preset(year, variant)
+            lab = lab_p if lab is None else lab
+            grid = grid_p if grid is None else grid
+            params = param_p if params is None else params
+        self._lab_source = lab.name if isinstance(lab, Lab) else str(lab)
+        super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
+        self.year, self.variant = year, variant
+        self.scoring = self._official_scoring(year, variant) if scoring is None else int(scoring)
+        self.line_files = self.scoring in LINE_MODES
+        self.script = script if script is not None else year_script(year)
+        weights = dict(self.default_config()["reward_weights"])
+        unknown = sorted(set(reward_weights or {}) - set(weights))
+        if unknown:
+            raise ValueError(f"unknown reward term(s) {unknown}; {type(self).__name__} has {sorted(weights)}")
+        weights.update({k: float(v) for k, v in (reward_weights or {}).items()})
+        self.reward_weights = weights
+        self.config.update(
+            challenge=variant, year=year, scoring=self.scoring, script=self.script, reward_weights=dict(weights)
         )
-        self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
+        require_finite_run(self.params, f"the {self.challenge} task (scored at the episode's end)")
         self._submitted: dict[str, str] = {}
-        self._map_max: int | None = None
+        self._ended = False
+        self._references: dict[int, str] = {}
+
+    @classmethod
+    def _official_scoring(cls, year: str, variant: str) -> int | None:
+        """The scoring mode the year's challenge ran with (§8.5.1); the class's own if not shipped."""
+        try:
+            return challenge(year, variant).scoring
+        except FileNotFoundError:
+            return cls.default_scoring
 
     # --- submissions ---------------------------------------------------------------------------
 
@@ -57,8 +139,14 @@ class ChallengeEnv(CiberRatoEnv):
         path_text: str | None = None,
         map_file: str | os.PathLike | None = None,
         path_file: str | os.PathLike | None = None,
-    ) -> None:
-        """Hand in the agent's ``.map`` and/or ``.path`` (text or files); scored at episode end."""
+    ) -> dict[str, Any] | None:
+        """Hand in the agent's ``.map`` and/or ``.path`` (text or files).
+
+        During the episode they are graded at its end (``info["official"]`` of the last step,
+        and the final reward terms). After the end, ``submit`` grades them at once and returns
+        the official grade (the natural loop: run the episode, then hand in the files); the
+        final reward is not paid again. Returns ``None`` while the episode runs.
+        """
         if map_file is not None:
             map_text = Path(map_file).read_text()
         if path_file is not None:
@@ -67,73 +155,84 @@ class ChallengeEnv(CiberRatoEnv):
             self._submitted["map"] = map_text
         if path_text is not None:
             self._submitted["path"] = path_text
+        return self.official_scores() if self._ended else None
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        obs, info = super().reset(seed=seed, options=options)
+    # --- hooks ---------------------------------------------------------------------------------
+
+    def _make_scorer(self) -> Scorer | None:
+        if self.scoring is None:
+            return None
+        return self._checked_scorer()
+
+    def _checked_scorer(self, order: str | None = None) -> Scorer:
+        """The mode's scorer; a lab without the mode's loop (4, 7) fails naming the lab file (§8.5.2)."""
+        assert self.scoring is not None
+        try:
+            return make_scorer(self.scoring, self.lab, self.params, grid=self.grid, order=order, world=self.sim.world)
+        except FormatError as err:
+            raise type(err)(f"{self._lab_source} (--scoring {self.scoring})", err.message) from None
+
+    def _task_info(self) -> dict[str, Any]:
+        return {"score": self.robot.score.score}
+
+    def _reset_task(self) -> None:
+        robot = self.robot
         self._submitted = {}
-        self._visited_cells = {_cell(self.robot.x, self.robot.y)}
+        self._ended = False
+        self._visited_cells: set[Cell] = {cell_of(robot.x, robot.y)}
         self._last_collisions = 0
-        self._targets_found: set[int] = set()
-        if self.robot.ground >= 0:
-            self._targets_found.add(self.robot.ground)
-        return obs, info
+        self._targets_found: set[int] = {robot.ground} if robot.ground >= 0 else set()
 
-    # --- rewards -------------------------------------------------------------------------------
+    def step(self, action):
+        result = super().step(action)
+        self._ended = result[2] or result[3]
+        return result
 
-    def _exploration_reward(self) -> float:
-        """+1 per new cell, +10 per new target, −1 per collision episode (the shaped part)."""
-        r = self.robot
-        reward = 0.0
-        cell = _cell(r.x, r.y)
-        if cell not in self._visited_cells:
-            self._visited_cells.add(cell)
-            reward += EXPLORE_REWARD
-        if r.ground >= 0 and r.ground not in self._targets_found and self.rewards_targets:
-            self._targets_found.add(r.ground)
-            reward += TARGET_REWARD
-        reward += COLLISION_REWARD * (r.collisions - self._last_collisions)
-        self._last_collisions = r.collisions
-        return reward
+    def _exploration_terms(self) -> dict[str, float]:
+        """``explore``: cells entered for the first time; ``target``: targets first stood on
+        (ground sensor); ``collision``: collision episodes begun (rising edges), this cycle."""
+        robot = self.robot
+        cell = cell_of(robot.x, robot.y)
+        new_cell = cell not in self._visited_cells
+        self._visited_cells.add(cell)
+        new_target = robot.ground >= 0 and robot.ground not in self._targets_found
+        if new_target:
+            self._targets_found.add(robot.ground)
+        collisions = robot.collisions - self._last_collisions
+        self._last_collisions = robot.collisions
+        return {"explore": float(new_cell), "target": float(new_target), "collision": float(collisions)}
 
-    def _reward(self, done: bool, info: dict[str, Any]) -> float:
-        reward = self._exploration_reward()
-        if done:
-            official = self.official_scores()
-            info["official"] = official
-            reward += self._final_reward(official)
-        return reward
+    def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
+        return grade_episode(
+            **self._grade_facts(),
+            map_reference=map_reference,
+            path_reference=path_reference,
+            map_text=self._submitted.get("map"),
+            path_text=self._submitted.get("path"),
+            script=self.script,
+        )
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        raise NotImplementedError
+    # --- references (built on first use, the lab never changes) -------------------------------
 
-    def official_scores(self) -> dict[str, Any]:
-        """Official-equivalent scores of what was submitted so far (0 for what was not)."""
-        raise NotImplementedError
+    def _reference(self, which: int) -> str:
+        """Reference file ``which`` (0: mapping.out, 1: planning.out) of this lab and start, in the
+        cell years' form (modes 2/3, §8.2–8.3) or, in the line modes, the line years' (5/6, §8.5.6)."""
+        mode = (LINE_FILES if self.line_files else CELL_FILES)[which]
+        if mode not in self._references:
+            written = reference_file(mode, self.lab, self.start_xy)
+            assert written is not None
+            self._references[mode] = written[1]
+        return self._references[mode]
 
-    def _map_scores(self, reference: str) -> dict[str, Any]:
-        from ..scoring.mapscore import score_map
+    @property
+    def reference_map(self) -> str:
+        """``mapping.out`` for this lab and start (§8.2; the 49 × 21 line map in the line modes)."""
+        return self._reference(0)
 
-        text = self._submitted.get("map")
-        result = score_map(reference, text) if text is not None else None
-        if self._map_max is None:  # the reference never changes: score it against itself once
-            self._map_max = score_map(reference, reference).max
-        return {
-            "map_score": result.score if result else 0.0,
-            "map_max": self._map_max,
-            "map_submitted": text is not None,
-        }
-
-    def _path_scores(self, planning: str) -> dict[str, Any]:
-        from ..scoring.pathscore import score_path
-
-        text = self._submitted.get("path")
-        result = score_path(planning, text) if text is not None else None
-        return {
-            "path_score": result.score if result else 0.0,
-            "path_max": 1.0,
-            "path_error": result.error if result else None,
-            "path_submitted": text is not None,
-        }
+    @property
+    def reference_planning(self) -> str:
+        """``planning.out`` for this lab and start (§8.3; the line map and tour in the line modes)."""
+        return self._reference(1)
 
 
 class C1ControlEnv(ChallengeEnv):
@@ -143,44 +242,93 @@ class C1ControlEnv(ChallengeEnv):
     ``Box(-1, 1, (2,))``: left/right motor power × 0.15 (Finish is not offered: in C1 it wipes
     the score, spec §8.1; pass ``leds=("end",)`` to get it anyway).
     ## Observation space
-    As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons).
+    As :class:`CiberRatoEnv` with the C1 config: IR, ground, collision (no compass, GPS, beacons);
+    in the line labs also ``line``, the 7-element line sensor (official noise:
+    LineSensorTrueProb 0.98).
     ## Rewards
-    The official live score's change each cycle: +10 per next loop cell entered in order,
-    −CollisionWallPenalty (5) per collision episode (scoring mode 1, 2024/25 turn order).
+    One term, ``score``: the official live score's change this cycle, weight 1, so the
+    cumulative reward is the live score at every cycle, in any mode (mode 1: +10 per next loop
+    cell entered in order, −CollisionWallPenalty (5) per collision episode; the line years'
+    mode 4: +10 per next 1 × 1 loop cell, −10 per cycle off the loop, §8.5.3; mode 7 the same
+    on the 45° loop of points 0.5 apart, §8.5.4; modes 5/6: +10 per cycle away from the lines).
+    ## Starting state
+    The grid's slot 1 pose; ``info["score"]`` is the live score from then on.
     ## Episode end
-    Truncated at SimTime (5000 cycles). ``info["official"]["score"]`` is the live score.
+    Truncated at SimTime (5000 cycles). ``info["official"]``: ``score`` (the live score),
+    ``loop_cells`` (the loop's cells, or points in mode 7), ``laps`` (completed laps: mode 1
+    from the score, modes 4/7 from the loop points paid, 0 after Finish), ``collisions``,
+    ``cycles`` and ``finished``.
     ## Arguments
-    As :class:`CiberRatoEnv`, plus ``loop_order`` ("2425" straight/right/left or "2122").
+    As :class:`ChallengeEnv`, plus ``loop_order`` ("2425": straight/right/left, or "2122":
+    right/straight/left, §8.1). ``scoring=4`` or ``7`` works with any lab; one without a loop
+    of the mode fails at ``reset`` with :class:`~ciberrato_gym.scoring.line_control.NoLoopError`
+    naming the lab file.
+    ## Registered configurations
+    * ``CiberRato-C1-v0``: ``year="rmi-2425"`` (loop order 2425).
+    * ``CiberRato-C1-2122-v0``: ``year="rmi-2122", loop_order="2122"``.
+    * ``CiberRato-C1-2223-v0``: ``year="rmi-2223"`` (line loop of 116 cells, scoring mode 4, §8.5.3).
+    * ``CiberRato-C1-2324-v0``: ``year="rmi-2324"`` (45° line loop of 228 points, scoring mode 7, §8.5.4).
+    * ``CiberRato-C1a-2324-v0``: ``year="rmi-2324", challenge="C1a"`` (the C1a lab, C1 grid and
+      config; 220 points, mode 7).
     """
 
     challenge = "C1"
+    default_scoring = 1
     default_leds = ()
 
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"score": 1.0}}
+
     def __init__(self, loop_order: str = "2425", **kwargs: Any) -> None:
-        self.loop_order = loop_order
         super().__init__(**kwargs)
+        self.loop_order = loop_order
+        self.config["loop_order"] = loop_order
 
-    def _make_scorer(self):
-        from ..scoring.control import ControlScorer
+    def _make_scorer(self) -> Scorer | None:
+        return self._checked_scorer(self.loop_order if self.scoring == 1 else None)
 
-        return ControlScorer(self.lab, self.params.collision_wall_penalty, self.loop_order)
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        obs, info = super().reset(seed=seed, options=options)
+    def _reset_task(self) -> None:
+        super()._reset_task()
         self._last_score = self.robot.score.score
-        return obs, info
+        self._paid = 0  # loop points paid (modes 4, 7): the cycles whose score rose
 
-    def _reward(self, done: bool, info: dict[str, Any]) -> float:
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         score = self.robot.score.score
-        reward = float(score - self._last_score)
-        self._last_score = score
-        info["score"] = score
-        if done:
-            info["official"] = self.official_scores()
-        return reward
+        delta, self._last_score = float(score - self._last_score), score
+        self._paid += delta > 0
+        return {"score": delta}
+
+    @property
+    def loop(self) -> list[Cell]:
+        """The C1 loop of absolute cells from this start (§8.1)."""
+        if "_loop" not in self.__dict__:
+            from ..scoring.control import c1_loop
+
+            self._loop = c1_loop(self.lab, self.start_xy, self.loop_order)
+        return self._loop
 
     def official_scores(self) -> dict[str, Any]:
-        return {"score": self.robot.score.score, "collisions": self.robot.collisions}
+        from ..scoring.control import CONTROL_CELL_REWARD
+
+        grade = {**super().official_scores(), "score": self.robot.score.score}
+        if self.scoring in (4, 7):
+            return {**grade, **self._line_laps()}
+        if self.scoring != 1:  # modes 0, 2, 3, 5, 6 have no loop: the live score only
+            return grade
+        # The live score is +10 per loop cell minus the penalty per collision episode (§8.1);
+        # after Finish only the penalty is left, and so no lap counts.
+        penalty = self.params.collision_wall_penalty * grade["collisions"]
+        cells = 0 if self.robot.end_led else round((grade["score"] + penalty) / CONTROL_CELL_REWARD)
+        return {**grade, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
+
+    def _line_laps(self) -> dict[str, int]:
+        """Modes 4 and 7: the loop's length and the laps paid. The score rises only when a loop
+        point pays (+10; the off-loop −10 and a payment never meet, and CollisionWallPenalty is
+        below 10), so the paid points are the rising cycles, this step's included (§8.5.3–8.5.4)."""
+        loop = self.sim.scorer.loop_for(self.start_xy)  # type: ignore[union-attr]
+        paid = self._paid + (self.robot.score.score > self._last_score)
+        return {"loop_cells": len(loop), "laps": 0 if self.robot.end_led else paid // len(loop)}
 
 
 class C2MappingEnv(ChallengeEnv):
@@ -189,30 +337,46 @@ class C2MappingEnv(ChallengeEnv):
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0.
     ## Observation space
-    C2 config: IR, compass, beacon, ground, collision and GPS (with its per-run offset).
+    C2 config: IR, compass, beacon, ground, collision and GPS (with its per-run offset); in
+    the line labs also ``line`` (the line sensor, official noise kept).
     ## Rewards
-    +1 per cell entered for the first time, −1 per collision episode; when the episode ends,
-    +100 × map score / maximum of the submitted map (official mapping_score.awk rules).
+    ``explore`` (weight 1) per cell entered for the first time, ``collision`` (weight −1) per
+    collision episode; at the episode's end ``map`` (weight 100): map score / maximum of the
+    submitted map (official mapping_score.awk rules against ``mapping.out``).
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-2 one (collision penalties, §8.2); in
+    mode 5 it counts up, +10 per cycle away from the lines (§8.5.7), and is not graded.
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``map_score``, ``map_max``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``map_score``,
+    ``map_max``, ``map_submitted``, ``script``, ``finished``, ``collisions``, ``cycles``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``.
+    As :class:`ChallengeEnv`; submit the map with ``env.unwrapped.submit(map_text=...)``. In
+    mode 5 the map is the 49 × 21 line map (:class:`~ciberrato_gym.scoring.linemap.LineMap`),
+    graded against the line ``mapping.out`` with the year's script (§8.5.8).
+    ## Registered configurations
+    * ``CiberRato-C2-v0``: ``year="rmi-2425"``.
+    * ``CiberRato-C2-2223-v0``: ``year="rmi-2223"`` (line map, mode 5, script 2223).
+    * ``CiberRato-C2a-2223-v0``: ``year="rmi-2223", challenge="C2a"`` (mode 5, script 2223).
+    * ``CiberRato-C2-2324-v0``: ``year="rmi-2324"`` (45° line map, mode 5, script 2311).
+    * ``CiberRato-C2min-2324-v0``: ``year="rmi-2324", challenge="C2-min"`` (the small lab, mode 5,
+      script 2311).
     """
 
     challenge = "C2"
-    rewards_targets = False
+    default_scoring = 2
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        from ..scoring.reference import mapping_out
-
-        self.reference_map = mapping_out(self.lab, self.start_xy)
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "collision": -1.0, "map": 100.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._map_scores(self.reference_map)
+        return self._graded_files(self.reference_map, None)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        return FINAL_SCALE * official["map_score"] / max(official["map_max"], 1)
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        del terms["target"]  # C2 has no targets to find
+        terms["map"] = map_ratio(official) if official is not None else 0.0
+        return terms
 
 
 class C3PlanningEnv(ChallengeEnv):
@@ -221,63 +385,91 @@ class C3PlanningEnv(ChallengeEnv):
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0.
     ## Observation space
-    C3 config: IR, compass, beacons, ground, collision and GPS.
+    C3 config: IR, compass, beacons, ground, collision and GPS; in the line labs also ``line``.
     ## Rewards
-    +1 per new cell, +10 per target first stood on, −1 per collision episode; at the end
-    +100 × the official path score (planning_score.awk, maximum 1) of the submitted path.
+    ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
+    ``collision`` (−1) per collision episode; at the end ``path`` (100): the official path
+    score (planning_score.awk, maximum 1) of the submitted path.
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-3 one (collision penalties, §8.3); in
+    mode 6 the §8.5.7 one (+10 per cycle away from the lines, not graded).
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``path_score``, ``path_max``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: ``path_score``,
+    ``path_max``, ``path_error``, ``path_submitted``, ``script``, ``finished``, ``collisions``,
+    ``cycles``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit with ``env.unwrapped.submit(path_text=...)``.
+    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(path_text=...)``. In mode 6
+    the path is of line nodes (units, every 2, relative to the start node; ``format_path(nodes,
+    scale=1)``), graded against the line ``planning.out`` with the year's script (§8.5.8).
+    ## Registered configurations
+    * ``CiberRato-C3-v0``: ``year="rmi-2425"``.
+    * ``CiberRato-C3-2223-v0``: ``year="rmi-2223"`` (line tour, mode 6, script 2223).
+    * ``CiberRato-C3-2324-v0``: ``year="rmi-2324"`` (45° line tour, mode 6, script 2311).
+    * ``CiberRato-C3min-2324-v0``: ``year="rmi-2324", challenge="C3-min"`` (the small lab, mode 6,
+      script 2311).
     """
 
     challenge = "C3"
+    default_scoring = 3
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        from ..scoring.reference import planning_out
-
-        self.reference_planning = planning_out(self.lab, self.start_xy)
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "path": 100.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._path_scores(self.reference_planning)
+        return self._graded_files(None, self.reference_planning)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        return FINAL_SCALE * official["path_score"]
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        terms["path"] = official["path_score"] if official is not None else 0.0
+        return terms
 
 
-class C4Env(C3PlanningEnv):
-    """C4, localisation + mapping + planning, without GPS: the hardest challenge.
+class C4Env(ChallengeEnv):
+    """C4, localisation + mapping + planning, without GPS: the hardest challenge (§8.4).
 
     ## Action space
     ``Box(-1, 1, (3,))``: left/right motor power × 0.15, then Finish (EndLed) when > 0. The
     agent must return to the start and Finish.
     ## Observation space
-    C4 config: IR (σ 0.1), compass (σ 2°), beacons (σ 2°), ground, collision; motors 1.5 %.
+    C4 config: IR (σ 0.1), compass (σ 2°), beacons (σ 2°), ground, collision; motors 1.5 %;
+    in the line labs also ``line``.
     ## Rewards
-    +1 per new cell, +10 per target first stood on, −1 per collision episode; at the end
-    +50 × map score / maximum + 50 × path score of the submitted files, and nothing of that
-    unless the robot finished inside the start cell.
+    ``explore`` (weight 1) per new cell, ``target`` (10) per target first stood on,
+    ``collision`` (−1) per collision episode; at the end ``map`` (50): map score / maximum and
+    ``path`` (50): path score of the submitted files, both 0 unless the robot finished inside
+    the start cell.
+    ## Starting state
+    The grid's slot 1 pose; the live score is the mode-3 one (§8.4: "same simulator mode"),
+    in the line years the mode-6 one (§8.5.7).
     ## Episode end
-    Terminated on Finish, truncated at SimTime. ``info["official"]``: map and path scores,
-    ``collisions``, ``cycles`` and ``finished_at_start``.
+    Terminated on Finish, truncated at SimTime. ``info["official"]``: map and path scores
+    (both against ``planning.out``, the line one in mode 6), ``script``, ``collisions``,
+    ``cycles``, ``finished`` and ``finished_at_start``.
     ## Arguments
-    As :class:`CiberRatoEnv`; submit with ``env.unwrapped.submit(map_text=..., path_text=...)``.
+    As :class:`ChallengeEnv`; submit with ``env.unwrapped.submit(map_text=..., path_text=...)``.
+    ## Registered configurations
+    * ``CiberRato-C4-v0``: ``year="rmi-2425"`` (beacons on).
+    * ``CiberRato-C4-2122-v0``: ``year="rmi-2122"``.
+    * ``CiberRato-C4-2223-v0``: ``year="rmi-2223"`` (line map and tour, mode 6, script 2223).
+    * ``CiberRato-C4XL-2223-v0``: ``year="rmi-2223", challenge="C4XL"`` (the XL lab, mode 6,
+      script 2223).
+    * ``CiberRato-C4-2324-v0``: ``year="rmi-2324"`` (45° lines, mode 6, script 2311).
     """
 
     challenge = "C4"
+    default_scoring = 3
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        r = self.robot
-        scores = {**self._map_scores(self.reference_planning), **self._path_scores(self.reference_planning)}
-        scores["collisions"] = r.collisions
-        scores["cycles"] = self.sim.time
-        scores["finished"] = r.state is RobotState.FINISHED
-        scores["finished_at_start"] = scores["finished"] and _cell(r.x, r.y) == _cell(*self.start_xy)
-        return scores
+        return self._graded_files(self.reference_planning, self.reference_planning)
 
-    def _final_reward(self, official: dict[str, Any]) -> float:
-        if not official["finished_at_start"]:
-            return 0.0
-        ratio = official["map_score"] / max(official["map_max"], 1)
-        return FINAL_SCALE / 2 * (ratio + official["path_score"])
+    def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
+        terms = self._exploration_terms()
+        graded = official is not None and official["finished_at_start"]
+        terms["map"] = map_ratio(official) if graded else 0.0  # type: ignore[arg-type]
+        terms["path"] = official["path_score"] if graded else 0.0  # type: ignore[index]
+        return terms

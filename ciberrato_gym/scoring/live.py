@@ -68,5 +68,5 @@ def make_scorer(
         scorer = LineAwayScorer(lab, params)
     if grid is not None and mode in (1, 4, 7):
         for pos in grid.positions:
-            scorer.loop_for((pos.x, pos.y))  # type: ignore[attr-defined]
+            scorer.loop_for((pos.x, pos.y))  # type: ignore[attr-defined, union-attr]
     return scorer

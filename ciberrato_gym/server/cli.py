@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from pathlib import Path
 
@@ -10,6 +11,8 @@ from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
 from ..formats import FormatError, SimParams, parse_grid, parse_lab, parse_params
 from ..resources import labs_dir, preset
 from .server import Server, ServerConfig
+
+MAX_PORT = 65535
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,14 +35,20 @@ def build_parser() -> argparse.ArgumentParser:
     official.add_argument("--showgraph", type=int, metavar="ID", help="accepted and ignored (no GUI)")
     ours = ap.add_argument_group("ciberrato-gym additions")
     mode = ours.add_mutually_exclusive_group()
-    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot answered")
+    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
     mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
-    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most this (default 2xCycleTime)")
+    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most MS for an answer (1000)")
     ours.add_argument(
         "--sync-silence", type=float, default=2.0, metavar="S", help="sync: stop waiting for a robot silent S s (2)"
     )
     ours.add_argument(
-        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: read MS more after the answers (0)"
+        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: answered = MS without a datagram (auto)"
+    )
+    ours.add_argument(
+        "--sync-proc",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="sync: ask /proc whether a local agent has finished answering (default on)",
     )
     ours.add_argument("--autostart", action="store_true", help="start the run when the robots have registered")
     ours.add_argument("--robots", type=int, default=1, metavar="N", help="--autostart waits for N robots (1)")
@@ -58,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--glibc-gps", action="store_true", help="the offset a fresh glibc simulator draws (840.188, 394.383)"
     )
     ours.add_argument("--quiet", action="store_true", help="no warnings on stderr")
+    ours.add_argument(
+        "--web", type=int, nargs="?", const=8000, metavar="PORT", help="watch the run in a browser (8000; web extra)"
+    )
     return ap
 
 
@@ -108,6 +120,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
         sync_timeout_ms=args.sync_timeout,
         silent_after_s=args.sync_silence,
         sync_settle_ms=args.sync_settle,
+        sync_proc=args.sync_proc,
         autostart=args.autostart,
         autostart_robots=max(1, args.robots),
         exit_on_finish=exit_on_finish,
@@ -121,6 +134,8 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
 
 def check(config: ServerConfig) -> str | None:
     """A reason the run cannot work as asked, found before binding."""
+    if not 0 <= config.port <= MAX_PORT:
+        return f"--port {config.port}: a UDP port is 0..{MAX_PORT}"
     slots = len(config.grid.positions)
     if config.autostart and config.autostart_robots > slots:
         return f"--robots {config.autostart_robots}: the grid has only {slots} slot(s)"
@@ -141,15 +156,41 @@ def main(argv: list[str] | None = None) -> int:
     except (FormatError, FileNotFoundError) as err:
         print(f"ciberrato-gym serve: {err}", file=sys.stderr)
         return 2
+    except ValueError as err:  # a lab the scoring mode cannot score (a beacon off the line network)
+        print(f"ciberrato-gym serve: --scoring {args.scoring}: {err}", file=sys.stderr)
+        return 2
     except OSError as err:
-        print(f"ciberrato-gym serve: cannot bind {args.host}:{args.port}: {err}", file=sys.stderr)
+        print(f"ciberrato-gym serve: {_bind_problem(args.host, args.port, err)}", file=sys.stderr)
         return 2
     how = "sync" if config.sync else "realtime"
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     where = f"{config.host}:{server.port}"
     print(f"ciberrato-gym serve: listening on {where} ({how}, {start})", file=sys.stderr, flush=True)
+    if args.web is not None:
+        try:
+            from ..web.spawn import ViewerProcess  # a child process: the cycle loop keeps its core
+
+            url = ViewerProcess(config.host, server.port, args.web).url
+        except (RuntimeError, OSError) as err:
+            server.close()
+            print(f"ciberrato-gym serve: --web {args.web}: {err}", file=sys.stderr)
+            return 2
+        print(f"ciberrato-gym serve: viewer at {url}", file=sys.stderr, flush=True)
+    status = 0
     try:
-        return server.run()
+        server.run()
     except KeyboardInterrupt:
         server.close()
-        return 130
+        status = 130
+    except ValueError as err:  # a lab the scoring mode cannot score (e.g. --scoring 1 without a loop)
+        print(f"ciberrato-gym serve: --scoring {config.scoring}: {err}", file=sys.stderr, flush=True)
+        status = 2
+    for line in server.summary():
+        print(f"ciberrato-gym serve: {line}", file=sys.stderr, flush=True)
+    return status
+
+
+def _bind_problem(host: str, port: int, err: OSError) -> str:
+    if err.errno == errno.EADDRINUSE:
+        return f"port {port} on {host} is taken (another simulator or server is running?); give another --port"
+    return f"cannot bind {host}:{port}: {err.strerror or err}"
