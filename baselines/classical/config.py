@@ -121,9 +121,9 @@ def hand_set() -> tuple[Gains, AgentConfig]:
     return Gains(), AgentConfig()
 
 
-# The racing campaign's set (budget 370 episodes, seed 0, warm-started from the sensitivity sweep:
+# The racing campaign's set at 370 episodes (seed 0, warm-started from the sensitivity sweep:
 # baselines/rl/results/v2/warm-370-s0/best.json, docs/tuning.md); unlisted fields keep their defaults.
-RACING_SET = (
+RACING_370_SET = (
     Gains(
         kp=1.0235373480236127,
         kd=0.03131105899388191,
@@ -147,6 +147,33 @@ RACING_SET = (
         visit_radius=0.32710357783675637,
         recal_window=3,
         recal_std=0.019538055727617375,
+    ),
+)
+# The racing campaign's set at 1110 episodes (seed 0, warm-started from the sensitivity sweep:
+# baselines/rl/results/v2/warm-1110-s0/best.json, docs/tuning.md): ``--gains tuned``.
+TUNED_SET = (
+    Gains(
+        kp=1.2138977926322165,
+        kd=0.018333277080137454,
+        kpss=0.04476653969160465,
+        kdss=0.02878117306685961,
+        kps=0.0050371718441961704,
+        kds=2.2846902624394134e-05,
+        kpr=0.0030212542613591797,
+        kdr=0.0005742320881157421,
+    ),
+    AgentConfig(
+        arrive=0.22935415863395406,
+        settled_distance=0.2492631159788016,
+        roll_deg=54.80141223558839,
+        rotated_error_deg=6.163647955480275,
+        reverse_margin_deg=22.95608657842593,
+        arc_radius=0.9329551787339161,
+        arc_power=0.10277161458962479,
+        arc_exit_deg=3.803211953016171,
+        visit_radius=0.304180040837316,
+        recal_window=3,
+        recal_std=0.017609472197673337,
     ),
 )
 # PPO's best sample over the same space (budget 370, 3 episodes per step, seed 0:
@@ -181,11 +208,12 @@ PPO_SPACE_SET = (
         return_margin=78,
     ),
 )
-# Named (gains, structure) sets for ``--gains`` of the runner: "hand", "tuned" (the racing set) and
-# "tuned-gains" (the earlier gains-only SAC set of docs/tuning.md with the original structure).
+# Named (gains, structure) sets for ``--gains`` of the runner: "hand", "tuned" (racing, 1110 episodes),
+# "racing-370", "ppo-space" and "tuned-gains" (the earlier gains-only SAC set with the original structure).
 PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = {
     "hand": hand_set(),
-    "tuned": RACING_SET,
+    "tuned": TUNED_SET,
+    "racing-370": RACING_370_SET,
     "tuned-gains": (TUNED_GAINS, AgentConfig()),
     "ppo-space": PPO_SPACE_SET,
 }
