@@ -127,6 +127,10 @@ def evaluate(
     }
 
 
+def _percent(fraction: float | None) -> str:
+    return "—" if fraction is None else f"{100 * fraction:.0f} %"  # reports before issue 14 lack it
+
+
 def markdown(report: dict[str, Any]) -> str:
     """The comparison table in markdown."""
     reference = report["rows"][0]["gains_label"]
@@ -141,7 +145,7 @@ def markdown(report: dict[str, Any]) -> str:
         dlo, dhi = r["delta_cycles_ci"]
         lines.append(
             f"| {r['gains_label']} | {r['group']} | {r['episodes']} | {100 * r['success']:.0f} % "
-            f"| {100 * r.get('perfect', float('nan')):.0f} % "
+            f"| {_percent(r.get('perfect'))} "
             f"| {r['cycles_median']:.0f} [{lo:.0f}, {hi:.0f}] | {r['cycles_mean']:.0f} [{mlo:.0f}, {mhi:.0f}] "
             f"| {r['delta_cycles_mean']:+.1f} [{dlo:+.1f}, {dhi:+.1f}] | {r['collisions_mean']:.2f} "
             f"| {r['map_ratio_mean']:.3f} | {r['path_score_mean']:.3f} |"
