@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import multiprocessing
 import time
 from collections.abc import Sequence
@@ -194,7 +195,7 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
             last = t.intermediate_values[max(t.intermediate_values)] if t.intermediate_values else None
             w.writerow([t.number, t.state.name, len(t.intermediate_values), last, *params.values()])
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
-    best = min(complete, key=lambda t: t.value)
+    best = min(complete, key=lambda t: float(t.value if t.value is not None else math.inf))
     hand = next((t for t in complete if t.number == 0), None)
     summary = {
         "method": "racing",

@@ -29,7 +29,7 @@ from .episodes import Episode, Runner, short_name, training_mazes
 from .racing import episode_cost, race_episodes
 from .space import DIM, params_to_dict, vector_to_params
 
-PPO_KWARGS = {"n_steps": 8, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.0, "gae_lambda": 1.0}
+PPO_KWARGS: dict[str, Any] = {"n_steps": 8, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.0, "gae_lambda": 1.0}
 LOG_STD_INIT = -1.0
 STEP_KEYS = ("vector", "params", "costs", "cost")  # first samples within about a third of the range around the hand set
 

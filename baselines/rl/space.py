@@ -65,7 +65,8 @@ def vector_to_params(vector: Any) -> tuple[Gains, AgentConfig]:
     if v.shape != (DIM,):
         raise ValueError(f"expected {DIM} components ({', '.join(PARAM_NAMES)}), got shape {v.shape}")
     n = len(GAIN_NAMES)
-    config = AgentConfig(**{r.name: component_value(r, u) for r, u in zip(RANGES, v[n:])})
+    values: dict[str, Any] = {r.name: component_value(r, u) for r, u in zip(RANGES, v[n:])}
+    config = AgentConfig(**values)
     return action_to_gains(v[:n]), config
 
 
@@ -89,5 +90,5 @@ def params_from_dict(values: dict[str, Any]) -> tuple[Gains, AgentConfig]:
         raise ValueError(f"unknown parameter names {sorted(unknown)}; expected some of {', '.join(PARAM_NAMES)}")
     gains = Gains(**{k: float(v) for k, v in values.items() if k in GAIN_NAMES})
     ints = {r.name for r in RANGES if r.integer}
-    structure = {k: (int(v) if k in ints else float(v)) for k, v in values.items() if k in CONFIG_NAMES}
+    structure: dict[str, Any] = {k: (int(v) if k in ints else float(v)) for k, v in values.items() if k in CONFIG_NAMES}
     return gains, AgentConfig(**structure)
