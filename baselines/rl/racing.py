@@ -242,6 +242,8 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     if args.budget < 1 or args.episodes < 1 or args.workers < 1:
         parser.error("--budget, --episodes and --workers must be positive")
     storage = args.storage or f"{JOURNAL_PREFIX}{(args.out / 'optuna.log').resolve()}"
+    if not storage.startswith((JOURNAL_PREFIX, "sqlite:///", "postgresql")):
+        parser.error(f"--storage {storage.split('@')[-1]}: expected postgresql://…, sqlite:///FILE or journal:///FILE")
     episodes = tuple(race_episodes(args.seed, training_mazes(args.mazes), args.episodes))
     if not 0 < args.radius <= 1:
         parser.error("--radius must be in (0, 1]")
