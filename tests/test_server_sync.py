@@ -19,9 +19,10 @@ from pathlib import Path
 
 import pytest
 from clients.harness import TracingServer, c4_config, serving, two_slot_grid, wait_until
-from clients.patterns import PATTERNS, Pose, run_in_process, run_udp
+from clients.patterns import PATTERNS, Pose, run_in_process, run_udp, sleeper_thread
 
 from ciberrato_gym.physics import Simulator
+from ciberrato_gym.scoring.live import make_scorer
 from ciberrato_gym.server import ServerConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,12 +31,20 @@ SIM_TIME = 150
 
 
 def _config(tmp_path: Path, **changes: object) -> ServerConfig:
+    # scoring 3, the C4 challenge's mode: the LEDs the patterns light do not end the run there (in
+    # the default competitive mode 0, ReturningLed finishes a robot that has not visited every target)
+    changes = {"scoring": 3, **changes}
     cfg = c4_config(tmp_path, sync=True, autostart=True, exit_on_finish=True, grace_s=0.0, seed=7, **changes)
     return replace(cfg, params=cfg.params.replace(sim_time=SIM_TIME))
 
 
 def _expected(cfg: ServerConfig, *patterns: str) -> dict[int, Pose]:
-    sim = Simulator(cfg.lab, cfg.grid, cfg.params, seed=cfg.seed, gps_offset=cfg.gps_offset, line_sensor=True)
+    # the same live score and robot states as the server's --scoring mode (mode 0 by default:
+    # ReturningLed and VisitingLed move the robot on, §8.6), so the two runs can be compared
+    scorer = make_scorer(cfg.scoring, cfg.lab, cfg.params, grid=cfg.grid)
+    sim = Simulator(
+        cfg.lab, cfg.grid, cfg.params, seed=cfg.seed, gps_offset=cfg.gps_offset, line_sensor=True, scorer=scorer
+    )
     return run_in_process(sim, *patterns)
 
 
@@ -86,6 +95,23 @@ def test_agent_with_helper_threads_is_not_waited_for_until_the_timeout(tmp_path:
     with serving(cfg, TracingServer) as (server, thread):
         _run_process(server, "led", "--helper")
         thread.join(10)
+    _assert_same_run(server, cfg, "led")
+    assert server.timeouts < SIM_TIME // 10
+
+
+def test_a_napping_thread_in_the_servers_own_process_is_not_taken_for_a_planning_pause(tmp_path: Path) -> None:
+    """A host program's helper thread that naps in ``time.sleep`` (pygame's SDL audio thread did,
+    in the test suite's own process) must not make every cycle wait the whole answer timeout."""
+    cfg = _config(tmp_path, sync_timeout_ms=200.0)
+    stop = threading.Event()
+    napper = sleeper_thread(stop)
+    try:
+        with serving(cfg, TracingServer) as (server, thread):
+            assert run_udp(server.port, "led") == SIM_TIME
+            thread.join(10)
+    finally:
+        stop.set()
+        napper.join(5)
     _assert_same_run(server, cfg, "led")
     assert server.timeouts < SIM_TIME // 10
 

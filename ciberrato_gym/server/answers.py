@@ -127,12 +127,20 @@ def _thread_status(text: str) -> tuple[str, int]:
     return state, switches
 
 
+def _syscall_number(call: str | None) -> int | None:
+    """The syscall a blocked thread is in (``/proc/…/syscall``); None while it runs."""
+    number = call.split()[0] if call else "running"
+    return int(number) if number.lstrip("-").isdigit() else None
+
+
 class _Thread:
-    """One thread's ``status`` and ``syscall`` files, and its switch count at the snapshot."""
+    """One thread's ``status`` and ``syscall`` files, its switch count at the snapshot, and
+    whether it was parked (asleep or on a lock) at the snapshot: a helper, not the reader."""
 
     def __init__(self, base: str) -> None:
         self.status, self.syscall = _ProcFile(f"{base}/status"), _ProcFile(f"{base}/syscall")
         self.before = -1
+        self.parked = False
 
     def close(self) -> None:
         self.status.close()
@@ -183,9 +191,11 @@ class ProcessWatch:
     def snapshot(self) -> None:
         """Note every thread's context-switch count: call just before sending a Measures."""
         self._refresh_threads()
+        parked = _SLEEP_SYSCALLS[self.arch] | _LOCK_SYSCALLS[self.arch]
         for thread in self._threads.values():
             text = thread.status.read()
             thread.before = _thread_status(text)[1] if text is not None else -1
+            thread.parked = _syscall_number(thread.syscall.read()) in parked
 
     def _unread(self) -> bool:
         """Is a datagram (the Measures) still queued, unread, on the agent's socket?"""
@@ -224,13 +234,15 @@ class ProcessWatch:
         if state in ("Z", "X"):
             return "gone"
         ran = switches != thread.before
-        call = thread.syscall.read()
-        number = call.split()[0] if call else "running"
-        if number == "running" or not number.lstrip("-").isdigit():
+        nr = _syscall_number(thread.syscall.read())
+        if nr is None:
             return "busy"  # it woke up between the two reads
-        nr = int(number)
         if nr in _WAIT_SYSCALLS[self.arch]:
             return "waiting" if ran else "idle"  # not run: not (yet) woken, or waiting for something else
+        if thread.parked and nr in _SLEEP_SYSCALLS[self.arch] | _LOCK_SYSCALLS[self.arch]:
+            # asleep or on a lock when the Measures went out, and again now: a helper thread that
+            # wakes now and then (an audio or progress-bar timer), not the agent thinking
+            return "idle"
         if nr in _SLEEP_SYSCALLS[self.arch]:
             return "busy"  # a planning pause
         if nr in _LOCK_SYSCALLS[self.arch] and not self.own:

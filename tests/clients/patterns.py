@@ -97,9 +97,23 @@ def pose(sim: Simulator) -> Pose:
     return tuple((r.x, r.y, r.theta, r.collisions) for _, r in sorted(sim.robots.items()))
 
 
+def sleeper_thread(stop: threading.Event, period: float = 0.003) -> threading.Thread:
+    """A thread that sleeps in short naps until ``stop`` (as SDL's audio thread or a progress-bar
+    timer does): it runs now and then, but it is not the agent thinking."""
+
+    def loop() -> None:
+        while not stop.is_set():
+            time.sleep(period)
+
+    thread = threading.Thread(target=loop, daemon=True)
+    thread.start()
+    return thread
+
+
 def _helper_threads() -> None:
     """A thread that wakes every 5 ms and parks on a lock again (as a JVM's periodic task does),
-    and one blocked for ever reading a pipe (as a thread reading the keyboard)."""
+    one that naps in ``time.sleep`` (an audio thread), and one blocked for ever reading a pipe
+    (as a thread reading the keyboard)."""
     tick = threading.Event()
     never, _ = os.pipe()
 
@@ -108,6 +122,7 @@ def _helper_threads() -> None:
             tick.wait(0.005)
 
     threading.Thread(target=loop, daemon=True).start()
+    sleeper_thread(threading.Event())
     threading.Thread(target=os.read, args=(never, 1), daemon=True).start()
 
 
