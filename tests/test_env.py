@@ -182,3 +182,20 @@ def test_a_rendering_env_copies_without_its_renderer_and_renders_again() -> None
     for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
         assert twin._renderer is None
         assert np.array_equal(twin.render(), frame)
+
+
+def test_steps_after_the_end_repeat_it_with_no_reward() -> None:
+    """Documented in CiberRatoEnv's "Episode end": once terminated, it stays terminated (the
+    simulator moves a finished robot no more), reward 0, new objects each time."""
+    import gymnasium as gym
+
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0")
+    env.reset(seed=0)
+    finish = np.array([0.0, 0.0, 1.0], dtype=np.float32)
+    obs, _, terminated, truncated, info = env.step(finish)
+    assert terminated and not truncated and "official" in info
+    for _ in range(3):
+        again, reward, terminated, truncated, info2 = env.step(-finish)
+        assert terminated and not truncated and reward == 0.0 and info2["rewards"] == {}
+        assert again is not obs and all(np.array_equal(again[k], obs[k]) for k in obs)
+        assert info2["official"] == info["official"] and info2["time"] == info["time"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from collections import deque
@@ -82,7 +83,10 @@ class CiberRatoEnv(gym.Env):
     The grid's slot 1 pose; motors at rest; the observation is the Measures of cycle 0.
 
     ## Episode end
-    ``terminated`` when the robot has sent Finish (EndLed), ``truncated`` at ``SimTime``.
+    ``terminated`` when the robot has finished (sent Finish, EndLed; in the competitive mode 0
+    also by ReturningLed, §8.6), ``truncated`` at ``SimTime``. The simulator moves a finished
+    robot no more, so a ``step()`` after the end repeats the last observation, ``terminated``,
+    ``truncated`` and ``info`` with reward 0 (and ``submit()`` still grades: see the tasks).
 
     ## Arguments
     ``lab``, ``grid``, ``params``: paths or parsed objects (default: the shipped RMI 2024/25
@@ -168,6 +172,7 @@ class CiberRatoEnv(gym.Env):
         self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_LENGTH)
         self.ghost: tuple[float, float, float] | None = None
         self._robot: Robot | None = None
+        self._over: tuple[dict[str, Any], bool, bool, dict[str, Any]] | None = None  # the end, once reached
 
     @property
     def robot(self) -> Robot:
@@ -214,6 +219,7 @@ class CiberRatoEnv(gym.Env):
         self.trail.clear()
         self.trail.append((robot.x, robot.y))
         self.ghost = None
+        self._over = None
         self._reset_task()
         # What the registration Reply tells a real agent: the number of beacons (= targets).
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
@@ -221,6 +227,9 @@ class CiberRatoEnv(gym.Env):
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self._robot is None:
             raise RuntimeError("call reset() before step()")
+        if self._over is not None:  # after the end: the same outcome again, nothing earned
+            obs, terminated, truncated, info = copy.deepcopy(self._over)  # new objects, as gymnasium asks
+            return obs, 0.0, terminated, truncated, {**info, "rewards": {}}
         a = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
         if len(a) != self._n_actions:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {np.shape(action)}")
@@ -244,7 +253,10 @@ class CiberRatoEnv(gym.Env):
             info["official"] = official
         if self.render_mode == "human":
             self.render()
-        return self._obs(), reward, terminated, truncated, info
+        obs = self._obs()
+        if terminated or truncated:
+            self._over = (obs, terminated, truncated, info)
+        return obs, reward, terminated, truncated, info
 
     # --- task hooks (overridden by the challenge tasks) ----------------------------------------
 
@@ -257,8 +269,7 @@ class CiberRatoEnv(gym.Env):
 
     def _terminated(self) -> bool:
         """The episode's natural end: the robot sent Finish (EndLed) and finished (§2.4)."""
-        robot = self.robot
-        return robot.state is RobotState.FINISHED and robot.end_led
+        return self.robot.state is RobotState.FINISHED
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         """This cycle's named reward terms (weighted by ``reward_weights``); none in the base env."""
