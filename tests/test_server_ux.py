@@ -124,20 +124,12 @@ def test_exit_prints_one_summary_line_per_robot_and_the_files_written(tmp_path: 
     assert wait_until(log.exists)
 
 
-def test_a_lab_the_scoring_cannot_score_is_a_one_line_error_not_a_traceback(tmp_path: Path) -> None:
-    # the C4 lab has no C1 loop (§8.1): the run cannot start with --scoring 1
+def test_a_lab_the_scoring_cannot_score_is_refused_at_start_up_in_one_line(tmp_path: Path) -> None:
+    """The C4 lab has no C1 loop (§8.1): where the official simulator hangs at the Start, the
+    server refuses ``--scoring 1`` before it listens — one line, exit 2, no traceback."""
     cmd = SERVE + ["--port", "0", "--sync", "--autostart", "--scoring", "1", "--max-seconds", "20"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
-    try:
-        match = re.search(r"listening on 127\.0\.0\.1:(\d+)", proc.stderr.readline())
-        assert match
-        client = CRobLink("looper", 0, port=int(match.group(1)))
-        assert proc.wait(15) == 2
-        client.close()
-        rest = proc.stderr.read()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(5)
-        proc.stderr.close()
-    assert "Traceback" not in rest and "--scoring 1" in rest and "Loop" in rest
+    run = subprocess.run(cmd, capture_output=True, text=True, env=ENV, cwd=tmp_path, timeout=60)
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "listening" not in run.stderr and "Traceback" not in run.stderr
+    assert "--scoring 1" in lines[0] and "Loop" in lines[0]
