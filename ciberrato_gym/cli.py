@@ -16,10 +16,11 @@ from .errors import guarded, split_debug
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "rollout": ("ciberrato_gym.rollout", "main", "run an episode of any task with any policy and grade it"),
     "replay": ("ciberrato_gym.replay", "main", "replay a reference trace; --check compares it"),
+    "fidelity": ("ciberrato_gym.fidelity", "main", "replay every reference trace and log (README tables)"),
     "bench": ("ciberrato_gym.bench", "main", "measure env steps/s and reset time"),
     "reference": ("ciberrato_gym.scoring.cli", "reference_main", "write mapping.out / planning.out for a lab"),
     "score": ("ciberrato_gym.scoring.cli", "score_main", "score an agent's .map or .path file officially"),
-    "generate": ("ciberrato_gym.mazegen", "main", "generate a random 14x7 wall maze (lab + grid)"),
+    "generate": ("ciberrato_gym.mazegen", "main", "generate a random 14x7 wall maze or a line lab (lab + grid)"),
     "serve": ("ciberrato_gym.server.cli", "main", "a drop-in CiberRato simulator over UDP"),
     "view": ("ciberrato_gym.web.cli", "main", "replay a log or trace, or watch a live run, in a web browser"),
 }
