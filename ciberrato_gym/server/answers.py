@@ -135,7 +135,7 @@ def _syscall_number(call: str | None) -> int | None:
 
 class _Thread:
     """One thread's ``status`` and ``syscall`` files, its switch count at the snapshot, and
-    whether it was parked (asleep or on a lock) at the snapshot: a helper, not the reader."""
+    whether it was parked (anywhere but in a receive) at the snapshot: a helper, not the reader."""
 
     def __init__(self, base: str) -> None:
         self.status, self.syscall = _ProcFile(f"{base}/status"), _ProcFile(f"{base}/syscall")
@@ -191,11 +191,13 @@ class ProcessWatch:
     def snapshot(self) -> None:
         """Note every thread's context-switch count: call just before sending a Measures."""
         self._refresh_threads()
-        parked = _SLEEP_SYSCALLS[self.arch] | _LOCK_SYSCALLS[self.arch]
+        waits = _WAIT_SYSCALLS[self.arch]
         for thread in self._threads.values():
             text = thread.status.read()
             thread.before = _thread_status(text)[1] if text is not None else -1
-            thread.parked = _syscall_number(thread.syscall.read()) in parked
+            # Not blocked in a receive now (asleep, on a lock, or running on a loaded machine):
+            # not the thread that will read these Measures, so a helper.
+            thread.parked = _syscall_number(thread.syscall.read()) not in waits
 
     def _unread(self) -> bool:
         """Is a datagram (the Measures) still queued, unread, on the agent's socket?"""
@@ -240,8 +242,8 @@ class ProcessWatch:
         if nr in _WAIT_SYSCALLS[self.arch]:
             return "waiting" if ran else "idle"  # not run: not (yet) woken, or waiting for something else
         if thread.parked and nr in _SLEEP_SYSCALLS[self.arch] | _LOCK_SYSCALLS[self.arch]:
-            # asleep or on a lock when the Measures went out, and again now: a helper thread that
-            # wakes now and then (an audio or progress-bar timer), not the agent thinking
+            # not waiting for the Measures when they went out, asleep or on a lock now: a helper
+            # thread that wakes now and then (an audio or progress-bar timer), not the agent thinking
             return "idle"
         if nr in _SLEEP_SYSCALLS[self.arch]:
             return "busy"  # a planning pause
