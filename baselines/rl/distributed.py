@@ -18,6 +18,7 @@ share of the budget and the study still completes; finished trials are in the st
 from __future__ import annotations
 
 import fcntl
+import multiprocessing
 import os
 import socket
 import statistics
@@ -221,3 +222,15 @@ class Worker:
             self.run_trial(trial)
             n += 1
         return n
+
+
+def spawn_workers(target: Callable[..., Any], worker_args: list[tuple[Any, ...]]) -> list[int]:
+    """Run ``target(*args)`` in one fresh process per entry (spawned: storage connections must not
+    be forked), wait for all, and return the non-zero exit codes."""
+    context = multiprocessing.get_context("spawn")
+    procs = [context.Process(target=target, args=args) for args in worker_args]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+    return [int(p.exitcode or 0) for p in procs if p.exitcode != 0]

@@ -13,7 +13,6 @@ stopped run as FAIL (their numbers are then never logged) and continues to the b
 from __future__ import annotations
 
 import fcntl
-import multiprocessing
 import os
 import socket
 from contextlib import contextmanager
@@ -23,6 +22,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .config import RunConfig, evaluate_action, record
+from .distributed import spawn_workers
 from .gains import GAIN_NAMES, HAND_ACTION
 from .log import RunLog
 
@@ -154,13 +154,7 @@ def run_optuna(cfg: RunConfig) -> dict[str, Any]:
         optimize(cfg, 0)
     else:
         # Fresh processes, each with its own storage connection (connections must not be forked).
-        context = multiprocessing.get_context("spawn")
-        procs = [context.Process(target=_worker, args=(cfg, w)) for w in range(cfg.workers)]
-        for p in procs:
-            p.start()
-        for p in procs:
-            p.join()
-        failed = [p.exitcode for p in procs if p.exitcode != 0]
+        failed = spawn_workers(_worker, [(cfg, w) for w in range(cfg.workers)])
         if failed:
             raise RuntimeError(f"optuna workers exited with codes {failed}")
     sync_log(cfg)

@@ -26,7 +26,6 @@ import argparse
 import csv
 import json
 import math
-import multiprocessing
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -37,7 +36,7 @@ import numpy as np
 
 from baselines.classical.run import perfect
 
-from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage
+from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage, spawn_workers
 from .episodes import Episode, short_name, training_mazes
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 
@@ -167,13 +166,7 @@ def work(cfg: RaceConfig, worker: int) -> None:
 
 def run(cfg: RaceConfig) -> None:
     prepare(cfg)
-    context = multiprocessing.get_context("spawn")  # storage connections must not be forked
-    procs = [context.Process(target=work, args=(cfg, w)) for w in range(cfg.workers)]
-    for p in procs:
-        p.start()
-    for p in procs:
-        p.join()
-    failed = [p.exitcode for p in procs if p.exitcode != 0]
+    failed = spawn_workers(work, [(cfg, w) for w in range(cfg.workers)])
     if failed:
         raise SystemExit(f"racing workers exited with codes {failed}")
 
