@@ -28,7 +28,8 @@ from ..formats.grid import Grid, grid_to_xml
 from ..formats.lab import Lab, lab_to_xml
 from ..formats.params import SimParams, params_to_xml
 from ..physics.robot import Action, Measures, Robot, RobotState
-from ..physics.simulator import RegistrationError, Scorer, SimState, Simulator
+from ..physics.simulator import RegistrationError, SimState, Simulator
+from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
 from . import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
@@ -155,16 +156,6 @@ class _Link:
             self.watch.close()
 
 
-def make_scorer(
-    mode: int, lab: Lab, params: SimParams, complain: Callable[[str], None], grid: Grid | None = None
-) -> Scorer | None:
-    """The core scorer of ``--scoring`` 0–7 (:func:`ciberrato_gym.scoring.live.make_scorer`);
-    with ``grid``, a lab without the loop of modes 1/4/7 fails here with a FormatError."""
-    from ..scoring.live import make_scorer as live_scorer
-
-    return live_scorer(mode, lab, params, grid=grid)
-
-
 class Server:
     """A CiberRato simulator over UDP; ``run()`` until finished, ``shutdown()`` from another thread."""
 
@@ -173,8 +164,8 @@ class Server:
         self.complain = Complaints(stderr, quiet=config.quiet)
         # Built with the grid so that a lab the mode cannot score (no loop in modes 1/4/7, a
         # beacon off the line network in mode 6) is refused now, not at the Start (§8.5.2, §8.5.6).
-        scorer = make_scorer(config.scoring, config.lab, config.params, self.complain, grid=config.grid)
-        reference_file(config.scoring, config.lab, config.grid)
+        scorer = make_scorer(config.scoring, config.lab, config.params, grid=config.grid)
+        self._slot1_reference = reference_file(config.scoring, config.lab, config.grid)  # reused at the Start
         # line_sensor=True: the original computes (and flips, §5.7) the line sensor in every lab
         self.sim = Simulator(
             config.lab,
@@ -499,9 +490,7 @@ class Server:
             self.sim.start()
             if first and self.sim.state is SimState.RUNNING:
                 self._run_began = time.monotonic()
-                began = time.time()
                 self._write_reference_files()
-                self._note_reference_file(began)
         self._start_pending = self._stop_pending = False
 
     def _write_reference_files(self) -> None:
@@ -509,23 +498,22 @@ class Server:
         from the first registered robot's grid slot."""
         if not self.robots:
             return
-        slot = self.sim.grid.positions[min(self.robots) - 1]
-        made = reference_file(self.config.scoring, self.sim.lab, (slot.x, slot.y))
+        first = min(self.robots)
+        slot = self.sim.grid.positions[first - 1]
+        made = (
+            self._slot1_reference if first == 1 else reference_file(self.config.scoring, self.sim.lab, (slot.x, slot.y))
+        )
         if made is None:
             return
         name, text = made
+        path = self.config.workdir / name
         try:
-            (self.config.workdir / name).write_text(text)
+            path.write_text(text)
         except OSError as err:
             self.complain(f"cannot write {name}: {err}")
-
-    def _note_reference_file(self, since: float) -> None:
-        """Remember mapping.out / planning.out if this start wrote it (for the summary)."""
-        name = {2: "mapping.out", 3: "planning.out", 5: "mapping.out", 6: "planning.out"}.get(self.config.scoring)
-        path = self.config.workdir / name if name else None
-        with contextlib.suppress(OSError):
-            if path is not None and path.stat().st_mtime >= since - 1.0 and str(path) not in self.written:
-                self.written.append(str(path))
+            return
+        if str(path) not in self.written:  # for the exit summary
+            self.written.append(str(path))
 
     def summary(self) -> list[str]:
         """One line per robot (cycles, state, score, collisions), then the files written."""
