@@ -8,16 +8,15 @@ hand gains' sequence exactly.
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import pytest
+from agent_commands import agent_commands
 
 import ciberrato_gym  # noqa: F401 - registers the envs
 from baselines.classical.agent import ClassicalAgent
 from baselines.classical.control import Gains
-from baselines.classical.run import default_params
 from baselines.rl.gains import GAIN_NAMES, HAND_ACTION, action_to_gains
-from ciberrato_gym.mazegen import grid_for, named_mazes
+from ciberrato_gym.mazegen import named_mazes
 
 CYCLES = 400  # KD first acts near cycle 270, when a straight run first ends unsaturated
 SEED = 3
@@ -25,25 +24,7 @@ SEED = 3
 
 def commands(gains: Gains, cycles: int = CYCLES) -> np.ndarray:
     """The agent's actions over the first ``cycles`` cycles of a fixed noisy C4 episode."""
-    lab = named_mazes()["rmi-2425-C4"]
-    agent = ClassicalAgent(gains)
-    env = gym.make(
-        "ciberrato_gym:CiberRato-v0",
-        lab=lab,
-        grid=grid_for(lab),
-        params=default_params(lab),
-        leds=("end",),
-        ir_angles=agent.ir_angles,
-    )
-    obs, _ = env.reset(seed=SEED)
-    agent.reset(seed=SEED)
-    sent = []
-    for _ in range(cycles):
-        action = agent.act(obs)
-        sent.append(np.asarray(action, dtype=float))
-        obs, *_ = env.step(action)
-    env.close()
-    return np.array(sent)
+    return agent_commands(ClassicalAgent(gains), named_mazes()["rmi-2425-C4"], cycles, SEED)
 
 
 @pytest.fixture(scope="module")

@@ -10,17 +10,16 @@ matters after ~1200 cycles of rmi-2425-C4, ``turn_cost`` needs a maze with a che
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import pytest
+from agent_commands import agent_commands
 
 import ciberrato_gym  # noqa: F401 - registers the envs
 from baselines.classical.agent import ClassicalAgent
 from baselines.classical.config import RANGES, AgentConfig
 from baselines.classical.control import Gains
-from baselines.classical.run import default_params
 from baselines.rl.space import CONFIG_NAMES, DIM, HAND_VECTOR, PARAM_NAMES, params_from_dict, vector_to_params
-from ciberrato_gym.mazegen import benchmark_set, grid_for, named_mazes
+from ciberrato_gym.mazegen import benchmark_set, named_mazes
 
 SEED = 3
 DEFAULT_SCENARIO = ("rmi-2425-C4", 600, 700)  # maze, cycles, the agent's sim_time
@@ -36,20 +35,7 @@ def commands(vector: np.ndarray, scenario: tuple[str, int, int] = DEFAULT_SCENAR
     gains, config = vector_to_params(vector)
     maze, cycles, sim_time = scenario
     lab = _lab(maze)
-    agent = ClassicalAgent(gains, sim_time=sim_time, config=config)
-    env = gym.make("ciberrato_gym:CiberRato-v0", lab=lab, grid=grid_for(lab), params=default_params(lab),
-                   leds=("end",), ir_angles=agent.ir_angles)  # fmt: skip
-    obs, _ = env.reset(seed=SEED)
-    agent.reset(seed=SEED)
-    sent = []
-    for _ in range(cycles):
-        action = agent.act(obs)
-        sent.append(np.asarray(action, dtype=float))
-        obs, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            break
-    env.close()
-    return np.array(sent)
+    return agent_commands(ClassicalAgent(gains, sim_time=sim_time, config=config), lab, cycles, SEED)
 
 
 @pytest.fixture(scope="module")
