@@ -138,17 +138,20 @@ def test_votes_need_agreement_and_the_maze_size_bounds_openings() -> None:
 
 
 def test_ir_votes_never_contradict_the_simulators_ir_model() -> None:
-    """Noise-free readings from the core's ray casting, at poses where the agent votes: no wrong vote."""
+    """Noise-free readings from the core's ray casting, at poses where the agent votes (front and
+    back sensors from the widest ``sense_ahead`` the tuner may choose): no wrong vote."""
     import math
 
     import numpy as np
 
+    from baselines.classical.config import RANGES
     from baselines.classical.mapping import SENSE_ALONG, SENSE_PERPENDICULAR, sensor_geometry
     from ciberrato_gym.physics import sensors as S
     from ciberrato_gym.physics.world import World
 
     rng = np.random.default_rng(0)
     angles = (0.0, math.pi / 2, -math.pi / 2, math.pi)
+    ahead = next(r.high for r in RANGES if r.name == "sense_ahead")  # the widest window the tuner may pick
     for name in ("rmi-2425-C4", "rmi-2122-C4", "seed-4"):
         world = World(parse_lab(named_mazes()[name]))
         for _ in range(700):
@@ -162,10 +165,8 @@ def test_ir_votes_never_contradict_the_simulators_ir_model() -> None:
                 g = sensor_geometry(x - 3.0, y - 11.0, th, alpha)
                 cell, d, along, perpendicular, dev = g
                 lengthwise = k in (0, 3)
-                if (
-                    abs(perpendicular) > SENSE_PERPENDICULAR[lengthwise]
-                    or not SENSE_ALONG[0] <= along <= SENSE_ALONG[1]
-                ):
+                low = -ahead if lengthwise else SENSE_ALONG[0]
+                if abs(perpendicular) > SENSE_PERPENDICULAR[lengthwise] or not low <= along <= SENSE_ALONG[1]:
                     continue
                 a = (2 * i + 1, 2 * j + 1)
                 b = (a[0] + 2 * DIRS[d][0], a[1] + 2 * DIRS[d][1])

@@ -5,7 +5,10 @@ tuning path (a vector → ``vector_to_params`` → ``ClassicalAgent``) on a fixe
 the motor commands must change. A short ``sim_time`` makes the return-home time model decide
 within the scenario (with 5000 cycles it only acts near the end of a run); ``visit_radius`` first
 matters after ~1200 cycles of rmi-2425-C4, ``turn_cost`` needs a maze with a cheaper way round
-(training maze gen-1000).
+(training maze gen-1000); the exploration order (``home_weight``, ``endgame_cells``) and the arc
+options (``reverse_arcs``, ``long_arc_radius``) are checked on 800 cycles of gen-1000, where the
+route has reversed runs that turn and turns followed by straight runs; ``quick_reverse`` (with a
+visit radius that lets it act) on 1500 cycles of gen-1000.
 """
 
 from __future__ import annotations
@@ -23,7 +26,15 @@ from ciberrato_gym.mazegen import benchmark_set, named_mazes
 
 SEED = 3
 DEFAULT_SCENARIO = ("rmi-2425-C4", 600, 700)  # maze, cycles, the agent's sim_time
-SCENARIOS = {"visit_radius": ("rmi-2425-C4", 1300, 5000), "turn_cost": ("gen-1000", 600, 5000)}
+SCENARIOS = {
+    "visit_radius": ("rmi-2425-C4", 1300, 5000),
+    "turn_cost": ("gen-1000", 600, 5000),
+    **{name: ("gen-1000", 800, 5000) for name in ("home_weight", "endgame_cells", "reverse_arcs", "long_arc_radius")},
+    "quick_reverse": ("gen-1000", 1500, 5000),
+}
+# Parameters that act only together with another one: a turn-back reverses at once only in a
+# visited cell, and with visit_radius ≤ settled_distance the robot has settled by then anyway.
+TOGETHER_WITH = {"quick_reverse": {"visit_radius": 1.0}}
 
 
 def _lab(name: str):
@@ -71,12 +82,15 @@ def test_unknown_parameter_names_are_refused() -> None:
 @pytest.mark.parametrize("name", CONFIG_NAMES)
 def test_each_structural_parameter_changes_the_commands(name: str, hand_commands: dict) -> None:
     k, scenario = PARAM_NAMES.index(name), SCENARIOS.get(name, DEFAULT_SCENARIO)
-    hand = hand_commands[scenario]
+    base = HAND_VECTOR.copy()
+    for other, u in TOGETHER_WITH.get(name, {}).items():
+        base[PARAM_NAMES.index(other)] = u
+    hand = hand_commands[scenario] if name not in TOGETHER_WITH else commands(base, scenario)
     changed = []
     for u in (-1.0, 1.0):
-        v = HAND_VECTOR.copy()
+        v = base.copy()
         v[k] = u
-        if vector_to_params(v)[1] != AgentConfig():
+        if vector_to_params(v)[1] != vector_to_params(base)[1]:
             sent = commands(v, scenario)
             changed.append(sent.shape != hand.shape or not np.array_equal(sent, hand))
     assert any(changed), f"{name} never changed what the agent sends"

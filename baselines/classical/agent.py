@@ -34,6 +34,7 @@ from .planning import path_text, tour_path
 
 IR_ANGLES_DEG = (0.0, 90.0, -90.0, 180.0)
 START: Cell = (0, 0)
+ARC_APPROACH = math.sqrt(2) - 1  # a quarter circle's closest approach to the turn cell's centre, per unit radius
 MIN_EVIDENCE_CYCLES = 10  # no "nothing left to explore" before this many cycles of readings
 
 
@@ -114,7 +115,7 @@ class ClassicalAgent:
         self._plan_version = -1
         self._revisited = False
         self._checked_version = -1  # map version the route was last checked against
-        self._arc_centre, self._arc_sign = (0.0, 0.0), 1.0
+        self._arc_centre, self._arc_sign, self._arc_radius_now = (0.0, 0.0), 1.0, self.config.arc_radius
 
     # The estimator's parts, as the navigator and the notebooks read them.
     @property
@@ -211,16 +212,22 @@ class ClassicalAgent:
             prev = c
         return True
 
+    def _explore_route(self, need_visits: bool, extra: frozenset[Cell]) -> list[Cell] | None:
+        cfg = self.config
+        return next_route(
+            self._map, self.cell, self.run_dir, need_visits, extra,
+            cfg.turn_cost, cfg.home_weight, START, cfg.endgame_cells,
+        )  # fmt: skip
+
     def _replan(self) -> None:
         if self.phase is Phase.EXPLORE:
-            turn_cost = self.config.turn_cost
-            route = next_route(self._map, self.cell, self.run_dir, self._need_visits(), self._unconfirmed(), turn_cost)
+            route = self._explore_route(self._need_visits(), self._unconfirmed())
             if route is None and self._need_visits() and not self._revisited:
                 # Every cell was visited but a target is missing: odometry drift (open areas have
                 # no walls to recalibrate on) kept a visit off its centre. Visit everything again.
                 self._revisited = True
                 self._map.forget_visits()
-                route = next_route(self._map, self.cell, self.run_dir, True, turn_cost=turn_cost)
+                route = self._explore_route(True, frozenset())
             if route is None and self.time < MIN_EVIDENCE_CYCLES:
                 # The map rests on a handful of readings: one noisy IR value at Time 0 can close
                 # the start cell's only open side. Hold still and keep reading instead of giving up.
@@ -243,10 +250,16 @@ class ClassicalAgent:
 
     # --- motion ----------------------------------------------------------------------------------
 
+    def _steering_heading(self) -> float:
+        """The heading the controllers steer: the estimate, led by ``heading_lead`` times the rotation
+        the motors will still make if both wheels get the same command from now on (their filter
+        halves the difference every cycle, so that tail equals the last cycle's rotation)."""
+        return self.heading.theta + self.config.heading_lead * self.odometry.motors.rotation
+
     def _axis_errors(self, d: int) -> tuple[float, float]:
         """Heading errors (degrees) to face along direction d forwards and backwards."""
         base = d * math.pi / 2
-        theta = self.heading.theta
+        theta = self._steering_heading()
         return math.degrees(wrap(theta - base)), math.degrees(wrap(theta - base - math.pi))
 
     def _run_geometry(self, target: Cell) -> tuple[float, float, float]:
@@ -261,6 +274,13 @@ class ClassicalAgent:
         if self.reverse:
             return distance, -cross, back
         return distance, cross, fwd
+
+    def _run_speed(self) -> float:
+        """Speed along the run's direction (units/cycle) = the distance the motors will still cover
+        if both wheels are sent 0 from now on (the filter halves their output every cycle)."""
+        ax, ay = DIRS[self.run_dir]
+        theta = self.heading.theta
+        return self.odometry.motors.linear * (math.cos(theta) * ax + math.sin(theta) * ay)
 
     def _stop_cell(self) -> Cell:
         """The last cell of the straight run along ``run_dir`` at the head of the route."""
@@ -299,7 +319,11 @@ class ClassicalAgent:
             return self._hold_centre()
         d = direction(self.cell, self.route[0])
         if self.motion is Motion.DRIVE and d != self.run_dir:
-            self.motion = Motion.SETTLE
+            if self._may_reverse_now(d):
+                # Back the way we came: the run's axis stays, so no rotation and no stop at the centre.
+                self.run_dir, self.reverse = d, not self.reverse
+            else:
+                self.motion = Motion.SETTLE
             self.straight.reset()
         if self.motion is Motion.SETTLE:
             if not self._settled():
@@ -314,8 +338,9 @@ class ClassicalAgent:
             self.motion = Motion.DRIVE
             self.straight.reset()
         stop = self._stop_cell()
-        if self._arc_possible(stop):
-            return self._start_arc()
+        radius = self._arc_radius(stop)
+        if radius is not None:
+            return self._start_arc(radius)
         return self._drive_to(stop, cfg.optimism if self._may_continue(stop) else 0.0)
 
     def _rolling_power(self, err_deg: float) -> float:
@@ -328,22 +353,42 @@ class ClassicalAgent:
         power = max(-MAX_POWER, min(MAX_POWER, self.gains.kp * distance)) * weight
         return -power if self.reverse else power
 
-    def _arc_possible(self, stop: Cell) -> bool:
-        """At the entry border of a known, visited turn cell, driving forwards steadily on the axis."""
-        if self.reverse or len(self.route) < 2 or stop != self.route[0]:
-            return False
-        if (direction(stop, self.route[1]) - self.run_dir) % 2 == 0:  # straight on or reversing
-            return False
-        if not self._map.complete(stop) or (stop not in self._map.visited and self._need_visits()):
-            return False
+    def _arc_radius(self, stop: Cell) -> float | None:
+        """The radius of the arc to start now, or None: at the entry of a known, visited turn cell
+        (or ``long_arc_radius`` before its centre when the route runs straight on after it), driving
+        steadily on the axis."""
+        cfg = self.config
+        if (self.reverse and not cfg.reverse_arcs) or len(self.route) < 2 or stop != self.route[0]:
+            return None
+        out = direction(stop, self.route[1])
+        if (out - self.run_dir) % 2 == 0:  # straight on or reversing
+            return None
+        if not self._map.complete(stop):
+            return None
         distance, cross, heading_err = self._run_geometry(stop)
-        return abs(distance - self.config.arc_radius) < 0.1 and abs(cross) < 0.15 and abs(heading_err) < 6.0
+        if abs(cross) >= 0.15 or abs(heading_err) >= 6.0:
+            return None
+        # A long arc ends in the cell after the turn cell, so the route must not turn there.
+        straight_after = len(self.route) == 2 or direction(self.route[1], self.route[2]) == out
+        if cfg.long_arc_radius > cfg.arc_radius and straight_after and abs(distance - cfg.long_arc_radius) < 0.1:
+            radius = cfg.long_arc_radius
+        elif abs(distance - cfg.arc_radius) < 0.1:
+            radius = cfg.arc_radius
+        else:
+            return None
+        # While targets are missing the turn cell must be visited (ground sensor): an arc visits it
+        # only if it passes within visit_radius of the centre (a quarter circle: R·(√2 − 1)).
+        if stop not in self._map.visited and self._need_visits() and radius * ARC_APPROACH > cfg.visit_radius:
+            return None
+        return radius
 
-    def _start_arc(self) -> tuple[float, float, bool]:
+    def _start_arc(self, radius: float) -> tuple[float, float, bool]:
+        """Arc from here (``radius`` before the route head's centre, on the run's axis) onto the
+        direction of the route cell after it."""
         turn_cell = self.route.popleft()
         a, b = DIRS[self.run_dir], DIRS[direction(turn_cell, self.route[0])]
         cx, cy = centre(turn_cell)
-        radius = self.config.arc_radius
+        self._arc_radius_now = radius
         self._arc_centre = (cx + radius * (b[0] - a[0]), cy + radius * (b[1] - a[1]))
         self._arc_sign = 1.0 if a[0] * b[1] - a[1] * b[0] > 0 else -1.0  # +1: a left turn
         self.cell, self.run_dir = turn_cell, direction(turn_cell, self.route[0])
@@ -352,10 +397,15 @@ class ClassicalAgent:
         return self._arc_step()
 
     def _arc_step(self) -> tuple[float, float, bool]:
-        """Follow the arc: feed-forward turn plus the small adjustments (radial error) and heading hold."""
-        fwd, _ = self._axis_errors(self.run_dir)
+        """Follow the arc: feed-forward turn plus the small adjustments (radial error) and heading hold.
+
+        Backwards (``reverse_arcs``) the robot faces opposite to the path: the heading error is taken
+        against the tangent turned by 180° and the cross-track error in the robot's frame, as on
+        backward straight runs; the turn's direction is the path's either way.
+        """
+        fwd, back = self._axis_errors(self.run_dir)
         cfg = self.config
-        if abs(fwd) < cfg.arc_exit_deg:
+        if abs(back if self.reverse else fwd) < cfg.arc_exit_deg:
             self.motion = Motion.DRIVE
             self.straight.reset()
             return self._drive_to(self._stop_cell())
@@ -363,10 +413,16 @@ class ClassicalAgent:
         rx, ry = self.odometry.x - px, self.odometry.y - py
         sign = self._arc_sign
         tangent = math.atan2(ry, rx) + sign * math.pi / 2
-        cross = sign * (cfg.arc_radius - math.hypot(rx, ry))  # left of the path: inside a left arc
-        heading_err = math.degrees(wrap(self.heading.theta - tangent))
-        turn = sign * cfg.arc_power / cfg.arc_radius / 2  # rot = right − left = v / R
-        left, right = self.straight(1.0, cross, heading_err, limit=cfg.arc_power / MAX_POWER, turn_offset=turn)
+        radius = self._arc_radius_now
+        cross = sign * (radius - math.hypot(rx, ry))  # left of the path: inside a left arc
+        if self.reverse:
+            tangent, cross = tangent + math.pi, -cross
+        heading_err = math.degrees(wrap(self._steering_heading() - tangent))
+        # The outer wheel runs at v·(1 + 1/(2R)) (diameter 1): a long arc keeps the short arc's outer power.
+        power = cfg.arc_power * (1 + 0.5 / cfg.arc_radius) / (1 + 0.5 / radius)
+        turn = sign * power / radius / 2  # rot = right − left = v / R
+        limit = power / MAX_POWER
+        left, right = self.straight(1.0, cross, heading_err, self.reverse, limit=limit, turn_offset=turn)
         return left, right, False
 
     def _start_turn(self, d: int) -> None:
@@ -375,6 +431,13 @@ class ClassicalAgent:
         self.run_dir, self.reverse = d, abs(back) + self.config.reverse_margin_deg < abs(fwd)  # ties go forwards
         self.motion = Motion.ROTATE
         self.rotation.reset()
+
+    def _may_reverse_now(self, d: int) -> bool:
+        """With ``quick_reverse``, a route that turns back reverses at once, without settling at the
+        cell centre first, unless the cell still has to be visited (ground sensor)."""
+        if not self.config.quick_reverse or (d - self.run_dir) % 4 != 2:
+            return False
+        return self.cell in self._map.visited or not self._need_visits()
 
     def _settled(self) -> bool:
         distance, _, _ = self._run_geometry(self.cell)
@@ -394,7 +457,7 @@ class ClassicalAgent:
 
     def _drive_to(self, target: Cell, extra: float = 0.0) -> tuple[float, float, bool]:
         distance, cross, heading_err = self._run_geometry(target)
-        distance += extra
+        distance += extra - self.config.distance_lead * self._run_speed()
         left, right = self.straight(distance, cross, heading_err, self.reverse, limit=self.config.cruise_power)
         return left, right, False
 

@@ -34,7 +34,7 @@ class Estimator:
         n_targets: int | None,
         config: AgentConfig = AgentConfig(),  # noqa: B008 - frozen dataclass
     ) -> None:
-        self.config = config  # visit_radius, max_correction, recal_window, recal_std
+        self.config = config  # sense_ahead, visit_radius, max_correction, recal_window, recal_std
         self.angles = tuple(math.radians(a) for a in ir_angles_deg)
         self.n_targets = n_targets
         self.heading = HeadingFilter()
@@ -74,7 +74,7 @@ class Estimator:
         x, y, theta = self.odometry.x, self.odometry.y, self.heading.theta
         ir = obs["ir"]
         geometries = [sensor_geometry(x, y, theta, alpha) for alpha in self.angles]
-        self.map.observe_ir(geometries, ir, self.angles)
+        self.map.observe_ir(geometries, ir, self.angles, self.config.sense_ahead)
         self._recalibrate(ir, geometries)
         x, y = self.odometry.x, self.odometry.y
         cell = relative_cell(x, y)

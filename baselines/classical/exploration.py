@@ -6,6 +6,11 @@ sides are all known from IR are skipped once every target is found — the stude
 time visiting them. Neighbours are expanded straight-ahead first, so ties favour not turning.
 With a ``turn_cost`` > 0 the search is a Dijkstra over (cell, heading) instead, where every change
 of direction costs that many cells more: it trades a longer route for fewer stops and rotations.
+With a ``home_weight`` w ≠ 0 the goal is the worthwhile cell with the least route cost plus w times
+its distance from the start: w < 0 explores far cells first so that exploration ends near home and
+the way back is short; w > 0 keeps exploration close to home. With ``endgame`` k > 0, once at most
+k cells are left worth visiting the agent takes them in the order whose walk through all of them
+and back home is shortest (all orders tried; later discoveries can still change the plan).
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from __future__ import annotations
 import heapq
 from collections import deque
 from collections.abc import Callable
-from itertools import count
+from itertools import count, permutations
 
 from .mapping import DIRS, OPEN, Cell, MazeMap
 
@@ -69,23 +74,28 @@ def cheapest_route(
 
     A Dijkstra over (cell, heading), neighbours in ``bfs``'s straight-first order; None if no cell qualifies.
     """
+    for c, (_, route) in route_costs(m, start, heading, turn_cost).items():  # in order of cost
+        if c != start and goal(c):
+            return route
+    return None
+
+
+def route_costs(m: MazeMap, start: Cell, heading: int, turn_cost: float) -> dict[Cell, tuple[float, list[Cell]]]:
+    """Every reachable cell's cheapest (cost, route) from ``start``: 1 per cell, ``turn_cost`` more
+    per change of direction (a Dijkstra over (cell, heading), ``bfs``'s straight-first order on ties)."""
     first = (start, heading % 4)
     tie = count()
     todo = [(0.0, next(tie), first)]
     best: dict[tuple[Cell, int], float] = {first: 0.0}
     parent: dict[tuple[Cell, int], tuple[Cell, int] | None] = {first: None}
+    reached: dict[Cell, tuple[float, tuple[Cell, int]]] = {}
     while todo:
         cost, _, state = heapq.heappop(todo)
         if cost > best[state]:
             continue
         c, d = state
-        if c != start and goal(c):
-            path: list[Cell] = []
-            at: tuple[Cell, int] | None = state
-            while at is not None and parent[at] is not None:
-                path.append(at[0])
-                at = parent[at]
-            return path[::-1]
+        if c not in reached:
+            reached[c] = (cost, state)
         for nd in (d, (d + 1) % 4, (d + 3) % 4, (d + 2) % 4):
             if m.side(c, nd) != OPEN:
                 continue
@@ -94,7 +104,61 @@ def cheapest_route(
             if new < best.get(nxt, float("inf")):
                 best[nxt], parent[nxt] = new, state
                 heapq.heappush(todo, (new, next(tie), nxt))
-    return None
+    routes = {}
+    for c, (cost, state) in reached.items():
+        path: list[Cell] = []
+        at: tuple[Cell, int] | None = state
+        while at is not None and parent[at] is not None:
+            path.append(at[0])
+            at = parent[at]
+        routes[c] = (cost, path[::-1])
+    return routes
+
+
+def home_weighted_route(
+    m: MazeMap,
+    start: Cell,
+    heading: int,
+    goal: Callable[[Cell], bool],
+    turn_cost: float,
+    home_weight: float,
+    home: Cell,
+) -> list[Cell] | None:
+    """Route to the goal cell with the least route cost + ``home_weight`` × its distance from ``home``."""
+    home_parent, _ = bfs(m, home)
+    home_distance = {c: len(route_to(home_parent, c)) for c in home_parent}
+    best: tuple[float, list[Cell]] | None = None
+    for c, (cost, route) in route_costs(m, start, heading, turn_cost).items():  # in order of cost
+        if c == start or not goal(c):
+            continue
+        score = cost + home_weight * home_distance.get(c, 0)
+        if best is None or score < best[0]:
+            best = (score, route)
+    return None if best is None else best[1]
+
+
+def endgame_route(m: MazeMap, start: Cell, goal: Callable[[Cell], bool], home: Cell, k: int) -> list[Cell] | None:
+    """With 1 … k cells worth visiting left: the route to the first cell of the shortest tour
+    start → all of them → ``home`` (known-open sides only); None when there are more (or none)."""
+    parent, _ = bfs(m, start)
+    goals = [c for c in parent if c != start and goal(c)]
+    if not goals or len(goals) > k:
+        return None
+    routes = {c: bfs(m, c)[0] for c in [*goals, home]}
+
+    def dist(a: Cell, b: Cell) -> int:
+        return len(route_to(routes[a], b)) if b in routes[a] else 10**6
+
+    from_start = {c: len(route_to(parent, c)) for c in goals}
+    best = min(
+        permutations(goals),
+        key=lambda order: (
+            from_start[order[0]] + sum(dist(a, b) for a, b in zip(order, order[1:])) + dist(order[-1], home)
+            if home in routes[order[-1]]
+            else 10**6
+        ),
+    )
+    return route_to(parent, best[0])
 
 
 def next_route(
@@ -104,13 +168,24 @@ def next_route(
     need_visits: bool,
     extra: frozenset[Cell] = frozenset(),
     turn_cost: float = 0.0,
+    home_weight: float = 0.0,
+    home: Cell = (0, 0),
+    endgame: int = 0,
 ) -> list[Cell] | None:
     """Route to the nearest cell other than ``start`` still worth exploring; None when exploration is over.
 
     ``extra``: further cells to visit (e.g. targets located by beacons, not yet confirmed on the ground);
-    ``turn_cost`` > 0: the cheapest such cell counting each change of direction as that many cells.
+    ``turn_cost`` > 0: the cheapest such cell counting each change of direction as that many cells;
+    ``home_weight`` ≠ 0: count the cell's distance from ``home`` too, that many times;
+    ``endgame`` k > 0: with at most k such cells left, the first of the shortest tour home through all.
     """
     goal = lambda cell: worth_visiting(m, cell, need_visits, extra)  # noqa: E731
+    if endgame > 0:
+        route = endgame_route(m, start, goal, home, endgame)
+        if route is not None:
+            return route
+    if home_weight != 0:
+        return home_weighted_route(m, start, heading, goal, turn_cost, home_weight, home)
     if turn_cost > 0:
         return cheapest_route(m, start, heading, goal, turn_cost)
     parent, found = bfs(m, start, heading, goal)

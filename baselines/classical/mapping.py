@@ -167,17 +167,26 @@ class MazeMap:
 
     # --- sensing ---------------------------------------------------------------------------------
 
-    def observe_ir(self, geometries: list[Geometry | None], ir: np.ndarray, angles: tuple[float, ...]) -> None:
+    def observe_ir(
+        self,
+        geometries: list[Geometry | None],
+        ir: np.ndarray,
+        angles: tuple[float, ...],
+        sense_ahead: float = -SENSE_ALONG[0],
+    ) -> None:
         """Vote the current cell's sides from the IR sensors that face an axis.
 
-        ``geometries[k]`` is ``sensor_geometry`` of sensor k (mounted at ``angles[k]`` radians).
+        ``geometries[k]`` is ``sensor_geometry`` of sensor k (mounted at ``angles[k]`` radians);
+        ``sense_ahead``: the front/back sensors vote from this far before the centre on (the
+        side sensors' window, ``SENSE_ALONG``, is their cross-track offset and stays).
         """
         for k, g in enumerate(geometries):
             if g is None:
                 continue
             cell, d, along, perpendicular, deviation = g
             lengthwise = abs(math.cos(angles[k])) > 0.5  # front/back sensor
-            if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and SENSE_ALONG[0] <= along <= SENSE_ALONG[1]:
+            low = -sense_ahead if lengthwise else SENSE_ALONG[0]
+            if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and low <= along <= SENSE_ALONG[1]:
                 excess = ir_excess(float(ir[k]), along, deviation)
                 weight = ir_vote(excess, lengthwise)
                 self.vote(cell, d, weight)

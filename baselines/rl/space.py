@@ -48,7 +48,7 @@ def component_value(r: ParamRange, u: float) -> float | int:
     u = min(1.0, max(-1.0, float(u)))
     default = getattr(DEFAULT, r.name)
     value = _scale(r, default, r.high, u) if u >= 0 else _scale(r, default, r.low, -u)
-    return int(round(value)) if r.integer else float(value)
+    return math.floor(value + 0.5) if r.integer else float(value)  # halves round up: u = ±0.5 moves 0/1 flags
 
 
 def component_vector(r: ParamRange, value: float) -> float:
