@@ -44,6 +44,15 @@ def test_race_episodes_are_fixed_by_the_seed_and_spread_over_training_mazes() ->
     assert not {m for m, _ in episodes} & test
 
 
+@pytest.mark.parametrize(("flag", "kind"), [([], "TPESampler"), (["--sampler", "random"], "RandomSampler")])
+def test_the_sampler_flag_picks_what_proposes_the_candidates(tmp_path: Path, flag: list, kind: str) -> None:
+    from baselines.rl.racing import _sampler, parse_args
+
+    cfg = parse_args(["--out", str(tmp_path), "--budget", "9", *flag])
+    assert type(_sampler(cfg, 0)).__name__ == kind
+    assert cfg.sampler == ("random" if flag else "tpe")
+
+
 WORKER = """
 import os, sys
 import optuna

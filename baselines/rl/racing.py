@@ -1,4 +1,4 @@
-"""Racing: TPE over gains + structure, every candidate on the same training episodes, successive halving.
+"""Racing: TPE (or random search) over gains + structure, every candidate on the same episodes, successive halving.
 
 ``python -m baselines.rl.racing --budget 370 --workers 2 --seed S --out DIR [--storage URL]``
 
@@ -120,12 +120,16 @@ class RaceConfig:
     names: tuple[str, ...] = PARAM_NAMES  # the components tuned; the others keep the hand values
     radius: float = 1.0  # TPE samples each tuned component in [−radius, radius]
     starts: tuple[dict[str, float], ...] = ()  # evaluated right after the hand set: {name: u}
+    sampler: str = "tpe"  # "tpe" or "random": what proposes the candidates (the race is the same)
 
 
 def _sampler(cfg: RaceConfig, worker: int) -> Any:
     import optuna
 
-    return optuna.samplers.TPESampler(seed=cfg.seed * 1000 + worker, multivariate=True, n_startup_trials=20)
+    seed = cfg.seed * 1000 + worker
+    if cfg.sampler == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=20)
 
 
 def _pruner() -> Any:
@@ -191,7 +195,7 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
     best = min(complete, key=lambda t: float(t.value if t.value is not None else math.inf))
     hand = next((t for t in complete if t.number == 0), None)
     summary = {
-        "method": "racing",
+        "method": "racing" if cfg.sampler == "tpe" else f"racing-{cfg.sampler}",
         "gains": params_to_dict(*vector_to_params(params_vector(best.params))),
         "vector": [round(u, 6) for u in params_vector(best.params)],
         "trial": best.number,
@@ -227,6 +231,8 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--only", help="comma-separated parameter names to tune (default all); the rest stay hand")
     parser.add_argument("--radius", type=float, default=1.0, help="search u in [-R, R] per component (default 1)")
     parser.add_argument("--start", type=Path, help="warm starts from a baselines.rl.sensitivity JSON report")
+    parser.add_argument("--sampler", choices=("tpe", "random"), default="tpe",
+                        help="what proposes candidates: optuna's TPE (default) or uniform random search")  # fmt: skip
     args = parser.parse_args(argv)
     names = PARAM_NAMES if not args.only else tuple(n.strip() for n in args.only.split(","))
     unknown = sorted(set(names) - set(PARAM_NAMES))
@@ -244,7 +250,7 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
         parser.error(f"--start: {args.start}: no such file")
     starts = tuple(sensitivity_starts(args.start, names)) if args.start else ()
     return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names,
-                      args.radius, starts)  # fmt: skip
+                      args.radius, starts, args.sampler)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

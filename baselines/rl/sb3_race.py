@@ -2,7 +2,7 @@
 
 ``python -m baselines.rl.sb3_race --budget 370 --episodes-per-step 3 --workers 2 --seed S --out DIR``
 
-RL's fair shot next to racing: the same 28-component vector (``baselines.rl.space``), the same
+RL's fair shot next to racing: the same 36-component vector (``baselines.rl.space``), the same
 common training episodes (the first ``--episodes-per-step`` of the race drawn with ``--seed``),
 the same perfection cost (reward = −mean cost / 1000), the same episode budget. Each env step
 runs several episodes so one noisy maze does not decide a step's reward. The best logged step

@@ -22,6 +22,7 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 
 from baselines.classical.agent import ClassicalAgent  # noqa: E402
+from baselines.classical.config import PARAMETER_SETS  # noqa: E402
 from baselines.classical.control import MAX_POWER  # noqa: E402
 
 PORT = 6000
@@ -86,8 +87,9 @@ def actions_xml(action: np.ndarray) -> str:
     return format_actions(Action(left=left, right=right, end_led=True if finish else None))
 
 
-def run(host: str, pos: int, name: str, base: str, port: int = PORT) -> int:
-    agent = ClassicalAgent()
+def run(host: str, pos: int, name: str, base: str, port: int = PORT, gains: str = "hand") -> int:
+    gain_set, config = PARAMETER_SETS[gains]
+    agent = ClassicalAgent(gain_set, config=config)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.settimeout(TIMEOUT_S)
     message = registration(name, pos, agent.ir_angles).encode()
@@ -131,11 +133,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-h", dest="host", default="localhost", help="simulator host")
     parser.add_argument("-f", dest="base", default="solution", help="output base name: <base>.map, <base>.path")
     parser.add_argument("--port", type=int, default=PORT, help="registration port (default 6000)")
+    parser.add_argument("--gains", choices=sorted(PARAMETER_SETS), default="hand",
+                        help="named parameter set: gains + structure (default hand)")  # fmt: skip
     parser.add_argument("--help", action="help", help="show this help and exit")
     args = parser.parse_args(argv)
     if args.challenge != 4:
         parser.error("this agent solves challenge 4 only")
-    return run(args.host, args.pos, args.name, args.base, args.port)
+    return run(args.host, args.pos, args.name, args.base, args.port, args.gains)
 
 
 if __name__ == "__main__":
