@@ -10,8 +10,11 @@ powers as fractions of ``MAX_POWER``, speeds per cycle.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
 
 from .control import TUNED_GAINS, Gains
 
@@ -157,99 +160,31 @@ def hand_set() -> tuple[Gains, AgentConfig]:
     return Gains(), AgentConfig()
 
 
-# The racing campaign's set at 370 episodes (seed 0, warm-started from the sensitivity sweep:
-# baselines/rl/results/v2/warm-370-s0/best.json, docs/tuning.md); unlisted fields keep their defaults.
-RACING_370_SET = (
-    Gains(
-        kp=1.0235373480236127,
-        kd=0.03131105899388191,
-        kpss=0.06754972428002451,
-        kdss=0.03177428235723422,
-        kps=0.005501034422627786,
-        kds=1.7070635126834335e-05,
-        kpr=0.0034448311621673848,
-        kdr=0.0002633064538740174,
-    ),
-    AgentConfig(
-        arrive=0.23679668893117095,
-        settled_distance=0.280319991462271,
-        roll_deg=62.02511211513371,
-        rotated_error_deg=6.810492703546759,
-        rotated_speed=0.29615022978153444,
-        reverse_margin_deg=27.134788867075077,
-        arc_radius=0.9215109317663599,
-        arc_power=0.10638123587304582,
-        arc_exit_deg=4.315755928377974,
-        visit_radius=0.32710357783675637,
-        recal_window=3,
-        recal_std=0.019538055727617375,
-    ),
-)
-# The racing campaign's set at 1110 episodes (seed 0, warm-started from the sensitivity sweep:
-# baselines/rl/results/v2/warm-1110-s0/best.json, docs/tuning.md): ``--gains tuned``.
-TUNED_SET = (
-    Gains(
-        kp=1.2138977926322165,
-        kd=0.018333277080137454,
-        kpss=0.04476653969160465,
-        kdss=0.02878117306685961,
-        kps=0.0050371718441961704,
-        kds=2.2846902624394134e-05,
-        kpr=0.0030212542613591797,
-        kdr=0.0005742320881157421,
-    ),
-    AgentConfig(
-        arrive=0.22935415863395406,
-        settled_distance=0.2492631159788016,
-        roll_deg=54.80141223558839,
-        rotated_error_deg=6.163647955480275,
-        reverse_margin_deg=22.95608657842593,
-        arc_radius=0.9329551787339161,
-        arc_power=0.10277161458962479,
-        arc_exit_deg=3.803211953016171,
-        visit_radius=0.304180040837316,
-        recal_window=3,
-        recal_std=0.017609472197673337,
-    ),
-)
-# PPO's best sample over the same space (budget 370, 3 episodes per step, seed 0:
-# baselines/rl/results/v2/ppo-370-s0/best.json): better on the test mazes, worse on the named C4 mazes.
-PPO_SPACE_SET = (
-    Gains(
-        kp=0.2125922468690961,
-        kd=0.016135479004012663,
-        kpss=0.05283768154158648,
-        kdss=0.011305128599332626,
-        kps=0.0054841044396325,
-        kds=2.279147921133937e-05,
-        kpr=0.002920308460268048,
-        kdr=0.0020864112575186256,
-    ),
-    AgentConfig(
-        arrive=0.3808746181428433,
-        settled_distance=0.37413427531719207,
-        roll_deg=59.940836280584335,
-        rotated_error_deg=17.671377703252695,
-        reverse_margin_deg=25.319569885730743,
-        arc_radius=1.1072513699531554,
-        arc_power=0.10971529483795166,
-        arc_exit_deg=7.175305275522774,
-        visit_radius=0.33001280575990677,
-        max_correction=0.5703300096094608,
-        recal_std=0.06338779759950476,
-        optimism=0.683111035823822,
-        turn_cost=0.13170406222343445,
-        cycles_per_cell=19,
-        cycles_per_turn=8,
-        return_margin=78,
-    ),
-)
-# Named (gains, structure) sets for ``--gains`` of the runner: "hand", "tuned" (racing, 1110 episodes),
-# "racing-370", "ppo-space" and "tuned-gains" (the earlier gains-only SAC set with the original structure).
-PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = {
-    "hand": hand_set(),
-    "tuned": TUNED_SET,
-    "racing-370": RACING_370_SET,
-    "tuned-gains": (TUNED_GAINS, AgentConfig()),
-    "ppo-space": PPO_SPACE_SET,
-}
+GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
+PARAMETER_SETS_FILE = Path(__file__).with_name("parameter_sets.json")
+
+
+def parameter_set(values: dict[str, Any]) -> tuple[Gains, AgentConfig]:
+    """(gains, structure) from one flat dict of gain and structural field values (names never
+    clash); fields it leaves out keep the hand values. Unknown names are refused."""
+    unknown = set(values) - set(GAIN_NAMES) - set(CONFIG_NAMES)
+    if unknown:
+        expected = ", ".join(GAIN_NAMES + CONFIG_NAMES)
+        raise ValueError(f"unknown parameter names {sorted(unknown)}; expected some of {expected}")
+    ints = {r.name for r in RANGES if r.integer}
+    gains = Gains(**{k: float(v) for k, v in values.items() if k in GAIN_NAMES})
+    structure: dict[str, Any] = {k: (int(v) if k in ints else float(v)) for k, v in values.items() if k in CONFIG_NAMES}
+    return gains, AgentConfig(**structure)
+
+
+def load_parameter_sets(path: Path = PARAMETER_SETS_FILE) -> dict[str, tuple[Gains, AgentConfig]]:
+    """The named sets of ``--gains``: ``hand``, ``tuned-gains`` (the gains-only SAC set with the
+    original structure) and every entry of ``parameter_sets.json`` (each with what it is and the
+    campaign result it was copied from: docs/tuning.md)."""
+    sets = {"hand": hand_set(), "tuned-gains": (TUNED_GAINS, AgentConfig())}
+    for name, entry in json.loads(path.read_text(encoding="utf-8")).items():
+        sets[name] = parameter_set(entry["values"])
+    return sets
+
+
+PARAMETER_SETS: dict[str, tuple[Gains, AgentConfig]] = load_parameter_sets()

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.classical.config import RANGES, AgentConfig, ParamRange
+from baselines.classical.config import RANGES, AgentConfig, ParamRange, parameter_set
 from baselines.classical.control import Gains
 
 from .gains import GAIN_NAMES, action_to_gains, gains_to_action
@@ -85,10 +85,4 @@ def params_to_dict(gains: Gains, config: AgentConfig) -> dict[str, float]:
 
 def params_from_dict(values: dict[str, Any]) -> tuple[Gains, AgentConfig]:
     """(gains, structure) from a flat dict with some or all names; missing ones keep the hand value."""
-    unknown = set(values) - set(PARAM_NAMES)
-    if unknown:
-        raise ValueError(f"unknown parameter names {sorted(unknown)}; expected some of {', '.join(PARAM_NAMES)}")
-    gains = Gains(**{k: float(v) for k, v in values.items() if k in GAIN_NAMES})
-    ints = {r.name for r in RANGES if r.integer}
-    structure: dict[str, Any] = {k: (int(v) if k in ints else float(v)) for k, v in values.items() if k in CONFIG_NAMES}
-    return gains, AgentConfig(**structure)
+    return parameter_set(values)

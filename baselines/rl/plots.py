@@ -1,0 +1,66 @@
+"""The held-out comparison as a picture: ``python -m baselines.rl.plots REPORT.json --out FIG.png``.
+
+Reads a ``baselines.rl.evaluate`` report and draws, per parameter set, the held-out median cycles
+with its 95 % bootstrap interval (left; the hand set as a line, imperfect sets marked) and the
+per-maze medians of the hand set against one chosen set (right; below the diagonal = faster).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+
+def heldout_figure(report: dict[str, Any], out: Path, against: str, group: str = "test") -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in report["rows"] if r["group"] == group]
+    hand = next(r for r in rows if r["gains_label"] == "hand")
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [2, 1]})
+    for y, r in enumerate(rows):
+        low, high = r["cycles_median_ci"]
+        colour = "tab:green" if r["gains_label"] == against else "tab:blue" if r["perfect"] == 1 else "tab:red"
+        left.errorbar(r["cycles_median"], y, xerr=[[r["cycles_median"] - low], [high - r["cycles_median"]]],
+                      fmt="o", color=colour, capsize=3)  # fmt: skip
+    left.axvline(hand["cycles_median"], color="grey", linestyle="--", label="hand set")
+    left.axvline(hand["cycles_median"] * 0.92, color="grey", linestyle=":", label="hand − 8 %")
+    left.set_yticks(range(len(rows)), [r["gains_label"] for r in rows])
+    left.invert_yaxis()
+    left.set_xlabel(f"median cycles on the {group} set, 95 % interval (red: not every episode perfect)")
+    left.legend(loc="lower right")
+    mazes = report["per_maze_median_cycles"]
+    xs, ys = mazes["hand"], mazes[against]
+    names = sorted(xs)
+    right.scatter([xs[m] for m in names], [ys[m] for m in names], color="tab:green")
+    lo, hi = min(min(xs.values()), min(ys.values())) - 50, max(max(xs.values()), max(ys.values())) + 50
+    right.plot([lo, hi], [lo, hi], color="grey", linestyle="--")
+    right.set_xlabel("hand set, median cycles per maze")
+    right.set_ylabel(f"{against}, median cycles per maze")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=__doc__.split("\n")[0])
+    parser.add_argument("report", type=Path, help="a baselines.rl.evaluate --out JSON report")
+    parser.add_argument("--out", type=Path, required=True, help="PNG to write")
+    parser.add_argument("--against", default="tpe-370-s2", help="the set compared per maze (default tpe-370-s2)")
+    args = parser.parse_args(argv)
+    report = json.loads(args.report.read_text(encoding="utf-8"))
+    if args.against not in report["per_maze_median_cycles"]:
+        parser.error(f"--against {args.against}: not in the report ({', '.join(report['per_maze_median_cycles'])})")
+    heldout_figure(report, args.out, args.against)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)
