@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from .control import TUNED_GAINS, Gains
+from .control import Gains
 
 
 @dataclass(frozen=True)
@@ -178,10 +178,10 @@ def parameter_set(values: dict[str, Any]) -> tuple[Gains, AgentConfig]:
 
 
 def load_parameter_sets(path: Path = PARAMETER_SETS_FILE) -> dict[str, tuple[Gains, AgentConfig]]:
-    """The named sets of ``--gains``: ``hand``, ``tuned-gains`` (the gains-only SAC set with the
-    original structure) and every entry of ``parameter_sets.json`` (each with what it is and the
-    campaign result it was copied from: docs/tuning.md)."""
-    sets = {"hand": hand_set(), "tuned-gains": (TUNED_GAINS, AgentConfig())}
+    """The named sets of ``--gains``: ``hand`` and every entry of ``parameter_sets.json`` (each with
+    what it is and the campaign result it was copied from: docs/tuning.md; ``tuned-gains`` is the
+    gains-only SAC set of issue 6 with the original structure)."""
+    sets = {"hand": hand_set()}
     for name, entry in json.loads(path.read_text(encoding="utf-8")).items():
         sets[name] = parameter_set(entry["values"])
     return sets

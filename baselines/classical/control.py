@@ -39,23 +39,6 @@ class Gains:
     kdr: float = 0.0
 
 
-# The best gain set of the SAC campaign (budget 370 episodes, seed 0; baselines/rl/results/sac/
-# best.json, docs/tuning.md): 2–4 % fewer cycles than the hand gains on held-out mazes, with no
-# lost success and no collisions there. ``--gains tuned-gains`` in the runner (``--gains tuned`` is
-# the racing set of gains + structure, baselines/classical/config.py).
-TUNED_GAINS = Gains(
-    kp=2.09236310376748,
-    kd=1.4740625403968808,
-    kpss=0.019075829175571383,
-    kdss=0.028319167889707036,
-    kps=0.003807595649308736,
-    kds=0.00010157045850690304,
-    kpr=0.0009696342681837123,
-    kdr=0.00017835115474587254,
-)
-GAIN_SETS = {"hand": Gains(), "tuned": TUNED_GAINS}
-
-
 def clip(value: float, limit: float = MAX_POWER) -> float:
     return -limit if value < -limit else limit if value > limit else value
 
