@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from .control import Gains
+from .control import GAIN_NAMES, Gains
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,6 @@ def hand_set() -> tuple[Gains, AgentConfig]:
     return Gains(), AgentConfig()
 
 
-GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
 PARAMETER_SETS_FILE = Path(__file__).with_name("parameter_sets.json")
 
 

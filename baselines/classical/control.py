@@ -8,7 +8,7 @@ Errors are in the units named per gain (robot diameters, degrees) and derivative
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 MAX_POWER = 0.15  # the simulator clips motor inputs to ±0.15 (spec §3.1)
 
@@ -37,6 +37,9 @@ class Gains:
     kds: float = 3e-5
     kpr: float = 0.008
     kdr: float = 0.0
+
+
+GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
 
 
 def clip(value: float, limit: float = MAX_POWER) -> float:

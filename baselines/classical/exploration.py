@@ -57,6 +57,19 @@ def route_to(parent: dict[Cell, Cell | None], goal: Cell) -> list[Cell]:
     return path[::-1]
 
 
+def depths(parent: dict[Cell, Cell | None]) -> dict[Cell, int]:
+    """Each cell of a ``bfs`` parent map → its number of steps from the search's start."""
+    steps: dict[Cell, int] = {}
+    for c, p in parent.items():  # breadth-first order: a parent comes before its children
+        steps[c] = 0 if p is None else steps[p] + 1
+    return steps
+
+
+def distances(m: MazeMap, source: Cell) -> dict[Cell, int]:
+    """Cells reachable from ``source`` over known-open sides → their number of steps from it."""
+    return depths(bfs(m, source)[0])
+
+
 def shortest_route(m: MazeMap, start: Cell, goal: Cell, heading: int = 0) -> list[Cell] | None:
     parent, _ = bfs(m, start, heading)
     return route_to(parent, goal) if goal in parent else None
@@ -125,8 +138,7 @@ def home_weighted_route(
     home: Cell,
 ) -> list[Cell] | None:
     """Route to the goal cell with the least route cost + ``home_weight`` × its distance from ``home``."""
-    home_parent, _ = bfs(m, home)
-    home_distance = {c: len(route_to(home_parent, c)) for c in home_parent}
+    home_distance = distances(m, home)
     best: tuple[float, list[Cell]] | None = None
     for c, (cost, route) in route_costs(m, start, heading, turn_cost).items():  # in order of cost
         if c == start or not goal(c):
@@ -144,21 +156,14 @@ def endgame_route(m: MazeMap, start: Cell, goal: Callable[[Cell], bool], home: C
     goals = [c for c in parent if c != start and goal(c)]
     if not goals or len(goals) > k:
         return None
-    routes = {c: bfs(m, c)[0] for c in [*goals, home]}
+    steps = {start: depths(parent), **{c: distances(m, c) for c in goals}}
+    unreachable = 10**6  # home cut off from a goal: that order never wins
 
-    def dist(a: Cell, b: Cell) -> int:
-        return len(route_to(routes[a], b)) if b in routes[a] else 10**6
+    def walk(order: tuple[Cell, ...]) -> int:
+        legs = zip((start, *order), (*order, home))
+        return sum(steps[a].get(b, unreachable) for a, b in legs)
 
-    from_start = {c: len(route_to(parent, c)) for c in goals}
-    best = min(
-        permutations(goals),
-        key=lambda order: (
-            from_start[order[0]] + sum(dist(a, b) for a, b in zip(order, order[1:])) + dist(order[-1], home)
-            if home in routes[order[-1]]
-            else 10**6
-        ),
-    )
-    return route_to(parent, best[0])
+    return route_to(parent, min(permutations(goals), key=walk)[0])
 
 
 def next_route(

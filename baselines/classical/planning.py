@@ -8,7 +8,7 @@ Unreachable targets are left out; with no other target the path is just the star
 
 from __future__ import annotations
 
-from .exploration import bfs, route_to
+from .exploration import bfs, depths, route_to
 from .mapping import Cell, MazeMap
 
 
@@ -25,7 +25,7 @@ def tour_path(m: MazeMap, start: Cell = (0, 0), targets: dict[int, Cell] | None 
     reach, _ = bfs(m, start)
     nodes = [c for c in nodes if c in reach]  # drop what the explored map cannot reach
     parents = [bfs(m, c)[0] for c in nodes]
-    dist = [[len(route_to(p, b)) for b in nodes] for p in parents]
+    dist = [[steps[b] for b in nodes] for steps in map(depths, parents)]
     order, _ = shortest_closed_tour(dist)
     path = [start]
     for a, b in zip(order, order[1:]):

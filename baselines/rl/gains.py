@@ -11,14 +11,13 @@ logarithmic over ``ZERO_DECADES`` decades above ~``top``/1000. Every mapping is 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from baselines.classical.control import Gains
+from baselines.classical.control import GAIN_NAMES, Gains
 
 HAND = Gains()
-GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
 DECADES = 1.0  # non-zero hand gains range over hand/10 … hand×10
 ZERO_DECADES = 3.0  # zero hand gains range over 0, then ~top/1000 … top
 # The derivative gains whose hand value is 0 get a top value 10× their P partner's hand value.

@@ -12,18 +12,17 @@ for every optimiser alike.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, fields
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
-from baselines.classical.config import RANGES, AgentConfig, ParamRange, parameter_set
+from baselines.classical.config import CONFIG_NAMES, RANGES, AgentConfig, ParamRange, parameter_set
 from baselines.classical.control import Gains
 
 from .gains import GAIN_NAMES, action_to_gains, gains_to_action
 
 DEFAULT = AgentConfig()
-CONFIG_NAMES: tuple[str, ...] = tuple(f.name for f in fields(AgentConfig))
 PARAM_NAMES: tuple[str, ...] = GAIN_NAMES + CONFIG_NAMES
 DIM = len(PARAM_NAMES)
 
@@ -83,6 +82,5 @@ def params_to_dict(gains: Gains, config: AgentConfig) -> dict[str, float]:
     return {**asdict(gains), **asdict(config)}
 
 
-def params_from_dict(values: dict[str, Any]) -> tuple[Gains, AgentConfig]:
-    """(gains, structure) from a flat dict with some or all names; missing ones keep the hand value."""
-    return parameter_set(values)
+# (gains, structure) from a flat dict with some or all names; missing ones keep the hand value.
+params_from_dict = parameter_set
