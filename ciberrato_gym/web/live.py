@@ -5,8 +5,15 @@ and ``<GridReq/>`` to the port the Reply came from (§9.1), and then folds the p
 ``<Robot …><Position/></Robot>`` datagrams into the latest state and a trail per robot. It
 adds the noise-free IR readings at each pose (the Viewer protocol carries none; §5.2 with
 the default sensor angles), and forwards the page's Start and Stop as ``<Start/>`` and ``<Stop/>``, so it works against
-``ciberrato-gym serve`` and the official simulator alike. If the simulator goes silent it
-registers again, which also picks up a restarted simulator.
+``ciberrato-gym serve`` and the official simulator alike.
+
+It trusts only the simulator it attached to: before the Reply, only a Reply from the target's
+address; after it, only datagrams from the Reply's address and port (§9.1), so another sender
+cannot redirect Start and Stop. A simulator with no robot sends viewers nothing, so silence
+alone does not mean it is gone: after ``PROBE_S`` of silence the hub asks for the grid (a small
+answer), and only when that goes unanswered for ``LOST_S`` does it register again, from the
+same socket (a restarted simulator is picked up that way). The lab's World (for the IR rays) is
+built on a worker thread, so a lab of many walls never stalls the page.
 
 Pages are fed by :meth:`LiveHub.feed`: each browser gets the newest state at most once per
 ``min_interval`` (every cycle in realtime mode, about 30 frames/s when a sync-mode run goes
@@ -20,6 +27,7 @@ import contextlib
 import ipaddress
 import math
 import socket
+import threading
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Awaitable, Callable
@@ -35,7 +43,9 @@ from .scene import grid_json, lab_json, robot_state
 
 MAX_FPS = 30.0  # pushes per second to one page when the simulator runs faster (sync mode)
 RETRY_S = 1.0  # re-send <View/> (or the Lab/Grid requests) this often until answered
-SILENT_S = 3.0  # no datagram for this long: the simulator is gone, register again
+PROBE_S = 2.0  # no datagram for this long: ask for the grid, to learn whether the link still works
+LOST_S = 6.0  # no datagram for this long, probes included: the link is gone, register again
+KEEPALIVE_S = 10.0  # send something this often, so a server that drops silent viewers keeps us
 MAX_TRAIL = 200_000  # points kept per robot
 RECV_LIMIT = 65_535
 RECV_BUFFER = 4 << 20  # bytes asked for (the kernel caps it at net.core.rmem_max)
@@ -72,15 +82,29 @@ class _Protocol(asyncio.DatagramProtocol):
         self.hub.set_status(f"no simulator at {self.hub.target[0]}:{self.hub.target[1]} yet ({exc.strerror})")  # type: ignore[attr-defined]
 
 
-class LiveHub:
-    """The live run as the page sees it; all methods run on one asyncio loop."""
+def local_address(target: str) -> str:
+    """The address to listen on for ``target``: loopback for a loopback simulator, else the one
+    local address the routing table would use to reach it (never every interface)."""
+    if ipaddress.ip_address(target).is_loopback:
+        return "127.0.0.1"
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.connect((target, DEFAULT_PORT))  # a UDP connect sends nothing: it asks the routes
+        return str(probe.getsockname()[0])
 
-    def __init__(self, host: str, port: int) -> None:
+
+class LiveHub:
+    """The live run as the page sees it; all methods run on one asyncio loop.
+
+    ``bind`` is the local address to listen on (default :func:`local_address` of the target).
+    """
+
+    def __init__(self, host: str, port: int, bind: str | None = None) -> None:
         self.target = (host, port)
+        self.bind = bind
         self.peer: tuple[str, int] | None = None  # the simulator's private port for this viewer
         self.params: SimParams | None = None
         self.lab: dict[str, Any] | None = None
-        self.world: World | None = None  # for the IR rays drawn at live poses
+        self.world: World | None = None  # for the IR rays drawn at live poses; built off the loop
         self.grid: list[dict[str, float]] | None = None
         self.robots: dict[int, dict[str, Any]] = {}
         self.trails: dict[int, list[list[float]]] = {}
@@ -90,22 +114,34 @@ class LiveHub:
         self.epoch = 0  # bumped when the scene changes or the run restarts: pages start over
         self.pages: set[_Page] = set()
         self.cycles = 0  # cycles seen (for tests and the status line)
+        self.ignored = 0  # datagrams dropped because they came from someone else
+        self.registrations = 0  # <View/> datagrams sent
         self._transport: asyncio.DatagramTransport | None = None
         self._last_heard = 0.0
+        self._last_sent = 0.0
+        self._lab_xml: bytes | None = None  # the lab the World is (being) built from
+        self._awaiting: set[str] = set()  # "Lab", "Grid": asked for since the last Reply
+        self._building = False
         self._task: asyncio.Task | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
 
     # --- the UDP side ---------------------------------------------------------------------
 
     async def start(self) -> None:
-        loop = asyncio.get_running_loop()
+        loop = self._loop = asyncio.get_running_loop()
         host, port = self.target
         info = await loop.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
         self.target = info[0][4][:2]  # type: ignore[assignment]
-        local = "127.0.0.1" if ipaddress.ip_address(self.target[0]).is_loopback else "0.0.0.0"
+        local = self.bind or local_address(self.target[0])
         self._transport, _ = await loop.create_datagram_endpoint(lambda: _Protocol(self), local_addr=(local, 0))
         with contextlib.suppress(OSError):  # room for the cycles of a sync run while the loop is busy
             self._transport.get_extra_info("socket").setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
         self._task = asyncio.ensure_future(self._keep_attached())
+
+    @property
+    def local(self) -> tuple[str, int] | None:
+        """The address this hub listens on (its one socket, kept for its whole life)."""
+        return None if self._transport is None else self._transport.get_extra_info("sockname")[:2]
 
     def close(self) -> None:
         if self._task is not None:
@@ -114,22 +150,25 @@ class LiveHub:
             self._transport.close()
 
     async def _keep_attached(self) -> None:
-        """Register until answered, fetch lab and grid, and register again after a silence."""
+        """Register until answered, fetch lab and grid, probe a silent link, re-register if lost."""
         while True:
-            silent = time.monotonic() - self._last_heard > SILENT_S
-            if self.peer is None or silent:
-                if self.connected and silent:
-                    self.set_status("the simulator stopped sending; waiting for it to come back", connected=False)
+            now = time.monotonic()
+            quiet = now - self._last_heard
+            if self.peer is not None and quiet > LOST_S:
                 self.peer = None
+                self.set_status("the simulator stopped answering; waiting for it to come back", connected=False)
+            if self.peer is None:
+                self.registrations += 1
                 self._send("<View/>", self.target)
-            elif self.lab is None:
+            elif "Lab" in self._awaiting:
                 self._send("<LabReq/>", self.peer)
-            elif self.grid is None:
-                self._send("<GridReq/>", self.peer)
-            await asyncio.sleep(RETRY_S if self.peer is None or self.lab is None or self.grid is None else 0.5)
+            elif "Grid" in self._awaiting or quiet > PROBE_S or now - self._last_sent > KEEPALIVE_S:
+                self._send("<GridReq/>", self.peer)  # the grid, or proof that the link still works
+            await asyncio.sleep(RETRY_S if self.peer is None or self._awaiting else 0.5)
 
     def _send(self, text: str, addr: tuple[str, int]) -> None:
         if self._transport is not None:
+            self._last_sent = time.monotonic()
             with contextlib.suppress(OSError):
                 self._transport.sendto(text.encode() + b"\0", addr)
 
@@ -143,41 +182,85 @@ class LiveHub:
         self._send(tags[kind], self.peer)
         return None
 
+    def _trusted(self, addr: tuple[str, int]) -> bool:
+        """Attached: only the simulator's private port. Registering: only the simulator's host."""
+        if self.peer is not None:
+            return tuple(addr[:2]) == self.peer
+        return addr[0] == self.target[0]
+
     def datagram(self, data: bytes, addr: tuple[str, int]) -> None:
+        if not self._trusted(addr):
+            self.ignored += 1
+            return
         try:
             root = ET.fromstring(data.rstrip(b"\0")[:RECV_LIMIT])
-        except ET.ParseError:
+        except (ET.ParseError, LookupError):  # LookupError: an unknown declared encoding
             return  # not ours to judge: a viewer ignores what it cannot read
         handler = self._handlers.get(root.tag)
-        if handler is not None:
-            self._last_heard = time.monotonic()
-            try:
-                handler(self, root, addr)
-            except (FormatError, ValueError) as err:
-                self.set_status(f"ignored a bad <{root.tag}> from the simulator: {err}")
+        if handler is None or (self.peer is None and root.tag != "Reply"):
+            return
+        self._last_heard = time.monotonic()
+        try:
+            handler(self, root, tuple(addr[:2]))
+        except (FormatError, ValueError) as err:
+            self.set_status(f"ignored a bad <{root.tag}> from the simulator: {err}")
 
     def _on_reply(self, root: ET.Element, addr: tuple[str, int]) -> None:
+        if self.peer is not None:
+            return  # attached already: a late answer to a repeated <View/>
         if root.get("Status") != "Ok":
             self.set_status("the simulator refused the viewer (too many viewers?)", connected=False)
-            return
-        if self.peer == addr:
             return
         params = root.find("Parameters")
         self.params = parse_params(ET.tostring(params)) if params is not None else SimParams()
         self.peer = addr
-        self.lab = self.grid = None
+        self._awaiting = {"Lab", "Grid"}
         self._send("<LabReq/>", addr)
         self._send("<GridReq/>", addr)
         self.set_status(f"attached to the simulator at {self.target[0]}:{self.target[1]}", connected=True)
 
     def _on_lab(self, root: ET.Element, addr: tuple[str, int]) -> None:
-        lab = parse_lab(ET.tostring(root), "the simulator's <Lab>")
-        self.lab, self.world = lab_json(lab), World(lab)
+        self._awaiting.discard("Lab")
+        xml = ET.tostring(root)
+        if xml == self._lab_xml and self.lab is not None:
+            return  # the same lab again (an answer to a repeated LabReq): nothing to redraw
+        lab = parse_lab(xml, "the simulator's <Lab>")
+        self.lab, self.world, self._lab_xml = lab_json(lab), None, xml
+        self._build_world()
         self._restart()
 
+    def _build_world(self) -> None:
+        """Build the newest lab's World on a daemon thread, one build at a time; the IR rays
+        appear when it is ready (a World's build grows with the walls; the page must not wait)."""
+        if self._building or self._loop is None:
+            return
+        self._building = True
+        xml, loop = self._lab_xml, self._loop
+
+        def build() -> None:
+            try:
+                world: World | None = World(parse_lab(xml, "the simulator's <Lab>"))  # type: ignore[arg-type]
+            except (FormatError, ValueError):
+                world = None
+            with contextlib.suppress(RuntimeError):  # the loop closed while building
+                loop.call_soon_threadsafe(self._world_built, xml, world)
+
+        threading.Thread(target=build, name="live-world", daemon=True).start()
+
+    def _world_built(self, xml: bytes | None, world: World | None) -> None:
+        self._building = False
+        if xml == self._lab_xml:
+            self.world = world
+            self._wake()
+        else:  # a newer lab arrived meanwhile: build that one
+            self._build_world()
+
     def _on_grid(self, root: ET.Element, addr: tuple[str, int]) -> None:
-        self.grid = grid_json(parse_grid(ET.tostring(root), "the simulator's <Grid>"))
-        self._restart()
+        self._awaiting.discard("Grid")
+        grid = grid_json(parse_grid(ET.tostring(root), "the simulator's <Grid>"))
+        if grid != self.grid:  # a probe's answer is the same grid: keep the trails
+            self.grid = grid
+            self._restart()
 
     def _on_restart(self, root: ET.Element, addr: tuple[str, int]) -> None:
         self.robots.clear()
