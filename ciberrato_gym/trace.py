@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath
 from typing import Any
 
 from .constants import GPS_QUANTUM, IR_QUANTUM
@@ -29,34 +29,58 @@ class Trace:
     records: list[dict[str, Any]]
 
 
-def read_trace(path: str | Path) -> Trace:
-    """Read and validate a trace file; errors name the file and line."""
+def read_trace(path: str | Path, label: str | None = None) -> Trace:
+    """Read and validate a trace file; errors name the file (``label``, default its path) and line."""
     path = Path(path)
+    label = str(path) if label is None else label
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except UnicodeDecodeError:
-        raise FormatError(str(path), f"is not a text file (a {TRACE_FORMAT} trace is UTF-8 JSON lines)") from None
+        raise FormatError(label, f"is not a text file (a {TRACE_FORMAT} trace is UTF-8 JSON lines)") from None
     except OSError as err:
-        raise FormatError(str(path), f"cannot be read ({err.strerror})") from None
+        raise FormatError(label, f"cannot be read ({err.strerror})") from None
     rows = []
     for n, line in enumerate(lines, 1):
         if not line.strip():
             continue
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError as err:
-            raise FormatError(f"{path}:{n}", f"not JSON ({err.msg})") from None
+        rows.append(_json_object(line, f"{label}:{n}"))
     if not rows or rows[0].get("format") != TRACE_FORMAT:
-        raise FormatError(str(path), f"line 1 must be a header with format {TRACE_FORMAT!r}", attribute="format")
+        raise FormatError(label, f"line 1 must be a header with format {TRACE_FORMAT!r}", attribute="format")
     header, records = rows[0], rows[1:]
     for key in ("lab", "grid"):
-        if key not in header:
-            raise FormatError(str(path), "missing from the header", attribute=key)
+        if not isinstance(header.get(key), str) or not header[key]:
+            raise FormatError(label, "missing from the header (a file name)", attribute=key)
     for n, rec in enumerate(records, 2):
         for key in ("time", "pose", "cmd"):
             if key not in rec:
-                raise FormatError(f"{path}:{n}", "missing from the record", attribute=key)
+                raise FormatError(f"{label}:{n}", "missing from the record", attribute=key)
     return Trace(header, records)
+
+
+def _json_object(line: str, where: str) -> dict[str, Any]:
+    """One line's JSON object; a deeply nested line is refused, not a RecursionError."""
+    try:
+        row = json.loads(line)
+    except json.JSONDecodeError as err:
+        raise FormatError(where, f"not JSON ({err.msg})") from None
+    except RecursionError:
+        raise FormatError(where, "JSON nested too deeply to be a trace record") from None
+    if not isinstance(row, dict):
+        raise FormatError(where, f"a trace line must be a JSON object, not {type(row).__name__}")
+    return row
+
+
+def contained_name(header: dict[str, Any], key: str, label: str) -> str:
+    """The header's file name under ``key``, refused unless it is a relative path that stays in
+    the folder it is looked up in (no absolute path, drive or ``..``): a reader that serves
+    what it reads (the viewer) must not be led to other files."""
+    value = header.get(key)
+    if not isinstance(value, str) or not value:
+        raise FormatError(label, "must be a file name", attribute=key)
+    name = PurePath(value.replace("\\", "/"))
+    if name.is_absolute() or value.startswith(("/", "\\")) or ".." in name.parts or ":" in value:
+        raise FormatError(label, f"{value!r} must be a relative path inside its folder", attribute=key)
+    return value
 
 
 def write_trace(path: str | Path, trace: Trace) -> None:

@@ -3,14 +3,19 @@
 Routes: ``/`` (the page), ``/static/NAME`` (only the files the page is made of),
 ``/api/run`` (the replayed run, or the live scene) and ``/ws`` (live: updates out, Start and
 Stop in). No route takes a path or file name, so the page can read only its own run. Requests
-must name this server in their Host header (and WebSockets come from its own pages), which
-keeps other web sites out through DNS rebinding or cross-site sockets.
+must name this server in their Host header, and WebSockets must come from a page of one of
+those names (its Origin), whatever address it is bound to: the names are fixed when it starts
+(:func:`served_names`), never taken from the request, which keeps other web sites out through
+DNS rebinding or cross-site sockets.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import ipaddress
 import json
+import socket
 import sys
 import threading
 from pathlib import Path
@@ -31,11 +36,14 @@ HUB_KEY = web.AppKey("hub", LiveHub)
 HOSTS_KEY = web.AppKey("hosts", set)
 SOCKETS_KEY = web.AppKey("sockets", set)
 SHUTDOWN_S = 2.0  # grace for open requests when the viewer stops
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
+WILDCARDS = ("0.0.0.0", "", "::")
 
 
 def error_payload(message: str, source: str = "") -> dict[str, Any]:
-    """What /api/run serves for a run that could not be read: the page shows ``error``."""
-    return {"mode": "replay", "source": source, "scene": None, "frames": [], "error": message}
+    """What /api/run serves for a run that could not be read: the page shows ``error``.
+    ``source`` is shown as a file name only: the page never gets a path."""
+    return {"mode": "replay", "source": Path(source).name, "scene": None, "frames": [], "error": message}
 
 
 def make_app(replay: dict[str, Any] | None = None, hub: LiveHub | None = None) -> web.Application:
@@ -58,8 +66,8 @@ def make_app(replay: dict[str, Any] | None = None, hub: LiveHub | None = None) -
 @web.middleware
 async def _host_guard(request: web.Request, handler: Any) -> web.StreamResponse:
     hosts = request.app[HOSTS_KEY]
-    if hosts and request.host not in hosts:
-        raise web.HTTPMisdirectedRequest(text=f"this viewer answers only to {sorted(hosts)[0]}")
+    if request.host not in hosts:  # empty until it listens: nothing is answered before that
+        raise web.HTTPMisdirectedRequest(text=f"this viewer answers only to {', '.join(sorted(hosts))}")
     return await handler(request)
 
 
@@ -92,7 +100,7 @@ async def _run(request: web.Request) -> web.StreamResponse:
 
 async def _socket(request: web.Request) -> web.StreamResponse:
     origin = request.headers.get("Origin")
-    if origin is not None and origin.split("://", 1)[-1] != request.host:
+    if origin is not None and origin.split("://", 1)[-1] not in request.app[HOSTS_KEY]:
         raise web.HTTPForbidden(text="cross-site WebSocket refused")
     hub = request.app[HUB_KEY]
     ws = web.WebSocketResponse(heartbeat=20)
@@ -142,6 +150,7 @@ class WebViewer:
         self.app, self.host, self.port = app, host, port
         self._runner: web.AppRunner | None = None
         self.url = ""
+        self.names: list[str] = []  # the host names and addresses it answers to, the URL's first
 
     async def start(self) -> str:
         hub = self.app.get(HUB_KEY)
@@ -157,9 +166,9 @@ class WebViewer:
             raise
         sock = site._server.sockets[0]  # type: ignore[union-attr]  # the real port when asked for 0
         self.port = sock.getsockname()[1]
-        shown = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
-        self.app[HOSTS_KEY].update(_allowed_hosts(self.host, self.port))
-        self.url = f"http://{shown}:{self.port}/"
+        self.names = served_names(self.host)
+        self.app[HOSTS_KEY].update(host_headers(self.names, self.port))
+        self.url = f"http://{_bracket(self.names[0])}:{self.port}/"
         return self.url
 
     async def stop(self) -> None:
@@ -171,11 +180,81 @@ class WebViewer:
             self._runner = None
 
 
-def _allowed_hosts(host: str, port: int) -> set[str]:
-    """Host headers accepted: loopback names when bound to loopback; anything otherwise."""
-    if host not in ("127.0.0.1", "localhost", "::1"):
-        return set()  # bound to a network address on purpose: names are the user's business
-    return {f"{name}:{port}" for name in ("127.0.0.1", "localhost", "[::1]")}
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` (an address or a name) is this machine only."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def served_names(host: str) -> list[str]:
+    """The names a viewer bound to ``host`` answers to, the one to print first.
+
+    Loopback: 127.0.0.1, localhost and ::1. One address or name: it and the addresses it
+    resolves to. Every interface (0.0.0.0): the loopback names, the machine's names and its
+    addresses, a network address first (that is what another machine would open).
+    """
+    if is_loopback(host):
+        return _unique([host, *LOOPBACK_NAMES])
+    if host in WILDCARDS:
+        network = [a for a in machine_addresses() if not is_loopback(a)]
+        return _unique([*network, *LOOPBACK_NAMES, socket.gethostname(), *machine_addresses()])
+    return _unique([host, *_resolve(host)])
+
+
+def host_headers(names: list[str], port: int) -> set[str]:
+    """Host header values (and Origin hosts) naming this viewer: ``name:port``, and ``name`` on 80."""
+    out = {f"{_bracket(n)}:{port}" for n in names}
+    return out | ({_bracket(n) for n in names} if port == 80 else set())
+
+
+def exposure_warning(viewer: WebViewer, live: bool) -> str | None:
+    """The warning for a viewer reachable from other machines, naming who can reach it."""
+    if is_loopback(viewer.host):
+        return None
+    where = "every interface of this machine" if viewer.host in WILDCARDS else viewer.host
+    reach = ", ".join(n for n in viewer.names if not is_loopback(n)) or viewer.host
+    can = "watch the run and press Start and Stop" if live else "watch the run"
+    return f"serving on {where}: anyone who can reach {reach} on TCP port {viewer.port} can {can}"
+
+
+def machine_addresses() -> list[str]:
+    """This machine's IPv4 addresses: its interfaces' (Linux) and its host name's."""
+    found = list(_interface_addresses())
+    found += _resolve(socket.gethostname())
+    return _unique(found)
+
+
+def _interface_addresses() -> list[str]:
+    """Each interface's IPv4 address through the SIOCGIFADDR ioctl (Linux; none elsewhere)."""
+    try:
+        import fcntl
+    except ImportError:  # not a Unix
+        return []
+    out = []
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        for _, name in socket.if_nameindex():
+            with contextlib.suppress(OSError):  # an interface with no IPv4 address
+                req = fcntl.ioctl(sock.fileno(), 0x8915, name.encode()[:15].ljust(40, b"\0"))  # SIOCGIFADDR
+                out.append(socket.inet_ntoa(req[20:24]))
+    return out
+
+
+def _resolve(name: str) -> list[str]:
+    with contextlib.suppress(OSError, UnicodeError):
+        return [str(info[4][0]) for info in socket.getaddrinfo(name, None, type=socket.SOCK_STREAM)]
+    return []
+
+
+def _bracket(name: str) -> str:
+    return f"[{name}]" if ":" in name else name
+
+
+def _unique(names: list[str]) -> list[str]:
+    return [n for n in dict.fromkeys(names) if n]
 
 
 class BackgroundViewer:

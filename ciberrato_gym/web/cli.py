@@ -65,16 +65,14 @@ def main(argv: list[str] | None = None) -> int:
 
 def _replay_app(path: str, make_app: Any) -> Any:
     from ..formats import FormatError
-    from .app import error_payload
     from .runs import load_run
 
     try:
         run = load_run(path)
     except OSError as err:
         return _fail(f"{path}: cannot be read ({err.strerror or err})")
-    except FormatError as err:  # readable, not a run: the page says so
-        print(f"{PROG}: {err}", file=sys.stderr)
-        return make_app(replay=error_payload(str(err), path))
+    except FormatError as err:  # readable, but not a run: nothing to serve
+        return _fail(str(err))
     if run.error:
         print(f"{PROG}: warning: {run.error}", file=sys.stderr)
     return make_app(replay=run.to_json())
@@ -95,11 +93,14 @@ def _live_app(target: str, make_app: Any) -> Any:
 
 
 async def _serve(app: Any, args: argparse.Namespace) -> None:
-    from .app import WebViewer
+    from .app import WebViewer, exposure_warning
 
     viewer = WebViewer(app, args.host, args.port)
     url = await viewer.start()
     print(url, flush=True)
+    warning = exposure_warning(viewer, live=args.live is not None)
+    if warning:
+        print(f"{PROG}: warning: {warning}", file=sys.stderr, flush=True)
     print(f"{PROG}: serving {args.run or 'the live run at ' + args.live} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     if args.open:
         webbrowser.open(url)

@@ -1,7 +1,8 @@
 """``load_run``: read any recorded run the viewer replays, choosing the reader by content.
 
 A file whose first non-blank character is ``{`` is a ``ciberrato-trace/1`` file; anything
-else is read as a simulator log (spec §10).
+else is read as a simulator log (spec §10). Errors name files, never their paths: the page
+shows them.
 """
 
 from __future__ import annotations
@@ -23,4 +24,7 @@ def load_run(path: str | Path) -> Run:
         head = fh.read(4096).lstrip()
     if not head:
         raise FormatError(path.name, "the file is empty")
-    return read_trace_run(path) if head.startswith(b"{") else log_run(path)
+    try:
+        return read_trace_run(path) if head.startswith(b"{") else log_run(path)
+    except LookupError as err:  # the XML parser's, for an encoding its declaration names
+        raise FormatError(path.name, f"declares an encoding that cannot be read ({err})") from None

@@ -15,17 +15,23 @@ from ..constants import IR_DEFAULT_ANGLES_DEG
 from ..formats import FormatError, parse_grid, parse_lab, parse_params
 from ..formats.params import SimParams
 from ..resources import labs_dir
-from ..trace import read_trace
+from ..trace import contained_name, read_trace
 from .scene import Run
 
 
-def _find(folder: Path, name: str, what: str, label: str) -> Path:
-    """The trace's lab/grid file: ``../labs/NAME`` next to the trace, else a shipped lab."""
-    for base in (folder.parent / "labs", labs_dir(), folder):
+def _find(folder: Path, head: dict[str, Any], what: str, label: str, bases: tuple[Path, ...] = ()) -> Path:
+    """The trace's lab/grid file: ``../labs/NAME`` next to the trace, else a shipped lab.
+
+    NAME (``head[what]``) must be relative without ``..``, so only files under these folders are
+    ever read (a link placed there by the user is followed, as the user's choice).
+    """
+    name = contained_name(head, what, label)
+    for base in bases or (folder.parent / "labs", labs_dir(), folder):
         candidate = base / name
         if candidate.is_file():
             return candidate
-    raise FormatError(label, f"{what} {name!r} not found in ../labs or the shipped labs", attribute=what)
+    where = "next to the trace" if bases else "in ../labs or the shipped labs"
+    raise FormatError(label, f"{what} {name!r} not found {where}", attribute=what)
 
 
 def read_trace_run(path: str | Path) -> Run:
@@ -33,14 +39,18 @@ def read_trace_run(path: str | Path) -> Run:
     path = Path(path)
     path.stat()  # OSError (not found, no permission) before anything else
     label = path.name
-    trace = read_trace(path)
+    trace = read_trace(path, label)
     head = trace.header
-    lab = parse_lab(_find(path.parent, head["lab"], "lab", label))
-    grid = parse_grid(_find(path.parent, head["grid"], "grid", label))
+    lab = parse_lab(_find(path.parent, head, "lab", label), f"{label}: lab {head['lab']}")
+    grid = parse_grid(_find(path.parent, head, "grid", label), f"{label}: grid {head['grid']}")
     params = SimParams()
-    if head.get("param") and (path.parent / head["param"]).is_file():
-        params = parse_params(path.parent / head["param"])
-    angles = tuple(float(a) for a in head.get("ir_angles_deg", IR_DEFAULT_ANGLES_DEG))
+    if head.get("param") and (path.parent / contained_name(head, "param", label)).is_file():
+        found = _find(path.parent, head, "param", label, (path.parent,))
+        params = parse_params(found, f"{label}: param {head['param']}")
+    try:
+        angles = tuple(float(a) for a in head.get("ir_angles_deg", IR_DEFAULT_ANGLES_DEG))
+    except (TypeError, ValueError):
+        raise FormatError(label, "must be a list of numbers", attribute="ir_angles_deg") from None
     frames = _frames(trace.records, path.stem, label)
     return Run(label, "trace", lab, grid, params.sim_time, params.cycle_time, angles, frames)
 

@@ -10,6 +10,9 @@
   const ROBOT_COLORS = ["#2864c8", "#d9480f", "#2b8a3e", "#862e9c", "#c2255c", "#0b7285"];
   const LED_COLORS = ["#d93025", "#1e8e3e", "#f4b400"]; // End, Returning, Visiting (as logged)
   const MARGIN = 10; // px around the arena
+  // labels of start cells, targets and beacons sit this far (units, diagonally) from their
+  // centre: outside a robot standing there (radius 0.5), each in its own quadrant
+  const LABEL_CLEARANCE = 0.62;
 
   const V = {
     mode: null, // "replay" or "live"
@@ -23,8 +26,11 @@
     status: "",
     error: null,
     ready: false, // the first frame has been drawn
+    labels: [], // the text drawn last, with its box in CSS pixels (tests check overlaps)
   };
   window.ciberrato = V;
+  V.toPixels = (x, y) => px(x, y); // world units to canvas CSS pixels
+  V.robotRadiusPx = () => ROBOT_RADIUS * view.scale;
 
   const $ = (id) => document.getElementById(id);
   const canvas = $("lab");
@@ -106,7 +112,9 @@
       ctx.fill();
       ctx.strokeStyle = "#d29a2d";
       ctx.stroke();
-      label("T" + k, u, v + t.radius * s * 0.55, "#8a5a00", 0.42);
+      // lower right, clear of a robot standing on the target (the home target is a start cell)
+      const d = Math.max(t.radius * 0.6, LABEL_CLEARANCE) * s;
+      label("T" + k, u + d, v + d, "#8a5a00", 0.42, "left");
     });
     for (const w of lab.walls) {
       polygon(w.corners);
@@ -129,7 +137,9 @@
       ctx.lineWidth = 1;
       ctx.stroke();
       ctx.setLineDash([]);
-      label("S" + (k + 1), u, v + ROBOT_RADIUS * s + 9, "#9aa0a6", 0.34);
+      // lower left, so the robot that starts here (and its Id above it) leaves it readable
+      const d = LABEL_CLEARANCE * s;
+      label("S" + (k + 1), u - d, v + d, "#9aa0a6", 0.34, "right");
     });
     lab.beacons.forEach((b, k) => {
       const [u, v] = px(b.x, b.y);
@@ -141,7 +151,9 @@
       ctx.closePath();
       ctx.fillStyle = "#e8590c";
       ctx.fill();
-      label(`B${k} h${fmt(b.height)}`, u, v - r - 4, "#c2410c", 0.4);
+      // upper left: a beacon often stands on a start cell, under the robot and its Id
+      const d = LABEL_CLEARANCE * s;
+      label(`B${k} h${fmt(b.height)}`, u - d, v - d, "#c2410c", 0.4, "right");
     });
   }
 
@@ -152,12 +164,16 @@
     ctx.stroke();
   }
 
-  function label(text, u, v, color, size) {
+  function label(text, u, v, color, size, align) {
     ctx.font = `${Math.max(9, Math.round(view.scale * size))}px system-ui, sans-serif`;
     ctx.fillStyle = color;
-    ctx.textAlign = "center";
+    ctx.textAlign = align || "center";
     ctx.textBaseline = "middle";
     ctx.fillText(text, u, v);
+    const m = ctx.measureText(text);
+    const left = align === "left" ? u : align === "right" ? u - m.width : u - m.width / 2;
+    const half = (m.actualBoundingBoxAscent + m.actualBoundingBoxDescent) / 2;
+    V.labels.push({ text, x0: left, x1: left + m.width, y0: v - half, y1: v + half });
   }
 
   function fmt(v) {
@@ -243,6 +259,7 @@
   function draw() {
     if (!V.scene) return;
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    V.labels = [];
     drawLab();
     drawTrails();
     for (const r of V.state.robots) drawRays(r);
@@ -360,6 +377,17 @@
     requestAnimationFrame(tick);
   }
 
+  function cyclesText() {
+    // A log has one entry per cycle from Time 0 (the start) to SimTime (spec §10): SimTime
+    // cycles, SimTime + 1 entries. Counted as cycles, like the clock's "Time t / SimTime".
+    if (!V.frames.length) return "no cycles logged";
+    const first = V.frames[0].t;
+    const last = V.frames[V.frames.length - 1].t;
+    const sim = V.scene ? V.scene.simTime : last;
+    const span = last - first;
+    return last < sim ? `${span} of ${sim} cycles` : `${span} cycles`;
+  }
+
   function startReplay(run) {
     V.frames = run.frames || [];
     prepareReplay();
@@ -377,7 +405,7 @@
       } else if (ev.key === "ArrowRight") seek(V.index + 1);
       else if (ev.key === "ArrowLeft") seek(V.index - 1);
     });
-    setStatus(`${V.frames.length} cycles`, "ok");
+    setStatus(cyclesText(), "ok");
     if (V.frames.length) seek(0);
     else show();
   }
