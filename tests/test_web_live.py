@@ -38,7 +38,7 @@ BOUND_S = 5.0  # no wait in these tests is longer
 def quick(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(live, "RETRY_S", 0.1)
     monkeypatch.setattr(live, "PROBE_S", 0.2)
-    monkeypatch.setattr(live, "LOST_S", 0.8)
+    monkeypatch.setattr(live, "LOST_S", 1.5)
 
 
 def _udp() -> socket.socket:

@@ -185,7 +185,7 @@ class LiveHub:
     def _trusted(self, addr: tuple[str, int]) -> bool:
         """Attached: only the simulator's private port. Registering: only the simulator's host."""
         if self.peer is not None:
-            return tuple(addr[:2]) == self.peer
+            return (addr[0], addr[1]) == self.peer
         return addr[0] == self.target[0]
 
     def datagram(self, data: bytes, addr: tuple[str, int]) -> None:
@@ -201,7 +201,7 @@ class LiveHub:
             return
         self._last_heard = time.monotonic()
         try:
-            handler(self, root, tuple(addr[:2]))
+            handler(self, root, (addr[0], addr[1]))  # an IPv4 address is a pair
         except (FormatError, ValueError) as err:
             self.set_status(f"ignored a bad <{root.tag}> from the simulator: {err}")
 
