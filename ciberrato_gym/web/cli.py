@@ -31,6 +31,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--port", type=int, default=DEFAULT_WEB_PORT, help=f"web port (default {DEFAULT_WEB_PORT}, 0 = any)"
     )
     ap.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1: this machine only)")
+    ap.add_argument(
+        "--live-bind",
+        metavar="ADDR",
+        help="local address the live link listens on for the simulator's datagrams (default 127.0.0.1 "
+        "for a simulator on this machine, else the one address the routes use to reach it)",
+    )
     ap.add_argument("--open", action="store_true", help="open the page in the default web browser")
     ap.add_argument("--exit-with-stdin", action="store_true", help=argparse.SUPPRESS)  # serve --web's child
     return ap
@@ -51,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         from .app import make_app
     except ImportError as err:
         return _fail(str(err))
-    app = _live_app(args.live, make_app) if args.live else _replay_app(args.run, make_app)
+    app = _live_app(args.live, args.live_bind, make_app) if args.live else _replay_app(args.run, make_app)
     if isinstance(app, int):
         return app
     try:
@@ -78,18 +84,23 @@ def _replay_app(path: str, make_app: Any) -> Any:
     return make_app(replay=run.to_json())
 
 
-def _live_app(target: str, make_app: Any) -> Any:
-    from .live import LiveHub, parse_target
+def _live_app(target: str, bind: str | None, make_app: Any) -> Any:
+    from .live import LiveHub, local_address, parse_target
 
     try:
         host, port = parse_target(target)
     except ValueError as err:
         return _fail(f"--live {err}")
     try:
-        socket.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
+        info = socket.getaddrinfo(host, port, family=socket.AF_INET, type=socket.SOCK_DGRAM)
     except OSError:
         return _fail(f"--live {target}: unknown host {host!r}")
-    return make_app(hub=LiveHub(host, port))
+    if bind is None:
+        try:
+            local_address(str(info[0][4][0]))
+        except OSError as err:
+            return _fail(f"--live {target}: no route to {host} ({err.strerror or err})")
+    return make_app(hub=LiveHub(host, port, bind))
 
 
 async def _serve(app: Any, args: argparse.Namespace) -> None:
