@@ -34,7 +34,9 @@
 
   const $ = (id) => document.getElementById(id);
   const canvas = $("lab");
-  const ctx = canvas.getContext("2d");
+  const screen = canvas.getContext("2d");
+  let ctx = screen; // what the drawing functions draw on: the screen, or the lab layer
+  let labLayer = null; // the static lab, drawn once per scene and size: {image, scene, scale, width, height, labels}
   let view = { scale: 20, width: 0, height: 0 };
 
   // --- messages ----------------------------------------------------------------------------
@@ -98,6 +100,7 @@
   function drawLab() {
     const lab = V.scene.lab;
     const s = view.scale;
+    const labels = []; // drawn last, over the walls, so a wall next to a target never hides its name
     ctx.fillStyle = "#fbfbf8";
     ctx.fillRect(MARGIN, MARGIN, lab.width * s, lab.height * s);
     ctx.strokeStyle = "#e4e4dc";
@@ -114,7 +117,7 @@
       ctx.stroke();
       // lower right, clear of a robot standing on the target (the home target is a start cell)
       const d = Math.max(t.radius * 0.6, LABEL_CLEARANCE) * s;
-      label("T" + k, u + d, v + d, "#8a5a00", 0.42, "left");
+      labels.push(["T" + k, u + d, v + d, "#8a5a00", 0.42, "left"]);
     });
     for (const w of lab.walls) {
       polygon(w.corners);
@@ -139,7 +142,7 @@
       ctx.setLineDash([]);
       // lower left, so the robot that starts here (and its Id above it) leaves it readable
       const d = LABEL_CLEARANCE * s;
-      label("S" + (k + 1), u - d, v + d, "#9aa0a6", 0.34, "right");
+      labels.push(["S" + (k + 1), u - d, v + d, "#9aa0a6", 0.34, "right"]);
     });
     lab.beacons.forEach((b, k) => {
       const [u, v] = px(b.x, b.y);
@@ -153,8 +156,9 @@
       ctx.fill();
       // upper left: a beacon often stands on a start cell, under the robot and its Id
       const d = LABEL_CLEARANCE * s;
-      label(`B${k} h${fmt(b.height)}`, u - d, v - d, "#c2410c", 0.4, "right");
+      labels.push([`B${k} h${fmt(b.height)}`, u - d, v - d, "#c2410c", 0.4, "right"]);
     });
+    for (const args of labels) label(...args);
   }
 
   function line(a, b) {
@@ -169,6 +173,10 @@
     ctx.fillStyle = color;
     ctx.textAlign = align || "center";
     ctx.textBaseline = "middle";
+    ctx.strokeStyle = "rgba(251, 251, 248, 0.85)"; // a halo of the floor's colour: readable on a wall or a trail
+    ctx.lineWidth = 3;
+    ctx.lineJoin = "round";
+    ctx.strokeText(text, u, v);
     ctx.fillText(text, u, v);
     const m = ctx.measureText(text);
     const left = align === "left" ? u : align === "right" ? u - m.width : u - m.width / 2;
@@ -256,11 +264,40 @@
     label(String(r.id), u, v - ROBOT_RADIUS * s - 8, colorOf(r.id), 0.42);
   }
 
+  function drawLabLayer() {
+    // Walls, targets, beacons and start cells change only with the scene or the size: drawn
+    // once on an offscreen canvas and copied each frame, so a lab of many walls costs one copy.
+    const fresh =
+      labLayer &&
+      labLayer.scene === V.scene &&
+      labLayer.scale === view.scale &&
+      labLayer.width === canvas.width &&
+      labLayer.height === canvas.height;
+    if (!fresh) {
+      const image = document.createElement("canvas");
+      image.width = canvas.width;
+      image.height = canvas.height;
+      ctx = image.getContext("2d");
+      ctx.setTransform(screen.getTransform());
+      V.labels = [];
+      try {
+        drawLab();
+      } finally {
+        ctx = screen;
+      }
+      labLayer = { image, scene: V.scene, scale: view.scale, width: canvas.width, height: canvas.height, labels: V.labels };
+    }
+    screen.save();
+    screen.setTransform(1, 0, 0, 1, 0, 0);
+    screen.drawImage(labLayer.image, 0, 0);
+    screen.restore();
+    V.labels = labLayer.labels.slice();
+  }
+
   function draw() {
     if (!V.scene) return;
     ctx.clearRect(0, 0, canvas.width, canvas.height);
-    V.labels = [];
-    drawLab();
+    drawLabLayer();
     drawTrails();
     for (const r of V.state.robots) drawRays(r);
     for (const r of V.state.robots) drawRobot(r);
@@ -432,10 +469,9 @@
     if (msg.type === "init") {
       V.trails = {};
       if (msg.scene) {
-        const first = !V.scene;
         V.scene = msg.scene;
         $("title").textContent = msg.scene.lab.name;
-        if (first) resize();
+        resize(); // the lab may have another size: the scale follows, and resize redraws
       }
     }
     for (const [id, pts] of Object.entries(msg.trail || {})) {
