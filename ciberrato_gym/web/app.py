@@ -186,8 +186,9 @@ def is_loopback(host: str) -> bool:
         return True
     try:
         return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
+    except ValueError:  # a name: loopback if everything it resolves to is (Debian's 127.0.1.1)
+        found = _resolve(host)
+        return bool(found) and all(ipaddress.ip_address(a.split("%")[0]).is_loopback for a in found)
 
 
 def served_names(host: str) -> list[str]:
@@ -198,7 +199,7 @@ def served_names(host: str) -> list[str]:
     addresses, a network address first (that is what another machine would open).
     """
     if is_loopback(host):
-        return _unique([host, *LOOPBACK_NAMES])
+        return _unique([host, *LOOPBACK_NAMES, *_resolve(host)])
     if host in WILDCARDS:
         network = [a for a in machine_addresses() if not is_loopback(a)]
         return _unique([*network, *LOOPBACK_NAMES, socket.gethostname(), *machine_addresses()])
