@@ -107,7 +107,9 @@ def test_off_loopback_it_warns_who_can_reach_it() -> None:
 
 def test_error_payloads_carry_no_path() -> None:
     assert error_payload("bad.log: not a log", "/home/someone/runs/bad.log")["source"] == "bad.log"
-    assert load_run(OFFICIAL_LOG).to_json()["source"] == OFFICIAL_LOG.name
+    payload = load_run(OFFICIAL_LOG).to_json()
+    assert payload["source"] == OFFICIAL_LOG.name
+    assert payload["error"] and str(OFFICIAL_LOG.parent) not in payload["error"]  # the cut-off end's warning
 
 
 # --- the command line ---------------------------------------------------------------------
