@@ -99,3 +99,6 @@ MAP_COLUMNS = 55  # 4 * 14 - 1
 MAP_LINES = 27  # 4 * 7 - 1
 LINE_MAP_COLUMNS = 49  # §8.5.6: (28 / 2 - 2) * 4 + 1, the line years' linelength
 LINE_MAP_LINES = 21  # §8.5.6: (14 / 2 - 2) * 4 + 1, the line years' nlines
+
+# --- §8.6.1 the return graph -----------------------------------------------------------------
+REACHABLE_ROBOT_CLEARANCE = 0.999  # reachableRobot: ends and side rays at 0.999·R (§8.6.1)

@@ -26,7 +26,6 @@ Finished on EndLed. Modes 2 and 3 keep the common Running → Finished on EndLed
 
 from __future__ import annotations
 
-import heapq
 import math
 import struct
 from dataclasses import dataclass, field
@@ -45,6 +44,7 @@ from ..formats.lab import Lab
 from ..formats.params import SimParams
 from ..physics.robot import RobotState, signed_score
 from ..physics.world import World
+from .return_graph import ReturnGraph
 
 if TYPE_CHECKING:
     from ..physics.robot import Robot
@@ -78,62 +78,6 @@ def target_at(lab: Lab, x: float, y: float) -> int:
     return -1
 
 
-class ReturnGraph:
-    """Shortest obstacle-avoiding distance from a start point, for §8.6's return term.
-
-    A visibility graph over the solid walls' corners pushed R outwards along both axes (away
-    from the wall's centre), joined where the segment crosses no wall edge. Built on first use:
-    only a robot that starts its return needs it. The reference logs only exercise the
-    distance 0 at the start itself; the graph's shape is this project's reading of §8.6.
-    """
-
-    def __init__(self, world: World) -> None:
-        self.world = world
-        self._nodes: list[tuple[float, float]] | None = None
-        self._links: dict[int, list[tuple[int, float]]] = {}
-
-    def _build(self) -> list[tuple[float, float]]:
-        nodes = []
-        lab = self.world.lab
-        for wall in self.world.solid_walls:
-            cx = sum(c[0] for c in wall.corners) / len(wall.corners)
-            cy = sum(c[1] for c in wall.corners) / len(wall.corners)
-            for x, y in wall.corners:
-                px = x + math.copysign(ROBOT_RADIUS, x - cx)
-                py = y + math.copysign(ROBOT_RADIUS, y - cy)
-                if 0 < px < lab.width and 0 < py < lab.height:
-                    nodes.append((px, py))
-        nodes = sorted(set(nodes))
-        for i, a in enumerate(nodes):
-            self._links[i] = [(j, math.dist(a, b)) for j, b in enumerate(nodes) if j != i and self._free(a, b)]
-        return nodes
-
-    def _free(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
-        return not self.world.segment_blocked(a, b)
-
-    def distance(self, start: tuple[float, float], end: tuple[float, float]) -> float:
-        if self._free(start, end):
-            return math.dist(start, end)
-        if self._nodes is None:
-            self._nodes = self._build()
-        nodes = self._nodes
-        best = {i: math.dist(start, p) for i, p in enumerate(nodes) if self._free(start, p)}
-        heap = [(d, i) for i, d in best.items()]
-        heapq.heapify(heap)
-        result = math.inf
-        while heap:
-            d, i = heapq.heappop(heap)
-            if d > best.get(i, math.inf) or d >= result:
-                continue
-            if self._free(nodes[i], end):
-                result = min(result, d + math.dist(nodes[i], end))
-            for j, w in self._links[i]:
-                if d + w < best.get(j, math.inf):
-                    best[j] = d + w
-                    heapq.heappush(heap, (d + w, j))
-        return result
-
-
 @dataclass
 class _Run:
     penalty: int
@@ -159,6 +103,9 @@ class CompetitiveScorer:
     # --- Scorer protocol ---------------------------------------------------------------------
 
     def on_start(self, sim: Simulator, robot: Robot) -> None:
+        if self._graph is None:  # every grid position is a start point of the graph (§8.6.1)
+            world = sim.world if sim.world.lab is self.lab else self.world
+            self._graph = ReturnGraph(world, [(p.x, p.y) for p in sim.grid.positions])
         self._runs[robot.id] = _Run(self.initial_penalty, (robot.x, robot.y), [False] * len(self.lab.targets))
 
     def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None:
@@ -222,18 +169,18 @@ class CompetitiveScorer:
             run.penalty -= COMPETITIVE_TARGET_PENALTY
 
     def _start_return(self, sim: Simulator, robot: Robot, run: _Run) -> None:
-        run.dist_at_arrival = self._home_distance(robot, run)
+        run.dist_at_arrival = self._home_distance(robot, run)  # kept as a double (§8.6.1)
         run.return_start = sim.time
         robot.score.returning_time = 0
 
     def _home_distance(self, robot: Robot, run: _Run) -> float:
         if self._graph is None:
             self._graph = ReturnGraph(self.world)
-        return float32(self._graph.distance(run.home, (robot.x, robot.y)))
+        return self._graph.distance(run.home, (robot.x, robot.y))
 
     def _distance_term(self, robot: Robot, run: _Run) -> int:
         """``(unsigned) (100 · distance to the start / distance at arrival)``, in float then double."""
-        scaled = float32(COMPETITIVE_RETURN_SCALE * self._home_distance(robot, run))
+        scaled = float32(COMPETITIVE_RETURN_SCALE * float32(self._home_distance(robot, run)))
         try:
             ratio = scaled / run.dist_at_arrival
         except ZeroDivisionError:
