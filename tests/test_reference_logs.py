@@ -28,9 +28,10 @@ def _replay(path):
     return log, replay_log(log, lab, grid, params, int(m["mode"]))
 
 
-def test_the_five_reference_logs_are_present():
+def test_the_nine_reference_logs_are_present():
     assert [p.name for p in LOGS] == [
-        "pc-c2-2324-m5.log", "pc-c3-2425-m3.log", "pc-c4-2122-m0.log", "rs-c2-2122-m2.log", "rs-c2-2425-m0.log",
+        "pc-c2-2122-m0.log", "pc-c2-2122-m2.log", "pc-c2-2324-m5.log", "pc-c3-2425-m3.log", "pc-c4-2122-m0.log",
+        "pc-c4-2425-m0.log", "rs-c2-2122-m0.log", "rs-c2-2122-m2.log", "rs-c2-2425-m0.log",
     ]  # fmt: skip
 
 
@@ -68,3 +69,23 @@ def test_mode_0_states_follow_the_leds():
     _, ours = _replay(one)
     assert ours[3][1]["state"] == "Returning"
     assert ours[-1][1]["score"] - ours[-2][1]["score"] == 15
+
+
+def test_the_return_term_of_the_readme_worked_numbers():
+    """README: ReturningLed in the start target at cycle 2 gives 99 at cycle 3 (the distance rounded
+    to a float over the same distance as a double) and 100 at cycle 4 in mode 0; −101 then −200 in
+    mode 2 (§8.6.1)."""
+    _, m0 = _replay(SHARED_DIR / "reference-logs" / "pc-c2-2122-m0.log")
+    assert [m0[t][1]["score"] for t in (3, 4)] == [99, 100]
+    assert m0[3][1]["state"] == "Returning"
+    _, m2 = _replay(SHARED_DIR / "reference-logs" / "pc-c2-2122-m2.log")
+    assert [m2[t][1]["score"] for t in (3, 4)] == [2**32 - 101, 2**32 - 200]
+
+
+def test_a_robot_returning_around_the_walls_scores_at_every_cycle():
+    """pc-c2-2122-m0 wanders home for 598 cycles, mostly out of sight of its start: its live score
+    is the §8.6.1 return term at every cycle, and the replay gives it at every cycle."""
+    log, ours = _replay(SHARED_DIR / "reference-logs" / "pc-c2-2122-m0.log")
+    logged = _column(log, "score")
+    assert len(set(logged[3:])) > 100  # the term really varies along the wander
+    assert [rec[1]["score"] for rec in ours] == logged

@@ -1,7 +1,8 @@
 """Drop-in exactness through ``serve --sync``: a client that sends, cycle by cycle, what the
 official sample agents sent (reference-logs/README.md: every message of a cycle, merged) makes the
 server write the official simulator's log again — pose, state, live score, arrival and return
-times, collisions and visited mask at every cycle (spec §2.2, §8, §9.3, §10).
+times, collisions and visited mask, and every attribute of the logged Measures, at every cycle
+(spec §2.2, §8, §9.3, §10).
 
 The merged Action of each cycle is sent the way pClient agents send it, as separate datagrams
 (motors, then each LED on its own), so the server must merge them into the same step."""
@@ -16,13 +17,16 @@ import pytest
 from clients.croblink_like import CRobLink
 from clients.harness import c4_config, serving
 from conftest import LABS_DIR, SHARED_DIR, file_id, shared_files
+from log_measures import measure_differences
 
+from ciberrato_gym.constants import GLIBC_DEFAULT_GPS_OFFSET
 from ciberrato_gym.formats import parse_grid, parse_lab, parse_params
 from ciberrato_gym.logread import read_log
 from ciberrato_gym.physics.robot import Action
 from ciberrato_gym.replay import LOG_FIELDS
 
 LOGS = shared_files("reference-logs/*.log")
+NOISY_MEASURE = "LineSensor.Value"
 _NAME = re.compile(r"(?P<agent>\w+)-(?P<challenge>c\d)-(?P<year>\d{4})-m(?P<mode>\d)")
 
 
@@ -52,6 +56,7 @@ def test_serve_sync_rewrites_the_official_log(path: Path, tmp_path: Path) -> Non
         c4_config(tmp_path, sync=True, autostart=True, exit_on_finish=True, grace_s=0.0, scoring=int(m["mode"])),
         lab=parse_lab(folder / f"{challenge}-lab.xml"), grid=parse_grid(folder / f"{challenge}-grid.xml"),
         params=parse_params(SHARED_DIR / "reference-logs" / "nonoise_600.xml"), log_path=str(tmp_path / "ours.log"),
+        gps_offset=GLIBC_DEFAULT_GPS_OFFSET,  # what the official runs drew (§5.4, §14)
     )  # fmt: skip
     actions = {t: robots[0].action for t, robots in official.entries}
     last = official.entries[-1][0]
@@ -72,3 +77,13 @@ def test_serve_sync_rewrites_the_official_log(path: Path, tmp_path: Path) -> Non
     ]
     assert len(ours) == len(official.entries) == 601
     assert differences == []
+    # Every sensor, LED and button but the line sensor: nonoise_600.xml leaves LineSensorTrueProb
+    # at its default 0.98 (§5.7), so the official bits were flipped by a rand() seeded by its pid.
+    # The LEDs of a Finished robot are left out too: --sync does not wait for the answers of a
+    # robot that has finished, so whether its LED datagram lands in the logged cycle is a race.
+    finished = {t for t, robots in official.entries if robots[0].state == "Finished"}
+    assert [
+        d
+        for d in measure_differences(path, tmp_path / "ours.log")
+        if d[2] != NOISY_MEASURE and not (d[0] in finished and d[2].startswith("Leds."))
+    ] == []

@@ -14,6 +14,14 @@ the update (before the end-of-step state change, §2.2):
   penalty plus the distance term; a ReturningLed datagram received in a target restarts the
   return; VisitingLed keeps counting as in Running; at SimTime, +15 unless EndLed is on.
 
+The distance to the start is the official simulator's, §8.6.1's return graph
+(:mod:`.return_graph`: tangents of radius R around the convex wall corners, the robot-sized
+free-segment test, arcs, the grid positions as start points, Dijkstra), which replays every
+official log exactly. The distance at the start of the return, D, is kept as a double; each
+cycle's distance d is rounded to a 32-bit float, scaled by 100 (in float) and divided by D (in
+double): on the first cycle of a return that is just below 100 whenever the float rounds d
+down (reference-logs README: 99 at cycle 3 of ``pc-c2-2122-m0``).
+
 Collision episodes add CollisionWallPenalty (robot–robot: CollisionRobotPenalty). All of it is
 unsigned 32-bit arithmetic; the distance term is converted as the simulator's x86-64 build
 converts a double to ``unsigned int`` (through a 64-bit integer, so a division by a zero

@@ -28,6 +28,11 @@ tangent points t, of (the best distance to a node of t's corner plus the arc fro
 corner, so an arc through a third node of the corner is never shorter: that minimum is exactly
 what Dijkstra finds once t and p are inserted. Only the candidates that could beat the best so
 far are tested for freedom, cheapest first.
+
+Most candidate points lie within 0.999·R of the very wall whose corner they surround; numpy
+rules those out (the distance to the corner's own two edges) before the exact test with
+pymunk's queries (:class:`~ciberrato_gym.physics.world.World`), which is all the build and
+each cycle spend their time on.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ from ..constants import REACHABLE_ROBOT_CLEARANCE, ROBOT_RADIUS
 from ..physics.world import World
 
 Point = tuple[float, float]
+Array = np.ndarray
 R = ROBOT_RADIUS
 CLEARANCE = REACHABLE_ROBOT_CLEARANCE * ROBOT_RADIUS
 FLT_MAX = float(np.finfo(np.float32).max)  # C's MAXFLOAT: the distance when there is no path
@@ -52,11 +58,14 @@ _START = -1  # the corner tag of a start point
 
 @dataclass(frozen=True)
 class Corner:
-    """A convex wall corner and ``gamma``, the angle of its edge to the previous corner."""
+    """A convex wall corner, its neighbours in the polygon, and ``gamma``, the angle of its edge
+    to the previous corner."""
 
     x: float
     y: float
     gamma: float
+    prev: Point
+    next: Point
 
 
 def _wrap(angle: float) -> float:
@@ -74,72 +83,101 @@ def convex_corners(polygons: Iterable[Sequence[Point]]) -> list[Corner]:
     for corners in polygons:
         n = len(corners)
         for k, (x, y) in enumerate(corners):
-            (px, py), (nx, ny) = corners[k - 1], corners[(k + 1) % n]
-            gamma = math.atan2(py - y, px - x)
-            if _wrap(math.atan2(ny - y, nx - x) - gamma) < 0:
-                out.append(Corner(x, y, gamma))
+            prev, nxt = corners[k - 1], corners[(k + 1) % n]
+            gamma = math.atan2(prev[1] - y, prev[0] - x)
+            if _wrap(math.atan2(nxt[1] - y, nxt[0] - x) - gamma) < 0:
+                out.append(Corner(x, y, gamma, prev, nxt))
     return out
 
 
 def arc_length(alpha: float, beta: float, gamma: float) -> float:
     """The arc of radius R between the angles α and β around a corner that avoids γ (§8.6.1)."""
-    diff = abs(alpha - beta)
-    arc = R * (_TWO_PI - diff) if min(alpha, beta) < gamma < max(alpha, beta) else R * diff
-    return max(arc, 0.0)
+    return float(_arcs(alpha, np.array(beta), gamma))
 
 
-def _arcs(alpha: np.ndarray | float, beta: np.ndarray, gamma: np.ndarray | float) -> np.ndarray:
-    """:func:`arc_length` elementwise."""
+def _arcs(alpha: Array | float, beta: Array, gamma: Array | float) -> Array:
+    """R·|α − β|, or R·(2π − |α − β|) when γ lies strictly between α and β; at least 0."""
     diff = np.abs(alpha - beta)
     between = (np.minimum(alpha, beta) < gamma) & (gamma < np.maximum(alpha, beta))
     return np.maximum(np.where(between, R * (_TWO_PI - diff), R * diff), 0.0)
 
 
-def _rot(ux: float, uy: float, angle: float) -> Point:
-    c, s = math.cos(angle), math.sin(angle)
-    return ux * c - uy * s, ux * s + uy * c
-
-
-def tangent_candidates(ci: Point, cf: Point) -> list[tuple[Point, Point]]:
-    """The base graph's candidate segments from corner ci to corner cf: the two parallel
-    tangents, then (when the circles are apart, R < |cf − ci|/2) the two crossing ones."""
-    dx, dy = cf[0] - ci[0], cf[1] - ci[1]
-    length = math.hypot(dx, dy)
+def tangent_candidates(ci: tuple[Array, Array], cf: tuple[Array, Array]) -> list[tuple[Array, ...]]:
+    """The base graph's four candidate segments from corners ci to corners cf (arrays):
+    ``(ax, ay, bx, by, exists)`` for the parallel tangents ci + R·n± → cf + R·n±, then the
+    crossing ones ci + R·rot(u, ±a) → cf − R·rot(u, ±a), which exist where R < |cf − ci|/2."""
+    (ix, iy), (fx, fy) = ci, cf
+    dx, dy = fx - ix, fy - iy
+    length = np.hypot(dx, dy)
     ux, uy = dx / length, dy / length
     out = []
+    always = np.ones(len(ix), dtype=bool)
     for nx, ny in ((-uy, ux), (uy, -ux)):  # u rotated by +90° and −90°
-        out.append(((ci[0] + R * nx, ci[1] + R * ny), (cf[0] + R * nx, cf[1] + R * ny)))
-    if R < length / 2:
-        a = math.acos(R / (length / 2))
-        for angle in (a, -a):
-            rx, ry = _rot(ux, uy, angle)
-            out.append(((ci[0] + R * rx, ci[1] + R * ry), (cf[0] - R * rx, cf[1] - R * ry)))
+        out.append((ix + R * nx, iy + R * ny, fx + R * nx, fy + R * ny, always))
+    apart = R < length / 2
+    with np.errstate(invalid="ignore"):
+        a = np.arccos(R / (length / 2))
+    for angle in (a, -a):
+        rx, ry = ux * np.cos(angle) - uy * np.sin(angle), ux * np.sin(angle) + uy * np.cos(angle)
+        out.append((ix + R * rx, iy + R * ry, fx - R * rx, fy - R * ry, apart))
     return out
 
 
-def tangent_points(p: Point, c: Point) -> list[Point]:
-    """The two points where the lines from p touch the circle of radius R around corner c."""
-    dx, dy = p[0] - c[0], p[1] - c[1]
-    length = math.hypot(dx, dy)
-    if length < R:  # p inside the circle: no tangent (a robot never is, §4)
-        return []
-    a = math.acos(R / length)
-    ux, uy = dx / length, dy / length
-    return [(c[0] + R * rx, c[1] + R * ry) for rx, ry in (_rot(ux, uy, a), _rot(ux, uy, -a))]
+def tangent_points(p: Point, cx: Array, cy: Array) -> list[tuple[Array, Array]]:
+    """The points c + R·rot(unit(p − c), ±a), a = acos(R/|p − c|), where the lines from p touch
+    the circles of radius R around the corners (cx, cy); NaN where p is inside a circle."""
+    dx, dy = p[0] - cx, p[1] - cy
+    length = np.hypot(dx, dy)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = np.arccos(R / length)
+        ux, uy = dx / length, dy / length
+    out = []
+    for angle in (a, -a):
+        c, s = np.cos(angle), np.sin(angle)
+        out.append((cx + R * (ux * c - uy * s), cy + R * (ux * s + uy * c)))
+    return out
+
+
+def _segment_distance(qx: Array, qy: Array, ax: Array, ay: Array, bx: Array, by: Array) -> Array:
+    """Distance from the points q to the segments a–b."""
+    ex, ey = bx - ax, by - ay
+    t = np.clip(((qx - ax) * ex + (qy - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+    return np.hypot(qx - ax - t * ex, qy - ay - t * ey)
+
+
+class _CornerArrays:
+    """The corners as arrays, for the numpy prefilter."""
+
+    def __init__(self, corners: Sequence[Corner]) -> None:
+        self.x = np.array([c.x for c in corners])
+        self.y = np.array([c.y for c in corners])
+        self.gamma = np.array([c.gamma for c in corners])
+        self.prev = np.array([c.prev for c in corners]).reshape(-1, 2).T
+        self.next = np.array([c.next for c in corners]).reshape(-1, 2).T
+
+    def clear_of_own_edges(self, qx: Array, qy: Array, idx: Array | slice) -> Array:
+        """Whether the points keep 0.999·R from the two edges of their corner (``idx``): a
+        necessary condition of reachableRobot's ends, NaN points failing it."""
+        x, y = self.x[idx], self.y[idx]
+        near = np.minimum(
+            _segment_distance(qx, qy, x, y, self.prev[0][idx], self.prev[1][idx]),
+            _segment_distance(qx, qy, x, y, self.next[0][idx], self.next[1][idx]),
+        )
+        return near >= CLEARANCE
 
 
 @dataclass
 class _Field:
-    """Dijkstra's distances from one start, per corner: the reached nodes' angles and distances."""
+    """Dijkstra's distances from one start, for the corners with a reached node: flat arrays of
+    those nodes (angle seen from the corner, distance), grouped by corner."""
 
-    corners: np.ndarray  # indices of the corners with a reached node
-    cx: np.ndarray
-    cy: np.ndarray
-    gamma: np.ndarray
-    segment: np.ndarray  # where each of those corners' nodes begin in the flat arrays
-    owner: np.ndarray  # per node: its position in ``corners``
-    angle: np.ndarray
-    dist: np.ndarray
+    cx: Array  # the corners' positions
+    cy: Array
+    segment: Array  # where each corner's nodes begin in the flat arrays
+    owner: Array  # per node: its corner's position in ``cx``, ``cy``
+    gamma: Array  # per node: its corner's γ
+    angle: Array
+    dist: Array
 
 
 class ReturnGraph:
@@ -149,34 +187,39 @@ class ReturnGraph:
         self.world = world
         polygons = (world.lab.border, *(wall.corners for wall in world.solid_walls))
         self.corners = convex_corners(polygons)
-        self._starts: dict[Point, int] = {}  # start point → its node
+        self._arrays = _CornerArrays(self.corners)
         self._pending = list(dict.fromkeys(starts))
         self._built = False
+        self._starts: dict[Point, int] = {}  # start point → its node
         self._xy: list[Point] = []
         self._tag: list[int] = []  # the node's corner, or _START
         self._index: dict[Point, int] = {}
         self._links: list[list[tuple[int, float]]] = []
-        self._clear: dict[Point, bool] = {}
-        self._groups: list[tuple[np.ndarray, np.ndarray]] | None = None
+        self._groups: list[tuple[Array, Array]] | None = None
         self._fields: dict[Point, _Field] = {}
+        self._last: tuple[Point, Point, float] | None = None  # a robot at rest asks the same again
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(nodes, directed links) of the graph built so far, arcs not counted."""
+        return len(self._xy), sum(len(links) for links in self._links)
 
     # --- reachableRobot ---------------------------------------------------------------------
 
-    def _clear_of_walls(self, p: Point) -> bool:
-        ok = self._clear.get(p)
-        if ok is None:
-            ok = self._clear[p] = self.world.edge_distance(p[0], p[1], CLEARANCE) >= CLEARANCE
-        return ok
+    def _clear(self, p: Point) -> bool:
+        return self.world.edge_distance(p[0], p[1], CLEARANCE) >= CLEARANCE
 
     def reachable(self, i: Point, f: Point) -> bool:
         """``reachableRobot(i, f)``: both ends clear of the walls and three free rays (§8.6.1)."""
-        if not (self._clear_of_walls(i) and self._clear_of_walls(f)):
+        if not (self._clear(i) and self._clear(f)):
             return False
         blocked = self.world.segment_blocked
         if blocked(i, f):
             return False
         dx, dy = f[0] - i[0], f[1] - i[1]
         length = math.hypot(dx, dy)
+        if length == 0:  # a point: nothing to cross
+            return True
         sx, sy = -dy / length * CLEARANCE, dx / length * CLEARANCE
         return not (
             blocked((i[0] + sx, i[1] + sy), (f[0] + sx, f[1] + sy))
@@ -198,26 +241,37 @@ class ReturnGraph:
 
     def _build(self) -> None:
         """The base graph. A candidate of (cf, ci) is the reverse of one of (ci, cf), with the
-        same nodes, so each unordered pair is tested once and linked both ways."""
-        corners = [(c.x, c.y) for c in self.corners]
-        for i, ci in enumerate(corners):
-            for j in range(i + 1, len(corners)):
-                cf = corners[j]
-                if ci == cf:  # two walls sharing a corner: no direction between them
-                    continue
-                for a, b in tangent_candidates(ci, cf):
-                    if self.reachable(a, b):
-                        na, nb = self._node(a, i), self._node(b, j)
-                        w = math.dist(a, b)
-                        self._links[na].append((nb, w))
-                        self._links[nb].append((na, w))
+        same nodes, so each unordered pair is tested once and linked both ways; the pairs are
+        visited in the order of the ordered ones, so that each node gets its first corner."""
+        cs = self._arrays
+        first, second = np.triu_indices(len(self.corners), 1)
+        distinct = (cs.x[first] != cs.x[second]) | (cs.y[first] != cs.y[second])  # walls can share corners
+        first, second = first[distinct], second[distinct]
+        rows = []
+        candidates = tangent_candidates((cs.x[first], cs.y[first]), (cs.x[second], cs.y[second]))
+        for k, (ax, ay, bx, by, exists) in enumerate(candidates):
+            ok = exists & cs.clear_of_own_edges(ax, ay, first) & cs.clear_of_own_edges(bx, by, second)
+            pairs = np.flatnonzero(ok)
+            rows.append(np.stack([pairs, np.full(len(pairs), k), ax[ok], ay[ok], bx[ok], by[ok]]))
+        table = np.concatenate(rows, axis=1)
+        table = table[:, np.lexsort((table[1], table[0]))]
+        for pair, _, ax, ay, bx, by in table.T.tolist():
+            a, b = (ax, ay), (bx, by)
+            if self.reachable(a, b):
+                na, nb = self._node(a, int(first[int(pair)])), self._node(b, int(second[int(pair)]))
+                length = math.dist(a, b)
+                self._links[na].append((nb, length))
+                self._links[nb].append((na, length))
         self._built = True
 
     def _add_start(self, p: Point) -> int:
+        """A start point: links p → t to its free tangent points t, tagged with their corner."""
         start = self._node(p, _START)
         self._starts[p] = start
-        for k, c in enumerate(self.corners):
-            for t in tangent_points(p, (c.x, c.y)):
+        cs = self._arrays
+        for tx, ty in tangent_points(p, cs.x, cs.y):
+            for k in np.flatnonzero(cs.clear_of_own_edges(tx, ty, slice(None))).tolist():
+                t = (float(tx[k]), float(ty[k]))
                 if self.reachable(p, t):
                     self._links[start].append((self._node(t, k), math.dist(t, p)))
         return start
@@ -230,7 +284,7 @@ class ReturnGraph:
         node = self._starts.get(p)
         return self._add_start(p) if node is None else node
 
-    def _corner_groups(self) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _corner_groups(self) -> list[tuple[Array, Array]]:
         """Per corner: its nodes and their angles seen from it."""
         if self._groups is None:
             members: list[list[int]] = [[] for _ in self.corners]
@@ -246,7 +300,7 @@ class ReturnGraph:
 
     # --- distances --------------------------------------------------------------------------
 
-    def _dijkstra(self, source: int) -> np.ndarray:
+    def _dijkstra(self, source: int) -> Array:
         """Distances from ``source`` over the links and the arcs of every corner."""
         groups = self._corner_groups()
         angle = np.zeros(len(self._xy))
@@ -262,86 +316,72 @@ class ReturnGraph:
                 continue
             done[v] = True
             for w, length in self._links[v]:
-                nd = d + length
-                if nd < dist[w]:
-                    dist[w] = nd
-                    heapq.heappush(heap, (nd, w))
+                if d + length < dist[w]:
+                    dist[w] = d + length
+                    heapq.heappush(heap, (d + length, w))
             tag = self._tag[v]
             if tag == _START:
                 continue
             nodes, angles = groups[tag]
-            nd_arr = d + _arcs(angle[v], angles, self.corners[tag].gamma)
-            better = nd_arr < dist[nodes]
-            for w, nd in zip(nodes[better].tolist(), nd_arr[better].tolist()):
+            via = d + _arcs(angle[v], angles, self.corners[tag].gamma)
+            better = via < dist[nodes]
+            for w, nd in zip(nodes[better].tolist(), via[better].tolist()):
                 dist[w] = nd
                 heapq.heappush(heap, (nd, w))
         return dist
 
     def _field(self, start: Point) -> _Field:
         field = self._fields.get(start)
-        if field is not None:
-            return field
-        dist = self._dijkstra(self._start_node(start))
-        kept, angles, dists, owner, segment = [], [], [], [], []
+        if field is None:
+            field = self._fields[start] = self._make_field(self._dijkstra(self._start_node(start)))
+        return field
+
+    def _make_field(self, dist: Array) -> _Field:
+        kept, segment, owner, angles, dists = [], [], [], [], []
         count = 0
         for k, (nodes, node_angles) in enumerate(self._corner_groups()):
             reached = np.isfinite(dist[nodes])
-            if not reached.any():
-                continue
-            segment.append(count)
-            count += int(reached.sum())
-            owner.append(np.full(int(reached.sum()), len(kept)))
-            kept.append(k)
-            angles.append(node_angles[reached])
-            dists.append(dist[nodes][reached])
-        cs = [self.corners[k] for k in kept]
-        field = _Field(
-            corners=np.array(kept, dtype=np.intp),
-            cx=np.array([c.x for c in cs]),
-            cy=np.array([c.y for c in cs]),
-            gamma=np.array([c.gamma for c in cs]),
-            segment=np.array(segment, dtype=np.intp),
-            owner=np.concatenate(owner) if owner else np.zeros(0, dtype=np.intp),
-            angle=np.concatenate(angles) if angles else np.zeros(0),
-            dist=np.concatenate(dists) if dists else np.zeros(0),
-        )
-        self._fields[start] = field
-        return field
+            n = int(reached.sum())
+            if n:
+                segment.append(count)
+                owner.append(np.full(n, len(kept)))
+                kept.append(k)
+                angles.append(node_angles[reached])
+                dists.append(dist[nodes][reached])
+                count += n
+        if not kept:
+            return _Field(*(np.zeros(0) for _ in range(7)))
+        cs, owners = self._arrays, np.concatenate(owner)
+        return _Field(
+            cs.x[kept], cs.y[kept], np.array(segment), owners, cs.gamma[kept][owners],
+            np.concatenate(angles), np.concatenate(dists),
+        )  # fmt: skip
 
     def distance(self, start: Point, p: Point) -> float:
         """The graph distance from ``start`` to ``p`` (double); ``FLT_MAX`` when there is no path."""
         if p == start:
             return 0.0
+        if self._last is not None and self._last[:2] == (start, p):
+            return self._last[2]
         best = math.dist(start, p) if self.reachable(start, p) else math.inf
         field = self._field(start)
-        for total, t in self._candidates(field, p):
-            if total >= best:
+        totals, tx, ty = self._through_tangents(field, p)
+        for k in sorted(range(len(totals)), key=totals.__getitem__):
+            if not totals[k] < best:
                 break
-            if self.reachable(t, p):
-                best = total
+            if self.reachable((tx[k], ty[k]), p):
+                best = totals[k]
                 break
-        return FLT_MAX if math.isinf(best) else best
+        result = FLT_MAX if math.isinf(best) else best
+        self._last = (start, p, result)
+        return result
 
-    def _candidates(self, field: _Field, p: Point) -> list[tuple[float, Point]]:
-        """(distance through t, t) for p's tangent points t at every reached corner, cheapest first."""
-        if len(field.corners) == 0:
-            return []
-        px, py = p
-        dx, dy = px - field.cx, py - field.cy
-        length = np.hypot(dx, dy)
-        inside = length < R
-        with np.errstate(invalid="ignore", divide="ignore"):
-            a = np.arccos(R / length)
-            ux, uy = dx / length, dy / length
-        out: list[tuple[float, Point]] = []
-        for sign in (1.0, -1.0):
-            c, s = np.cos(sign * a), np.sin(sign * a)
-            tx = field.cx + R * (ux * c - uy * s)
-            ty = field.cy + R * (ux * s + uy * c)
-            theta = np.arctan2(ty - field.cy, tx - field.cx)
-            via = field.dist + _arcs(field.angle, theta[field.owner], field.gamma[field.owner])
-            total = np.minimum.reduceat(via, field.segment) + np.hypot(px - tx, py - ty)
-            total[inside] = math.inf
-            out.extend(zip(total.tolist(), zip(tx.tolist(), ty.tolist())))
-        out.sort(key=lambda item: item[0])
-        return out
+    def _through_tangents(self, field: _Field, p: Point) -> tuple[list[float], list[float], list[float]]:
+        """For each of p's tangent points t at the reached corners: the distance to p through t
+        (the best node of t's corner, its arc to t, then |t − p|), and t."""
+        (tx0, ty0), (tx1, ty1) = tangent_points(p, field.cx, field.cy)
+        tx, ty = np.stack([tx0, tx1]), np.stack([ty0, ty1])  # the +a and −a tangents as rows
+        theta = np.arctan2(ty - field.cy, tx - field.cx)
+        via = field.dist + _arcs(field.angle, theta[:, field.owner], field.gamma)
+        total = np.minimum.reduceat(via, field.segment, axis=1) + np.hypot(p[0] - tx, p[1] - ty)
+        return total.ravel().tolist(), tx.ravel().tolist(), ty.ravel().tolist()
