@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,6 +54,7 @@ CLEARANCE = REACHABLE_ROBOT_CLEARANCE * ROBOT_RADIUS
 FLT_MAX = float(np.finfo(np.float32).max)  # C's MAXFLOAT: the distance when there is no path
 _TWO_PI = 2.0 * math.pi
 _START = -1  # the corner tag of a start point
+PAIRS_PER_BLOCK = 100_000  # corner pairs whose candidates numpy filters at once
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,22 @@ def _segment_distance(qx: Array, qy: Array, ax: Array, ay: Array, bx: Array, by:
     ex, ey = bx - ax, by - ay
     t = np.clip(((qx - ax) * ex + (qy - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
     return np.hypot(qx - ax - t * ex, qy - ay - t * ey)
+
+
+def _pair_blocks(n: int) -> Iterator[tuple[Array, Array]]:
+    """The pairs (i, j), i < j < n, in order, in blocks of about ``PAIRS_PER_BLOCK`` (whole rows
+    of i), so that a lab of thousands of corners does not need gigabytes at once."""
+    i = 0
+    while i < n - 1:
+        rows = [i]
+        count = n - i - 1
+        while rows[-1] + 1 < n - 1 and count + n - rows[-1] - 2 <= PAIRS_PER_BLOCK:
+            rows.append(rows[-1] + 1)
+            count += n - rows[-1] - 1
+        first = np.repeat(np.array(rows), [n - k - 1 for k in rows])
+        second = np.concatenate([np.arange(k + 1, n) for k in rows])
+        yield first, second
+        i = rows[-1] + 1
 
 
 class _CornerArrays:
@@ -243,26 +260,31 @@ class ReturnGraph:
         """The base graph. A candidate of (cf, ci) is the reverse of one of (ci, cf), with the
         same nodes, so each unordered pair is tested once and linked both ways; the pairs are
         visited in the order of the ordered ones, so that each node gets its first corner."""
-        cs = self._arrays
-        first, second = np.triu_indices(len(self.corners), 1)
-        distinct = (cs.x[first] != cs.x[second]) | (cs.y[first] != cs.y[second])  # walls can share corners
-        first, second = first[distinct], second[distinct]
-        rows = []
-        candidates = tangent_candidates((cs.x[first], cs.y[first]), (cs.x[second], cs.y[second]))
-        for k, (ax, ay, bx, by, exists) in enumerate(candidates):
-            ok = exists & cs.clear_of_own_edges(ax, ay, first) & cs.clear_of_own_edges(bx, by, second)
-            pairs = np.flatnonzero(ok)
-            rows.append(np.stack([pairs, np.full(len(pairs), k), ax[ok], ay[ok], bx[ok], by[ok]]))
-        table = np.concatenate(rows, axis=1)
-        table = table[:, np.lexsort((table[1], table[0]))]
-        for pair, _, ax, ay, bx, by in table.T.tolist():
-            a, b = (ax, ay), (bx, by)
-            if self.reachable(a, b):
-                na, nb = self._node(a, int(first[int(pair)])), self._node(b, int(second[int(pair)]))
-                length = math.dist(a, b)
-                self._links[na].append((nb, length))
-                self._links[nb].append((na, length))
+        for first, second, table in self._candidate_tables():
+            for pair, _, ax, ay, bx, by in table.T.tolist():
+                a, b = (ax, ay), (bx, by)
+                if self.reachable(a, b):
+                    na, nb = self._node(a, int(first[int(pair)])), self._node(b, int(second[int(pair)]))
+                    length = math.dist(a, b)
+                    self._links[na].append((nb, length))
+                    self._links[nb].append((na, length))
         self._built = True
+
+    def _candidate_tables(self) -> Iterator[tuple[Array, Array, Array]]:
+        """Per block of corner pairs (i < j, in order): the pairs' two corners and the table of
+        their candidates that pass the numpy prefilter, rows (pair, candidate, ax, ay, bx, by)."""
+        cs = self._arrays
+        for first, second in _pair_blocks(len(self.corners)):
+            distinct = (cs.x[first] != cs.x[second]) | (cs.y[first] != cs.y[second])  # walls can share corners
+            first, second = first[distinct], second[distinct]
+            rows = []
+            candidates = tangent_candidates((cs.x[first], cs.y[first]), (cs.x[second], cs.y[second]))
+            for k, (ax, ay, bx, by, exists) in enumerate(candidates):
+                ok = exists & cs.clear_of_own_edges(ax, ay, first) & cs.clear_of_own_edges(bx, by, second)
+                pairs = np.flatnonzero(ok)
+                rows.append(np.stack([pairs, np.full(len(pairs), k), ax[ok], ay[ok], bx[ok], by[ok]]))
+            table = np.concatenate(rows, axis=1)
+            yield first, second, table[:, np.lexsort((table[1], table[0]))]
 
     def _add_start(self, p: Point) -> int:
         """A start point: links p → t to its free tangent points t, tagged with their corner."""
@@ -349,7 +371,7 @@ class ReturnGraph:
                 angles.append(node_angles[reached])
                 dists.append(dist[nodes][reached])
                 count += n
-        if not kept:
+        if not kept:  # the start sees no corner
             return _Field(*(np.zeros(0) for _ in range(7)))
         cs, owners = self._arrays, np.concatenate(owner)
         return _Field(
@@ -365,7 +387,7 @@ class ReturnGraph:
             return self._last[2]
         best = math.dist(start, p) if self.reachable(start, p) else math.inf
         field = self._field(start)
-        totals, tx, ty = self._through_tangents(field, p)
+        totals, tx, ty = self._through_tangents(field, p) if len(field.cx) else ([], [], [])
         for k in sorted(range(len(totals)), key=totals.__getitem__):
             if not totals[k] < best:
                 break
