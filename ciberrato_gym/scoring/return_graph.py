@@ -111,11 +111,11 @@ def tangent_candidates(ci: tuple[Array, Array], cf: tuple[Array, Array]) -> list
     dx, dy = fx - ix, fy - iy
     length = np.hypot(dx, dy)
     ux, uy = dx / length, dy / length
-    out = []
+    out: list[tuple[Array, ...]] = []
     always = np.ones(len(ix), dtype=bool)
     for nx, ny in ((-uy, ux), (uy, -ux)):  # u rotated by +90° and −90°
         out.append((ix + R * nx, iy + R * ny, fx + R * nx, fy + R * ny, always))
-    apart = R < length / 2
+    apart = length / 2 > R
     with np.errstate(invalid="ignore"):
         a = np.arccos(R / (length / 2))
     for angle in (a, -a):
@@ -359,7 +359,11 @@ class ReturnGraph:
         return field
 
     def _make_field(self, dist: Array) -> _Field:
-        kept, segment, owner, angles, dists = [], [], [], [], []
+        kept: list[int] = []
+        segment: list[int] = []
+        owner: list[Array] = []
+        angles: list[Array] = []
+        dists: list[Array] = []
         count = 0
         for k, (nodes, node_angles) in enumerate(self._corner_groups()):
             reached = np.isfinite(dist[nodes])
