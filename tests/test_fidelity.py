@@ -68,7 +68,8 @@ def _logs_readme() -> dict[str, tuple[str, str]]:
     rows = re.findall(r"^\| (\S+)\.log \| (rmi-\d{4})/(C\d)-lab\.xml, \3-grid\.xml \| ([^|]+) \|$",
                       (LOGS_DIR / "README.md").read_text(), re.MULTILINE)  # fmt: skip
     scoring = {"default (0)": "0 (default)"}
-    return {name: (f"{year}/{lab}", scoring.get(mode.strip(), mode.strip())) for name, year, lab, mode in rows}
+    modes = {name: mode.split(":")[0].strip() for name, _, _, mode in rows}  # "default (0): a note" → "default (0)"
+    return {name: (f"{year}/{lab}", scoring.get(modes[name], modes[name])) for name, year, lab, _ in rows}
 
 
 def test_every_reference_log_has_a_row_with_zero_differences(printed: str) -> None:
