@@ -97,3 +97,12 @@ def test_a_query_leaves_nothing_behind():
 def test_every_grid_position_is_a_start_point():
     g = _graph(SQUARE, starts=((2.0, 3.0), (8.0, 3.0)))
     assert g.distance((8.0, 3.0), (2.0, 3.0)) == pytest.approx(g.distance((2.0, 3.0), (8.0, 3.0)))
+
+
+
+def test_a_point_closer_than_0_999_r_to_a_wall_has_no_path():
+    """Every link into p is a reachableRobot segment ending at p (§8.6.1), so p must keep 0.999·R
+    from the walls: within R of a corner, where no tangent exists, there is no path at all."""
+    g = _graph(SQUARE)
+    assert g.distance((2.0, 3.0), (3.6, 4.1)) == FLT_MAX  # 0.41 from the corner (4, 4), in sight
+    assert g.distance((2.0, 3.0), (3.5, 4.0)) == pytest.approx(math.hypot(1.5, 1.0))  # 0.5 from it

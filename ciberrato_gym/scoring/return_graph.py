@@ -410,4 +410,5 @@ class ReturnGraph:
         theta = np.arctan2(ty - field.cy, tx - field.cx)
         via = field.dist + _arcs(field.angle, theta[:, field.owner], field.gamma)
         total = np.minimum.reduceat(via, field.segment, axis=1) + np.hypot(p[0] - tx, p[1] - ty)
+        total[np.isnan(total)] = math.inf  # p within R of a corner (to rounding): no tangent there
         return total.ravel().tolist(), tx.ravel().tolist(), ty.ravel().tolist()
