@@ -99,7 +99,6 @@ def test_every_grid_position_is_a_start_point():
     assert g.distance((8.0, 3.0), (2.0, 3.0)) == pytest.approx(g.distance((2.0, 3.0), (8.0, 3.0)))
 
 
-
 def test_a_point_closer_than_0_999_r_to_a_wall_has_no_path():
     """Every link into p is a reachableRobot segment ending at p (§8.6.1), so p must keep 0.999·R
     from the walls: within R of a corner, where no tangent exists, there is no path at all."""
