@@ -29,10 +29,15 @@ corner, so an arc through a third node of the corner is never shorter: that mini
 what Dijkstra finds once t and p are inserted. Only the candidates that could beat the best so
 far are tested for freedom, cheapest first.
 
-Most candidate points lie within 0.999·R of the very wall whose corner they surround; numpy
-rules those out (the distance to the corner's own two edges) before the exact test with
-pymunk's queries (:class:`~ciberrato_gym.physics.world.World`), which is all the build and
-each cycle spend their time on.
+Most candidate points of the base graph and of the start points lie within 0.999·R of the very
+wall whose corner they surround; numpy rules those out (the distance to the corner's own two
+edges) before the exact test with pymunk's queries (:class:`~ciberrato_gym.physics.world.World`),
+where the build spends its time.
+
+What the official logs settle: with this construction every reference log replays exactly;
+without the two shifted rays, 318 of the 601 cycles of ``pc-c2-2122-m0`` differ. Some details
+change no logged cycle (the ends' clearance, the γ rule of the arcs, the crossing tangents):
+those follow the spec's text.
 """
 
 from __future__ import annotations
