@@ -233,8 +233,10 @@ class ReturnGraph:
 
     def reachable(self, i: Point, f: Point) -> bool:
         """``reachableRobot(i, f)``: both ends clear of the walls and three free rays (§8.6.1)."""
-        if not (self._clear(i) and self._clear(f)):
-            return False
+        return self._clear(i) and self._clear(f) and self._rays_free(i, f)
+
+    def _rays_free(self, i: Point, f: Point) -> bool:
+        """The segment and its copies shifted sideways by ±0.999·R hit no wall before their end."""
         blocked = self.world.segment_blocked
         if blocked(i, f):
             return False
@@ -394,18 +396,24 @@ class ReturnGraph:
             return 0.0
         if self._last is not None and self._last[:2] == (start, p):
             return self._last[2]
-        best = math.dist(start, p) if self.reachable(start, p) else math.inf
+        best = self._shortest(start, p) if self._clear(p) else math.inf  # every link ends at p
+        result = FLT_MAX if math.isinf(best) else best
+        self._last = (start, p, result)
+        return result
+
+    def _shortest(self, start: Point, p: Point) -> float:
+        """Dijkstra's answer for a clear p: the direct link if free, else the cheapest tangent
+        point t whose link t → p is free (tested cheapest first, while one can still win)."""
+        best = math.dist(start, p) if self._clear(start) and self._rays_free(start, p) else math.inf
         field = self._field(start)
         totals, tx, ty = self._through_tangents(field, p) if len(field.cx) else ([], [], [])
         for k in sorted(range(len(totals)), key=totals.__getitem__):
             if not totals[k] < best:
                 break
-            if self.reachable((tx[k], ty[k]), p):
-                best = totals[k]
-                break
-        result = FLT_MAX if math.isinf(best) else best
-        self._last = (start, p, result)
-        return result
+            t = (tx[k], ty[k])
+            if self._clear(t) and self._rays_free(t, p):
+                return totals[k]
+        return best
 
     def _through_tangents(self, field: _Field, p: Point) -> tuple[list[float], list[float], list[float]]:
         """For each of p's tangent points t at the reached corners: the distance to p through t
