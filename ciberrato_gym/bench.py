@@ -1,4 +1,4 @@
-"""``python -m ciberrato_gym.bench``: env steps/s and reset time, the numbers in the README.
+"""``ciberrato-gym bench``: env steps/s and reset time, the numbers of docs/performance.md.
 
 Measures the ``CiberRato-v0`` env on the shipped RMI 2024/25 C4 lab with the official C4 noise
 and the full C4 observation (4 IR, compass, 4 beacons, ground, collision), one process, actions
@@ -19,6 +19,10 @@ import gymnasium as gym
 import numpy as np
 
 import ciberrato_gym  # noqa: F401  (registers the envs)
+from ciberrato_gym.helptext import at_least, description
+from ciberrato_gym.rollout import env_id
+
+DEFAULT_ENV = "ciberrato_gym:CiberRato-v0"
 
 
 def measure_steps(env: gym.Env, steps: int, seed: int) -> float:
@@ -59,15 +63,22 @@ def profile_steps(env: gym.Env, steps: int) -> str:
     return out.getvalue()
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="ciberrato-gym bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--env", default="ciberrato_gym:CiberRato-v0")
-    ap.add_argument("--steps", type=int, default=50_000)
-    ap.add_argument("--resets", type=int, default=500)
-    ap.add_argument("--repeats", type=int, default=3, help="report the best of this many step runs")
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="ciberrato-gym bench", description=description(__doc__))
+    ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id to measure (default {DEFAULT_ENV})")
+    ap.add_argument("--steps", type=int, default=50_000, help="random-action steps per run, >= 1 (default 50000)")
+    ap.add_argument("--resets", type=int, default=500, help="reset() calls timed, >= 1 (default 500)")
+    ap.add_argument("--repeats", type=int, default=3, help="report the best of this many step runs, >= 1 (default 3)")
     ap.add_argument("--profile", action="store_true", help="print the top functions by own time")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    for flag in ("steps", "resets", "repeats"):  # 0 would print a rate of 0, a negative count a numpy error
+        at_least(f"--{flag}", getattr(args, flag), 1)
+    args.env = env_id(args.env)  # an unknown id is one error line, not gymnasium's traceback
     env = gym.make(args.env).unwrapped  # no wrappers: measure the simulator, not the checkers
     rates = [measure_steps(env, args.steps, seed) for seed in range(args.repeats)]
     result = {

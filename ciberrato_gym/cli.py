@@ -3,20 +3,27 @@
 Sub-commands are resolved lazily, so ``ciberrato-gym replay`` does not import the server.
 Every sub-command runs through :func:`ciberrato_gym.errors.guarded`: bad input ends in one
 ``error: …`` line and exit 2, Ctrl-C in one line and exit 130; ``--debug`` shows the traceback.
+A reader that stops early (``ciberrato-gym rollout --list-policies | head -1``) ends the command
+quietly, as it ends any Unix tool.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import sys
+from collections.abc import Callable
 
+from . import __version__
 from .errors import guarded, split_debug
+
+EXIT_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a tool whose reader went away
 
 # name -> (module, function, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "rollout": ("ciberrato_gym.rollout", "main", "run an episode of any task with any policy and grade it"),
     "replay": ("ciberrato_gym.replay", "main", "replay a reference trace; --check compares it"),
-    "fidelity": ("ciberrato_gym.fidelity", "main", "replay every reference trace and log (README tables)"),
+    "fidelity": ("ciberrato_gym.fidelity", "main", "replay every reference trace and log (docs/fidelity.md)"),
     "bench": ("ciberrato_gym.bench", "main", "measure env steps/s and reset time"),
     "reference": ("ciberrato_gym.scoring.cli", "reference_main", "write mapping.out / planning.out for a lab"),
     "score": ("ciberrato_gym.scoring.cli", "score_main", "score an agent's .map or .path file officially"),
@@ -25,18 +32,52 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "view": ("ciberrato_gym.web.cli", "main", "replay a log or trace, or watch a live run, in a web browser"),
 }
 
+# The baselines' runners are modules of the baselines package (installed beside ciberrato_gym,
+# extras classical / rl), not sub-commands: the core never imports them.
+BASELINE_RUNNERS: dict[str, str] = {
+    "baselines.classical.run": "the classical C4 agent on named, test or train mazes",
+    "baselines.line.run": "the line follower on the C1 line labs (2022/23, 2023/24)",
+    "baselines.rl.tune": "tune the agent's gains: PPO, SAC, CMA-ES, random, TPE",
+    "baselines.rl.racing": "race gains + structure on common episodes (shared study)",
+    "baselines.rl.sensitivity": "sensitivity of the cycles to each tuned parameter",
+    "baselines.rl.sb3_race": "PPO over the racing search space",
+    "baselines.rl.evaluate": "compare parameter sets on the held-out mazes",
+    "baselines.rl.plots": "the held-out comparison as a picture",
+}
+
 
 def _usage() -> str:
-    lines = ["usage: ciberrato-gym COMMAND [ARGS...]", "", "commands:"]
+    lines = ["usage: ciberrato-gym [--version] COMMAND [ARGS...]", "", "commands:"]
     lines += [f"  {name:10s} {text}" for name, (_, _, text) in COMMANDS.items()]
+    lines += ["", "baseline runners (in the baselines package; docs: classical, line, tuning):"]
+    lines += [f"  python -m {module:25s}  {text}" for module, text in BASELINE_RUNNERS.items()]
     lines.append("\n'ciberrato-gym COMMAND --help' describes a command's arguments; --debug shows tracebacks.")
     return "\n".join(lines)
+
+
+def quiet_on_closed_pipe(entry: Callable[[list[str]], int | None]) -> Callable[[list[str]], int]:
+    """``entry`` that ends with exit 141 and no message when its standard output's reader is gone."""
+
+    def run(argv: list[str]) -> int:
+        try:
+            status = int(entry(argv) or 0)
+            sys.stdout.flush()  # buffered output meets a closed pipe here, not at interpreter exit
+            return status
+        except BrokenPipeError:
+            # Python would report the failed flush again at exit: point stdout at /dev/null first.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_PIPE
+
+    return run
 
 
 def main(argv: list[str] | None = None) -> int:
     args, debug = split_debug(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
         print(_usage())
+        return 0
+    if args[0] in ("-V", "--version"):
+        print(f"ciberrato-gym {__version__}")
         return 0
     name, rest = args[0], args[1:]
     if name not in COMMANDS:
@@ -48,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ImportError, AttributeError) as err:
         print(f"ciberrato-gym: command {name!r} is not available ({err})", file=sys.stderr)
         return 2
-    return guarded(entry, rest, debug)
+    return guarded(quiet_on_closed_pipe(entry), rest, debug)
 
 
 if __name__ == "__main__":

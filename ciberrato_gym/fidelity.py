@@ -1,4 +1,4 @@
-"""The README's fidelity tables, rebuilt from the shipped reference data: ``python -m ciberrato_gym.fidelity``.
+"""The fidelity tables of docs/fidelity.md, rebuilt from the shipped reference data: ``ciberrato-gym fidelity``.
 
 Replays every ``*.jsonl`` trace of ``reference/reference-traces`` (runs of the official simulator,
 see its README) through :mod:`ciberrato_gym.replay` and prints a markdown table: per trace the
@@ -25,6 +25,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .formats import FormatError, parse_grid, parse_lab, parse_params
+from .helptext import description
 from .logread import read_log
 from .replay import STAT_ALPHA, compare_log, load_setup, noise_statistics, replay, replay_log
 from .resources import labs_dir
@@ -244,7 +245,7 @@ def reference_files(folder: Path, pattern: str, what: str, option: str) -> list[
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.fidelity", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="ciberrato-gym fidelity", description=description(__doc__))
     ap.add_argument("--traces", type=Path, default=None,
                     help="folder of ciberrato-trace/1 files (default: reference/reference-traces)")  # fmt: skip
     ap.add_argument("--logs", type=Path, default=None,

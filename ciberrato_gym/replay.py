@@ -22,6 +22,7 @@ import numpy as np
 from .constants import GLIBC_DEFAULT_GPS_OFFSET
 from .formats import FormatError, Grid, Lab, SimParams, parse_grid, parse_lab, parse_params
 from .formats.xmlio import fmt_g
+from .helptext import description
 from .logread import SimLog
 from .physics import Action, Simulator
 from .physics.robot import Robot, RobotState
@@ -263,13 +264,13 @@ def _print_comparison(cmp: Comparison) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="ciberrato-gym replay", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="ciberrato-gym replay", description=description(__doc__))
     ap.add_argument("trace", type=Path, help="a ciberrato-trace/1 .jsonl file")
     ap.add_argument("--labs", type=Path, default=None,
                     help="folder the header's lab/grid paths are relative to (default: the shipped labs)")  # fmt: skip
     ap.add_argument("-o", "--output", type=Path, help="write the replayed trace here")
     ap.add_argument("--check", action="store_true", help="compare with the input; exit 1 beyond tolerance")
-    ap.add_argument("--seed", type=int, default=0, help="noise seed (noisy parameters only)")
+    ap.add_argument("--seed", type=int, default=0, help="noise seed, noisy parameters only (default 0)")
     args = ap.parse_args(argv)
     try:
         trace = read_trace(args.trace)

@@ -19,10 +19,14 @@ import gymnasium as gym
 import ciberrato_gym
 from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, run_cli
 from ciberrato_gym.formats.params import require_finite_run
+from ciberrato_gym.helptext import at_least, description
 from ciberrato_gym.policies import available, env_kwargs, load_factory, make_policy
+from ciberrato_gym.resources import labs_dir, preset
 
 DEFAULT_ENV = "CiberRato-C4-v0"
 DEFAULT_POLICY = "classical"
+# Mode 7's loop is a chain of points 0.5 apart on the 45° lines (§8.5.4); the other loops are cells.
+LOOP_UNITS = {7: "points"}
 
 
 def env_id(name: str) -> str:
@@ -56,11 +60,15 @@ def run_episode(env: gym.Env, policy: Any, seed: int) -> tuple[dict[str, Any], d
     return official, info, terminated, wall
 
 
-def summary(official: dict[str, Any]) -> list[str]:
-    """The lines of the grade that fit the task (live score and laps, map, path, start)."""
+def summary(official: dict[str, Any], scoring: int | None = None) -> list[str]:
+    """The lines of the grade that fit the task (live score and laps, map, path, start).
+
+    ``scoring``: the task's live scoring mode, which names the loop's unit (cells, or points in mode 7).
+    """
     lines = []
     if "laps" in official:
-        lines.append(f"live score {official['score']:g}, {official['laps']} laps of {official['loop_cells']} cells")
+        unit = LOOP_UNITS.get(scoring, "cells") if scoring is not None else "cells"
+        lines.append(f"live score {official['score']:g}, {official['laps']} laps of {official['loop_cells']} {unit}")
     elif "score" in official:
         lines.append(f"live score {official['score']:g}")
     if "map_score" in official:
@@ -73,21 +81,37 @@ def summary(official: dict[str, Any]) -> list[str]:
     return lines
 
 
+def lab_label(task: Any, lab: Path | None) -> str:
+    """Which lab ran: its year (tasks), its file (relative to the shipped mazes) and its own Name.
+
+    A lab file's ``Name`` is not always its year's (rmi-2324/C1-lab.xml is named "RMI-2223 C1
+    Lab"), so the year and the file are printed beside it.
+    """
+    source = Path(lab if lab is not None else getattr(task, "_lab_source", None) or preset()[0])
+    try:
+        shown = str(source.resolve().relative_to(labs_dir().resolve()))
+    except ValueError:  # a user's lab outside the shipped mazes
+        shown = str(source)
+    year = f"year {task.year}, " if getattr(task, "year", None) and lab is None else ""
+    return f"{year}lab {shown} (named {task.lab.name!r})"
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=description(__doc__))
     ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
     ap.add_argument("--policy", default=DEFAULT_POLICY, help="a policy name or MODULE:NAME (default classical)")
     ap.add_argument("--list-policies", action="store_true", help="list the policies known by name and exit")
     ap.add_argument("--lab", type=Path, help="lab file (default: the task's shipped lab)")
     ap.add_argument("--grid", type=Path, help="grid file (default: the task's shipped grid)")
     ap.add_argument("--param", type=Path, help="parameters file (default: the task's shipped config)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="episode seed, >= 0 (default 0)")
     ap.add_argument("--png", type=Path, help="save the final frame (trajectory, walls, robot) here")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    at_least("--seed", args.seed, 0)  # gymnasium refuses negative seeds, deep inside reset()
     if args.list_policies:
         for name, target in available().items():
             print(f"{name:12s} {target}")
@@ -103,9 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     policy = make_policy(factory, env)
     official, info, terminated, wall = run_episode(env, policy, args.seed)
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
-    print(f"{args.env}, lab {task.lab.name!r}, policy {args.policy}, seed {args.seed}")
+    print(f"{args.env}, {lab_label(task, args.lab)}, policy {args.policy}, seed {args.seed}")
     print(f"{status} after {info['time']} cycles, {info['collisions']} collisions, {wall:.2f} s wall")
-    for line in summary(official):
+    for line in summary(official, getattr(task, "scoring", None)):
         print(line)
     if args.png:
         from PIL import Image

@@ -20,6 +20,8 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
+from ciberrato_gym.helptext import description
+
 from .config import PARAMETER_SETS, AgentConfig
 from .control import Gains
 
@@ -191,7 +193,7 @@ def print_table(rows: list[dict[str, Any]]) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m baselines.classical.run", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.classical.run", description=description(__doc__))
     mazes = parser.add_mutually_exclusive_group()
     mazes.add_argument("--maze", help="lab file, folder, maze name, 'named' (default), 'test' or 'train'")
     mazes.add_argument("--lab", type=Path, help="one lab file of any name (with --grid and --param)")

@@ -19,6 +19,8 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
+from ciberrato_gym.helptext import description
+
 YEARS = ("2223", "2324")  # the line years; their C1 modes (4, 7, §8.5.1) are the task's defaults
 
 
@@ -122,7 +124,7 @@ def print_summary(row: dict[str, Any]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.line.run", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.line.run", description=description(__doc__))
     parser.add_argument("--year", choices=YEARS, required=True, help="course year of the C1 lab")
     parser.add_argument("--lab", default="C1", choices=("C1", "C1a"), help="C1 (default) or C1a (2324 only)")
     parser.add_argument("--episodes", type=int, default=10, help="seeds to run (default 10)")
