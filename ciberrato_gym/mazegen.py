@@ -216,7 +216,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--line", action="store_true", help="a line-following lab (the 2022/23, 2023/24 kind) instead")
     parser.add_argument("--squares", type=int, default=20, help="--line: 2x2 squares inside the loop (default 20)")
     parser.add_argument(
-        "--diagonals", type=float, default=0.5, help="--line: fraction of corners cut at 45 deg, 0 for mode 4 (default 0.5)"
+        "--diagonals",
+        type=float,
+        default=0.5,
+        help="--line: fraction of corners cut at 45 deg, 0 for mode 4 (default 0.5)",
     )
     parser.add_argument("-o", "--output", type=Path, help="lab XML file to write")
     parser.add_argument("--grid-out", type=Path, help="grid XML file (default: next to -o, '-lab' -> '-grid')")
