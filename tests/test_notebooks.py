@@ -36,15 +36,24 @@ def test_every_notebook_is_listed():
     assert runner.names() == sorted(FIGURES)
 
 
+def test_an_unknown_notebook_is_one_usage_error(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        runner.main(["nosuch"])
+    assert exit_.value.code == 2 and "no notebook nosuch" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("name", sorted(FIGURES))
-def test_notebook_runs_and_writes_its_figures(name, tmp_path, monkeypatch):
+def test_notebook_runs_and_writes_its_figures(name, tmp_path, monkeypatch, capsys):
+    """``python notebooks/_execute.py NAME --fast``, as docs/notebooks.md runs it; it prints each figure's path."""
     monkeypatch.setenv("CIBERRATO_NB_FAST", "1")
     monkeypatch.setenv("CIBERRATO_NB_FIGURES", str(tmp_path))
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    runner.execute(name)
+    assert runner.main([name, "--fast"]) == 0
+    printed = capsys.readouterr().out.split()
     for figure in FIGURES[name]:
         png = tmp_path / f"{figure}.png"
         assert png.is_file(), f"{name} did not write {png.name}"
+        assert str(png) in printed, f"the executor did not say where {png.name} went"
         data = png.read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000, f"{png.name} is not a real figure"
     if name == "record_video":
