@@ -23,7 +23,7 @@ RUNNERS = ("baselines.classical.run", "baselines.line.run")
 REST_MARKUP = re.compile(r"``|:(?:mod|func|class|data|meth|attr):`")
 
 
-class _Parsed(Exception):
+class _ParsedError(Exception):
     """Raised instead of parsing: carries the parser a command built."""
 
     def __init__(self, parser: argparse.ArgumentParser) -> None:
@@ -34,10 +34,10 @@ def parser_of(main, monkeypatch) -> argparse.ArgumentParser:
     """The argparse parser a command's ``main`` builds (caught at its ``parse_args``)."""
 
     def capture(self, *args, **kwargs):
-        raise _Parsed(self)
+        raise _ParsedError(self)
 
     monkeypatch.setattr(argparse.ArgumentParser, "parse_args", capture)
-    with pytest.raises(_Parsed) as caught:
+    with pytest.raises(_ParsedError) as caught:
         main(["x", "y", "z"])
     return caught.value.parser
 

@@ -1,4 +1,4 @@
-"""``python -m ciberrato_gym.fidelity``: the README's fidelity tables are what the command prints now.
+"""``python -m ciberrato_gym.fidelity``: the fidelity tables of docs/fidelity.md are what the command prints now.
 
 The log table's expected labs, scoring modes and cycle counts come from the reference-logs README
 and its parameters file, not from the code under test.
@@ -18,7 +18,7 @@ from conftest import LOGS_DIR, REPO_DIR
 from ciberrato_gym import fidelity
 from ciberrato_gym.fidelity import compact_fields, default_logs_dir, default_traces_dir, main
 
-README = REPO_DIR / "README.md"
+PAGE = REPO_DIR / "docs" / "fidelity.md"  # the tables left the README for the docs site
 REPO_TRACES = REPO_DIR / "reference" / "reference-traces"
 REPO_LOGS = REPO_DIR / "reference" / "reference-logs"
 
@@ -47,12 +47,12 @@ def test_the_default_reference_folders_are_the_repositorys() -> None:
     assert default_logs_dir().resolve() == REPO_LOGS.resolve()
 
 
-def test_the_readme_shows_the_commands_current_output(printed: str) -> None:
-    readme = README.read_text()
-    assert "python -m ciberrato_gym.fidelity" in readme
-    hint = "the README's fidelity tables are stale: paste the output of `python -m ciberrato_gym.fidelity`"
+def test_the_fidelity_page_shows_the_commands_current_output(printed: str) -> None:
+    page = PAGE.read_text()
+    assert "ciberrato-gym fidelity" in page
+    hint = "docs/fidelity.md's tables are stale: paste the output of `ciberrato-gym fidelity`"
     for block in _blocks(printed):
-        assert block in readme, hint
+        assert block in page, hint
 
 
 def test_every_trace_has_a_row(printed: str) -> None:

@@ -248,8 +248,8 @@ def test_the_default_script_is_the_years() -> None:
             assert gym.make(f"ciberrato_gym:CiberRato-{challenge}-{year}-v0").unwrapped.script == script
 
 
-def test_every_line_id_is_in_the_readme_task_table() -> None:
-    readme = (Path(ciberrato_gym.__file__).resolve().parents[1] / "README.md").read_text()
+def test_every_line_id_is_in_the_line_years_task_table() -> None:
+    page = (Path(ciberrato_gym.__file__).resolve().parents[1] / "docs" / "tasks" / "line.md").read_text()
     for env_id in ciberrato_gym.ENV_SPECS:
         if "-2223-" in env_id or "-2324-" in env_id:
-            assert f"`{env_id}`" in readme
+            assert f"`{env_id}`" in page

@@ -1,5 +1,5 @@
-"""Policies by name or MODULE:NAME, ``rollout --env ID --policy ...`` on every task, the README's
-"Write your own agent" loop as written, and the core never importing the baselines."""
+"""Policies by name or MODULE:NAME, ``rollout --env ID --policy ...`` on every task, the "Write your
+own agent" loop of docs/getting-started.md as written, and the core never importing the baselines."""
 
 from __future__ import annotations
 
@@ -46,9 +46,9 @@ USER_AGENT = textwrap.dedent(
 )
 
 
-def _readme_block(heading: str) -> str:
-    """The first ```python block after ``heading`` in README.md."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+def _guide_block(heading: str) -> str:
+    """The first ```python block after ``heading`` in docs/getting-started.md."""
+    text = (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8")
     section = text.split(heading, 1)[1]
     match = re.search(r"```python\n(.*?)```", section, re.S)
     assert match, f"no python block under {heading}"
@@ -158,18 +158,21 @@ def test_rollout_refuses_an_episode_that_never_ends(tmp_path, capsys) -> None:
     assert "endless run" in capsys.readouterr().err
 
 
-def test_the_readme_agent_loop_runs_as_written(tmp_path, monkeypatch, capsys) -> None:
-    code = _readme_block("## Write your own agent")
-    namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+def test_the_guide_agent_loop_runs_as_written(tmp_path, monkeypatch, capsys) -> None:
+    code = _guide_block("## Write your own agent")
+    namespace: dict = {"__name__": "__main__"}  # run as a script
+    exec(compile(code, "getting-started.md", "exec"), namespace)
     official = namespace["official"]
     assert {"cycles", "collisions", "finished_at_start", "map_score", "map_max", "path_score"} <= set(official)
     assert "cycles" in capsys.readouterr().out
-    # ... and saved as my_agent.py it runs with the README's rollout command.
+    # ... and saved as my_agent.py it runs with the guide's rollout command, which imports it:
+    # the module's own episode (a line "N cycles, … finished at start: …") must not run then.
     (tmp_path / "my_agent.py").write_text(code)
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     assert rollout.main(["--env", "CiberRato-C4-v0", "--policy", "my_agent:MyAgent"]) == 0
+    out = capsys.readouterr().out
+    assert "finished at start:" not in out and out.startswith("CiberRato-C4-v0, ")
 
 
 def test_the_core_never_imports_the_baselines() -> None:
