@@ -71,14 +71,16 @@ def quiet_on_closed_pipe(entry: Callable[[list[str]], int | None]) -> Callable[[
     return run
 
 
+def _top_level(args: list[str]) -> int:
+    """``--help`` and ``--version``, which print without running a command."""
+    print(f"ciberrato-gym {__version__}" if args[0] in ("-V", "--version") else _usage())
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args, debug = split_debug(sys.argv[1:] if argv is None else argv)
-    if not args or args[0] in ("-h", "--help"):
-        print(_usage())
-        return 0
-    if args[0] in ("-V", "--version"):
-        print(f"ciberrato-gym {__version__}")
-        return 0
+    if not args or args[0] in ("-h", "--help", "-V", "--version"):
+        return quiet_on_closed_pipe(_top_level)(args or ["--help"])
     name, rest = args[0], args[1:]
     if name not in COMMANDS:
         print(f"ciberrato-gym: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)

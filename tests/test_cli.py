@@ -77,7 +77,11 @@ def test_every_option_has_a_help_text_with_its_default(monkeypatch) -> None:
                 continue
             flag = f"{command} {action.option_strings[-1]}"
             assert action.help and action.help != argparse.SUPPRESS, f"{flag} has no help text"
-            if action.default not in (None, False) and not isinstance(action, argparse._StoreTrueAction):
+            if (
+                action.default is not None
+                and action.default is not False
+                and not isinstance(action, argparse._StoreTrueAction)
+            ):
                 assert "default" in action.help, f"{flag}: the help does not give the default {action.default!r}"
 
 
@@ -91,9 +95,10 @@ def test_the_baseline_runners_are_listed_with_their_module_commands(capsys) -> N
     assert max(len(line) for line in out.splitlines()) <= 100
 
 
-def test_a_closed_pipe_ends_quietly() -> None:
+@pytest.mark.parametrize("argv", [["rollout", "--list-policies"], ["--help"], ["--version"]])
+def test_a_closed_pipe_ends_quietly(argv) -> None:
     """``rollout --list-policies | head -1``: the reader is gone before the command writes."""
-    run = subprocess.Popen([sys.executable, "-m", "ciberrato_gym", "rollout", "--list-policies"], cwd=ROOT,
+    run = subprocess.Popen([sys.executable, "-m", "ciberrato_gym", *argv], cwd=ROOT,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     run.stdout.close()  # before Python has even started: every write meets a closed pipe
     _, err = run.communicate(timeout=60)
