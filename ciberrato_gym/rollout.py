@@ -85,15 +85,21 @@ def lab_label(task: Any, lab: Path | None) -> str:
     """Which lab ran: its year (tasks), its file (relative to the shipped mazes) and its own Name.
 
     A lab file's ``Name`` is not always its year's (rmi-2324/C1-lab.xml is named "RMI-2223 C1
-    Lab"), so the year and the file are printed beside it.
+    Lab"), so the year and the file are printed beside it. ``lab``: the ``--lab`` given, if any.
     """
-    source = Path(lab if lab is not None else getattr(task, "_lab_source", None) or preset()[0])
+    year, variant = getattr(task, "year", None), getattr(task, "variant", None)
+    if lab is not None:
+        source = Path(lab)
+    elif year and variant:
+        source = preset(year, variant)[0]  # the task's shipped files (resources.preset)
+    else:
+        source = preset()[0]  # the bare env's default lab
     try:
         shown = str(source.resolve().relative_to(labs_dir().resolve()))
     except ValueError:  # a user's lab outside the shipped mazes
         shown = str(source)
-    year = f"year {task.year}, " if getattr(task, "year", None) and lab is None else ""
-    return f"{year}lab {shown} (named {task.lab.name!r})"
+    of_year = f"year {year}, " if year and lab is None else ""
+    return f"lab {shown} ({of_year}named {task.lab.name!r})"
 
 
 def _parser() -> argparse.ArgumentParser:

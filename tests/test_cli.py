@@ -140,7 +140,7 @@ def test_the_rollout_header_names_the_year_and_file_beside_the_labs_own_name(cap
     name = re.search(r'Name="([^"]*)"', lab.read_text()).group(1)
     env = __import__("gymnasium").make("ciberrato_gym:CiberRato-C1-2324-v0")
     label = rollout.lab_label(env.unwrapped, None)
-    assert label == f"year rmi-2324, lab rmi-2324/C1-lab.xml (named {name!r})"
+    assert label == f"lab rmi-2324/C1-lab.xml (year rmi-2324, named {name!r})"
 
 
 def test_the_mode_7_summary_counts_points_and_mode_4_cells() -> None:
