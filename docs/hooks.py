@@ -36,7 +36,7 @@ def top_level_modules(root: Path) -> list[str]:
 def documented(api_dir: Path) -> set[str]:
     """The modules a ``::: name`` directive of ``docs/api/*.md`` documents (and their parents)."""
     names = {m for page in api_dir.glob("*.md") for m in DIRECTIVE.findall(page.read_text(encoding="utf-8"))}
-    return names | {".".join(n.split(".")[:2]) for n in names if n.count(".") > 1 and n.split(".")[1] != ""}
+    return names | {".".join(n.split(".")[:2]) for n in names if n.count(".") > 1}
 
 
 def undocumented(root: Path) -> list[str]:
