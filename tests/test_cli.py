@@ -149,3 +149,11 @@ def test_the_mode_7_summary_counts_points_and_mode_4_cells() -> None:
     assert rollout.summary(official, 7)[0].endswith("3 laps of 228 points")
     assert rollout.summary(official, 4)[0].endswith("3 laps of 228 cells")
     assert rollout.summary(official, 1)[0].endswith("cells")
+
+
+def test_a_mode_7_rollout_counts_its_laps_in_points_and_names_the_year(capsys) -> None:
+    """§8.5.5: the rmi-2324 C1 loop has 228 points (mode 7); the header names year and file."""
+    assert cli.main(["rollout", "--env", "CiberRato-C1-2324-v0", "--policy", "wander"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("CiberRato-C1-2324-v0, lab rmi-2324/C1-lab.xml (year rmi-2324, named ")
+    assert re.search(r"^live score -?\d+, \d+ laps of 228 points$", out, re.M)
