@@ -5,6 +5,11 @@ Three worker processes run a cheap objective (a short sleep, no C4 episodes) thr
 must end with exactly the budget's complete evaluations, no trial evaluated twice, every
 evaluation that finished before the kill kept, and the killed worker's trial failed (stale
 heartbeat) and its share of the budget run by the survivors.
+
+Workers killed inside ``ask()`` (the ``KILL_AFTER_ASK_ENV`` hook: SIGKILL right after ask returns,
+before the trial has a heartbeat or an owner) leave trials RUNNING that nothing would ever fail
+(issue 24): on PostgreSQL and on a journal file, a rerun must fail them and complete the budget,
+and an enqueued trial killed so must still be evaluated.
 """
 
 from __future__ import annotations
@@ -153,3 +158,95 @@ def test_three_workers_share_the_budget_and_survive_a_killed_worker(postgres_url
     assert study._storage.get_trial(study._storage.get_trial_id_from_study_id_trial_number(
         study._study_id, killed[0])).state == TrialState.FAIL  # fmt: skip
     assert not [t for t in trials if t.state == TrialState.RUNNING]
+
+
+ASK_WORKER = """
+import sys
+import optuna
+from optuna.distributions import FloatDistribution
+from baselines.rl.distributed import BudgetLock, Worker, make_storage
+
+url, study_name, budget = sys.argv[1], sys.argv[2], int(sys.argv[3])
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+study = optuna.load_study(study_name=study_name, storage=make_storage(url, heartbeat_s=1, grace_s=3),
+                          sampler=optuna.samplers.RandomSampler(seed=int(sys.argv[4])))
+Worker(study, BudgetLock(url, study_name), budget, 1, lambda p, k: p["x"] ** 2, {"x": FloatDistribution(-1, 1)}).run()
+"""
+ASK_BUDGET, ENQUEUED = 6, {"x": 0.25}
+
+
+@pytest.fixture(params=["postgresql", "journal"])
+def any_storage(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    if request.param == "postgresql":
+        return request.getfixturevalue("postgres_url")
+    return f"journal://{tmp_path / 'study.log'}"
+
+
+def _ask_worker(script: Path, url: str, study: str, seed: int, kill_after: int | None) -> tuple[int, str]:
+    from baselines.rl.distributed import KILL_AFTER_ASK_ENV
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop(KILL_AFTER_ASK_ENV, None)
+    if kill_after is not None:
+        env[KILL_AFTER_ASK_ENV] = str(kill_after)
+    cmd = [sys.executable, str(script), url, study, str(ASK_BUDGET), str(seed)]
+    done = subprocess.run(cmd, cwd=ROOT, env=env, timeout=120, capture_output=True, text=True)
+    return done.returncode, done.stderr
+
+
+def test_a_rerun_completes_the_budget_after_workers_died_inside_ask(any_storage: str, tmp_path: Path) -> None:
+    import optuna
+    from optuna.trial import TrialState
+
+    from baselines.rl.distributed import OWNER, make_storage, spent
+
+    name = f"ask-kill-{tmp_path.name}"
+    study = optuna.create_study(study_name=name, storage=make_storage(any_storage), direction="minimize")
+    study.enqueue_trial(ENQUEUED)
+    script = tmp_path / "worker.py"
+    script.write_text(ASK_WORKER)
+    # One worker dies in its first ask (the enqueued trial); the next one fails that trial, runs two
+    # steps (the enqueued trial again first) and dies in its third ask.
+    orphans, said = [], ""
+    for seed in (1, 2):
+        code, err = _ask_worker(script, any_storage, name, seed, kill_after=2 * seed - 1)
+        assert code == -signal.SIGKILL
+        said += err
+        running = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+        assert len(running) == 1 and OWNER not in running[0].user_attrs
+        orphans += running
+    # The rerun: two workers at once, which must neither sleep forever nor overshoot.
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, str(script), any_storage, name, str(ASK_BUDGET)]
+    procs = [subprocess.Popen([*cmd, str(s)], cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True) for s in (3, 4)]
+    try:
+        outputs = [p.communicate(timeout=120)[1] for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert [p.returncode for p in procs] == [0, 0], outputs
+    study = optuna.load_study(study_name=name, storage=make_storage(any_storage))
+    trials = study.get_trials(deepcopy=False)
+    assert spent(study) == (ASK_BUDGET, 0)
+    assert sum(t.state == TrialState.COMPLETE for t in trials) == ASK_BUDGET
+    assert {t.number for t in trials if t.state == TrialState.FAIL} == {t.number for t in orphans}
+    retried = [t for t in trials if t.state == TrialState.COMPLETE and t.params == ENQUEUED]
+    assert len(retried) == 1 and retried[0].user_attrs["retry_of"] == orphans[0].number
+    said += "".join(outputs)
+    assert all(said.count(f"trial {t.number} was left running") == 1 for t in orphans), said
+    assert "Warning" not in said and "Traceback" not in said, said
+
+
+def test_a_trial_owner_is_gone_when_its_process_is_or_its_pid_was_reused() -> None:
+    from baselines.rl.distributed import owner, owner_gone
+
+    me = owner()
+    host, pid, start = me.split(":")
+    assert not owner_gone(me)
+    assert owner_gone(f"{host}:{pid}:{int(start) + 1}")  # the same pid, another process
+    child = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                           text=True, timeout=30)  # fmt: skip
+    assert owner_gone(f"{host}:{child.stdout.strip()}")
+    assert not owner_gone(f"another-{host}:{pid}:{start}")  # elsewhere: only heartbeats can tell

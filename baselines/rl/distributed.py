@@ -8,20 +8,37 @@ a PostgreSQL advisory lock for ``postgresql://`` storages (so workers on differe
 share it), else a file lock next to the sqlite/journal file (one machine, or a file system
 with working ``flock``) — so the study ends with exactly ``budget`` steps, none run twice.
 
-A worker that dies leaves its trial RUNNING. With an RDB storage every worker sends heartbeats
-(``HEARTBEAT_S``) and trials silent for ``GRACE_S`` are failed by the next worker that looks
-(optuna's ``fail_stale_trials``); with a journal file, a running trial whose owner process (this
-host, its pid) is gone is failed. A failed trial's steps do not count, so the survivors run its
-share of the budget and the study still completes; finished trials are in the storage already.
+A worker that dies leaves its trial RUNNING; the next worker to take the budget lock fails it:
+
+* A worker *claims* the trial it asked for before it lets the lock go: first its heartbeat (RDB)
+  then the ``owner`` user attribute (host, pid, process start time). So a running trial without
+  an owner, seen under the lock, belongs to a worker that died between ``ask()`` and the claim —
+  SIGKILL inside ``ask()`` — and is failed at once.
+* With an RDB storage every worker sends heartbeats (``HEARTBEAT_S``) and trials silent for
+  ``GRACE_S`` are failed (optuna's ``fail_stale_trials``; optuna's own check skips a trial with no
+  heartbeat row, hence the claim). Optuna's journal storage has no heartbeat: there a running
+  trial whose owner process (this host, its pid and start time) is gone is failed. A journal
+  file serves the workers of one machine, as its ``flock`` budget lock does.
+
+A failed trial's steps do not count, so the survivors (or a rerun) run its share of the budget
+and the study completes; finished trials are in the storage already. A failed trial that was
+enqueued (the hand set, warm starts) is enqueued again, so it is still evaluated.
+
+Worker processes leave Ctrl-C to the main process: ``spawn_workers`` starts them with SIGINT
+ignored, and on Ctrl-C terminates them (SIGTERM), which fails their running trials cleanly.
 """
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
+import inspect
 import multiprocessing
 import os
+import signal
 import socket
 import statistics
+import sys
 import threading
 import time
 import warnings
@@ -34,6 +51,10 @@ from typing import Any
 JOURNAL_PREFIX = "journal://"
 HEARTBEAT_S, GRACE_S = 5, 20
 POLL_S = 0.2  # how often a worker that must wait for running trials looks again
+STOP_WAIT_S = 10.0  # after Ctrl-C, how long a worker may take to fail its trial before it is killed
+OWNER = "owner"  # the trial's user attribute naming the worker that claimed it
+# Test hook: a worker SIGKILLs itself right after its N-th ``ask()`` returns (a kill inside ask).
+KILL_AFTER_ASK_ENV = "BASELINES_RL_KILL_AFTER_ASK"
 
 Step = Callable[[dict[str, Any], int], float]  # (trial params, step index) → the step's value
 
@@ -47,9 +68,13 @@ def make_storage(url: str, heartbeat_s: int = HEARTBEAT_S, grace_s: int = GRACE_
         path = Path(url[len(JOURNAL_PREFIX) :])
         path.parent.mkdir(parents=True, exist_ok=True)
         return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
-    with warnings.catch_warnings():  # heartbeats are "experimental" in optuna, but in use since 2.9
-        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        return optuna.storages.RDBStorage(url, heartbeat_interval=heartbeat_s, grace_period=grace_s)
+    # optuna 4.9 renamed failed_trial_callback (optuna >= 3.5 is supported)
+    new_name = "heartbeat_stale_trial_callback" in inspect.signature(optuna.storages.RDBStorage).parameters
+    callback: dict[str, Any] = {
+        "heartbeat_stale_trial_callback" if new_name else "failed_trial_callback": stale_trial_failed
+    }
+    with _quiet_heartbeat_warnings():  # heartbeats are "experimental" in optuna, but in use since 2.9
+        return optuna.storages.RDBStorage(url, heartbeat_interval=heartbeat_s, grace_period=grace_s, **callback)
 
 
 def _lock_path(url: str) -> Path:
@@ -95,8 +120,19 @@ class BudgetLock:
                 fcntl.flock(f, fcntl.LOCK_UN)
 
 
+def _start_time(pid: int) -> str:
+    """The process's start time in clock ticks since boot (Linux), so a reused pid is not taken for the
+    dead worker; "" where /proc is not there."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text(encoding="ascii")
+    except OSError:
+        return ""
+    return stat.rpartition(")")[2].split()[19]  # field 22; the name in parentheses may hold spaces
+
+
 def owner() -> str:
-    return f"{socket.gethostname()}:{os.getpid()}"
+    """``host:pid:start`` of this process."""
+    return f"{socket.gethostname()}:{os.getpid()}:{_start_time(os.getpid())}"
 
 
 def _pid_alive(pid: int) -> bool:
@@ -109,20 +145,88 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-def fail_stale(study: Any) -> None:
-    """Fail running trials whose worker is gone (heartbeats for RDB, the owner's pid for a journal)."""
+def owner_gone(name: str) -> bool:
+    """The ``owner`` of a trial is a process of this host that no longer runs (False: alive, or elsewhere)."""
+    parts = name.split(":")
+    if len(parts) == 2:  # owners recorded before the start time was: host:pid
+        parts.append("")
+    if len(parts) != 3 or parts[0] != socket.gethostname() or not parts[1].isdigit():
+        return False
+    pid, start = int(parts[1]), parts[2]
+    return not _pid_alive(pid) or bool(start and _start_time(pid) not in ("", start))
+
+
+def heartbeat_interval(storage: Any) -> int | None:
+    """The storage's heartbeat interval, None without heartbeats (journal). A study's storage is
+    optuna's cache around the ``RDBStorage``, so ask the storage, not its type."""
+    getter = getattr(storage, "get_heartbeat_interval", None)
+    return getter() if getter is not None else None
+
+
+def requeue(study: Any, trial: Any) -> None:
+    """Enqueue a failed trial again if it was enqueued (the hand set, a warm start): it must still be evaluated."""
+    fixed = trial.system_attrs.get("fixed_params")
+    if fixed is not None:
+        study.enqueue_trial(fixed, user_attrs={"retry_of": trial.number})
+
+
+def stale_trial_failed(study: Any, trial: Any) -> None:
+    """Optuna's heartbeat-stale callback (and ``fail_stale``'s): say so once, and requeue the trial."""
+    print(f"{study.study_name}: trial {trial.number} was left running by a worker that is gone; failed it "
+          "(its steps go back to the budget)", file=sys.stderr)  # fmt: skip
+    requeue(study, trial)
+
+
+def _fail(study: Any, trial: Any) -> None:
     import optuna
     from optuna.trial import TrialState
 
-    storage = study._storage
-    if isinstance(storage, optuna.storages.RDBStorage):
-        optuna.storages.fail_stale_trials(study)
-        return
-    host = socket.gethostname()
+    try:
+        study._storage.set_trial_state_values(trial._trial_id, state=TrialState.FAIL)
+    except optuna.exceptions.UpdateFinishedTrialError:
+        return  # it finished meanwhile
+    stale_trial_failed(study, trial)
+
+
+def fail_stale(study: Any) -> None:
+    """Fail running trials whose worker is gone (call it under the budget lock): trials with no owner
+    (the worker died before it claimed them), trials whose owner process on this host is gone, and
+    with heartbeats (RDB) trials silent for the grace period."""
+    import optuna
+    from optuna.trial import TrialState
+
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        name, _, pid = str(t.user_attrs.get("owner", "")).rpartition(":")
-        if name == host and pid.isdigit() and not _pid_alive(int(pid)):
-            study.tell(t.number, state=TrialState.FAIL)
+        name = t.user_attrs.get(OWNER)
+        if name is None or owner_gone(str(name)):
+            _fail(study, t)
+    if heartbeat_interval(study._storage):
+        with _quiet_heartbeat_warnings():
+            optuna.storages.fail_stale_trials(study)
+
+
+@contextmanager
+def _quiet_heartbeat_warnings() -> Iterator[None]:
+    """Optuna warns that heartbeats are experimental and meant for ``optimize()``; this module runs them
+    itself for ask/tell (``claim``, ``_Heartbeat``), so the warnings say nothing to the user."""
+    import optuna
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        warnings.filterwarnings("ignore", "Heartbeat of storage is supposed to be used with Study.optimize")
+        yield
+
+
+def claim(study: Any, trial: Any) -> None:
+    """Mark a new trial as this worker's (under the lock): the heartbeat row first, then the owner."""
+    if heartbeat_interval(study._storage):
+        study._storage.record_heartbeat(trial._trial_id)
+    trial.set_user_attr(OWNER, owner())
+
+
+def _kill_hook(asked: int) -> None:
+    """The test hook of ``KILL_AFTER_ASK_ENV``: die like a SIGKILL inside ``ask()``."""
+    if os.environ.get(KILL_AFTER_ASK_ENV) == str(asked):
+        os.kill(os.getpid(), signal.SIGKILL)
 
 
 def spent(study: Any) -> tuple[int, int]:
@@ -142,14 +246,11 @@ class _Heartbeat:
     """Records the trial's heartbeat every interval in a thread (ask/tell does not do it itself)."""
 
     def __init__(self, study: Any, trial: Any) -> None:
-        import optuna
-
         self._stop = threading.Event()
         storage = study._storage
         self._thread = None
-        if isinstance(storage, optuna.storages.RDBStorage) and storage.get_heartbeat_interval():
-            interval = storage.get_heartbeat_interval()
-            storage.record_heartbeat(trial._trial_id)
+        interval = heartbeat_interval(storage)
+        if interval:  # the first beat was recorded by ``claim``
 
             def beat() -> None:
                 while not self._stop.wait(interval):
@@ -170,6 +271,7 @@ class Worker:
     def __init__(self, study: Any, lock: BudgetLock, budget: int, n_steps: int, step: Step, space: Any) -> None:
         self.study, self.lock, self.budget = study, lock, budget
         self.n_steps, self.step, self.space = n_steps, step, space
+        self.asked = 0
 
     def _ask(self) -> Any | None:
         """A new trial if the budget has a step left for it; None to wait (or stop: see ``finished``)."""
@@ -178,8 +280,11 @@ class Worker:
             done, running = spent(self.study)
             if done + running >= self.budget:
                 return None
-            trial = self.study.ask(self.space)
-            trial.set_user_attr("owner", owner())
+            with _quiet_heartbeat_warnings():
+                trial = self.study.ask(self.space)
+            self.asked += 1
+            _kill_hook(self.asked)
+            claim(self.study, trial)
             return trial
 
     def _may_step(self) -> bool:
@@ -208,6 +313,11 @@ class Worker:
                     self.study.tell(trial, state=TrialState.PRUNED)
                     return
             self.study.tell(trial, statistics.fmean(values))
+        except BaseException:  # Ctrl-C, SIGTERM, an error: fail the trial now, not after the grace period
+            with contextlib.suppress(Exception):
+                self.study.tell(trial, state=TrialState.FAIL)
+                requeue(self.study, self.study._storage.get_trial(trial._trial_id))
+            raise
         finally:
             heartbeat.stop()
 
@@ -224,13 +334,50 @@ class Worker:
         return n
 
 
+def _terminated(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _child(target: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    """A worker process: Ctrl-C is the main process's to report; SIGTERM unwinds (failing the running trial)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _terminated)
+    target(*args)
+
+
+def _stop(procs: list[Any]) -> None:
+    """Terminate the workers still running, then kill those that do not end within ``STOP_WAIT_S``."""
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    end = time.monotonic() + STOP_WAIT_S
+    for p in procs:
+        p.join(max(0.0, end - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join()
+
+
 def spawn_workers(target: Callable[..., Any], worker_args: list[tuple[Any, ...]]) -> list[int]:
     """Run ``target(*args)`` in one fresh process per entry (spawned: storage connections must not
-    be forked), wait for all, and return the non-zero exit codes."""
+    be forked), wait for all, and return the non-zero exit codes. On Ctrl-C the workers are
+    terminated and ``KeyboardInterrupt`` is raised again, for the caller to report once."""
     context = multiprocessing.get_context("spawn")
-    procs = [context.Process(target=target, args=args) for args in worker_args]
-    for p in procs:
-        p.start()
-    for p in procs:
-        p.join()
+    procs = [context.Process(target=_child, args=(target, args)) for args in worker_args]
+    # Ignored while they start (children inherit it), so a Ctrl-C before a child sets its own
+    # handler cannot reach it; only the main thread may set handlers.
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        for p in procs:
+            p.start()
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
+    try:
+        for p in procs:
+            p.join()
+    except KeyboardInterrupt:
+        _stop(procs)
+        raise
     return [int(p.exitcode or 0) for p in procs if p.exitcode != 0]
