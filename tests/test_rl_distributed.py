@@ -250,3 +250,21 @@ def test_a_trial_owner_is_gone_when_its_process_is_or_its_pid_was_reused() -> No
                            text=True, timeout=30)  # fmt: skip
     assert owner_gone(f"{host}:{child.stdout.strip()}")
     assert not owner_gone(f"another-{host}:{pid}:{start}")  # elsewhere: only heartbeats can tell
+
+
+def test_a_trial_of_another_machine_is_failed_when_its_heartbeat_stops(postgres_url: str) -> None:
+    import optuna
+    from optuna.distributions import FloatDistribution
+    from optuna.trial import TrialState
+
+    from baselines.rl.distributed import OWNER, claim, fail_stale, make_storage
+
+    study = optuna.create_study(study_name="silent", storage=make_storage(postgres_url, heartbeat_s=1, grace_s=1))
+    trial = study.ask({"x": FloatDistribution(-1, 1)})
+    claim(study, trial)
+    trial.set_user_attr(OWNER, "a-machine-elsewhere:1:1")  # no pid to look at: only the heartbeat tells
+    fail_stale(study)
+    assert study.get_trials(deepcopy=False)[0].state == TrialState.RUNNING
+    time.sleep(2.5)  # past the grace period, with no heartbeat since the claim
+    fail_stale(study)
+    assert study.get_trials(deepcopy=False)[0].state == TrialState.FAIL
