@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from baselines.rl.episodes import training_mazes
-from baselines.rl.racing import IMPERFECT_COST, episode_cost, race_episodes
+from baselines.rl.evaluator import IMPERFECT_COST, episode_cost
+from baselines.rl.racing import race_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 PERFECT = {"finished": True, "finished_at_start": True, "cycles": 2400, "collisions": 0,
@@ -90,3 +91,57 @@ def test_three_racing_workers_spend_exactly_the_episode_budget(tmp_path: Path) -
     states = {t.state for t in trials}
     assert TrialState.PRUNED in states and TrialState.COMPLETE in states and TrialState.FAIL not in states
     assert all(len(t.intermediate_values) == 4 for t in trials if t.state == TrialState.COMPLETE)
+
+
+def _live_in_group(pgid: int) -> list[str]:
+    """The processes of a process group that still run (zombies excluded: whoever reaps them)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            found.append(stat.parent.name)
+    return found
+
+
+def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_budget(tmp_path: Path) -> None:
+    import json
+    import signal
+    import time
+
+    out, budget = tmp_path / "race", 4
+    cmd = [sys.executable, "-m", "baselines.rl.racing", "--budget", str(budget), "--episodes", "2",
+           "--workers", "2", "--out", str(out)]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # Its own process group, which gets the SIGINT as a terminal's Ctrl-C would send it.
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        end = time.monotonic() + 180
+        episodes = out / "episodes.jsonl"
+        while not (episodes.exists() and episodes.read_text().strip()):
+            assert time.monotonic() < end and proc.poll() is None, "no episode was run"
+            time.sleep(0.1)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("racing: interrupted;") and "--out" in lines[0], err
+    assert not _live_in_group(proc.pid), "a worker outlived the interrupted run"
+    import optuna
+    from optuna.trial import TrialState
+
+    from baselines.rl.distributed import make_storage
+
+    study = optuna.load_study(study_name="ciberrato-racing", storage=make_storage(f"journal://{out / 'optuna.log'}"))
+    assert not study.get_trials(states=(TrialState.RUNNING,)), "the stopped workers left trials running"
+    rerun = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    best = json.loads((out / "best.json").read_text())
+    assert best["episodes_spent"] == budget and best["hand_mean_cost"] is not None

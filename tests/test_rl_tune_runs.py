@@ -1,4 +1,5 @@
-"""One tuning run per ``--out`` (issue 12): no relabelled results, ``--resume``, Ctrl-C, the reward explained."""
+"""One tuning run per ``--out`` (issue 12): no relabelled results, ``--resume``, Ctrl-C, the reward explained,
+and a log line torn by a stopped write (issue 24): removed or skipped, named once, the run resumed."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import pytest
 
 from baselines.rl import tune
 from baselines.rl.episodes import write_config
-from baselines.rl.log import RunLog
+from baselines.rl.log import RunLog, read_jsonl
 from ciberrato_gym.mazegen import benchmark_set
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,3 +118,26 @@ def test_ctrl_c_prints_how_to_resume_and_keeps_the_logged_evaluations(tmp_path: 
     assert resume[:3] == ["python", "-m", "baselines.rl.tune"]
     cfg = tune.parse_args(resume[3:])
     assert (cfg.method, cfg.seed, cfg.out, cfg.budget) == ("random", 1, out, 400)
+
+
+def test_a_torn_last_line_is_removed_saying_which_and_the_run_resumes(tmp_path: Path, short_params: str, capsys) -> None:
+    out = tmp_path / "run"
+    assert tune.main(args(out, short_params)) == 0
+    log = out / "evaluations.jsonl"
+    first, second = log.read_text(encoding="utf-8").splitlines()
+    log.write_text(first + "\n" + second[: len(second) // 2], encoding="utf-8")  # the write of line 2 stopped
+    capsys.readouterr()
+    assert tune.main(["--resume", "--out", str(out), "--budget", "3", "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning:") == 1 and f"{log} line 2 was cut off" in err and "Traceback" not in err, err
+    assert [r["index"] for r in RunLog(out, "random").records()] == [0, 1, 2]  # index 1 evaluated again
+    assert all(json.loads(line) for line in log.read_text(encoding="utf-8").splitlines())
+
+
+def test_a_damaged_line_is_skipped_with_one_warning_naming_file_and_line(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "evaluations.jsonl"
+    log.write_text('{"index": 0}\n{"index": 1, "gai\n[1, 2]\n{"index": 2}\n', encoding="utf-8")
+    assert read_jsonl(log) == read_jsonl(log) == [{"index": 0}, {"index": 2}]
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"warning: {log} line 2: not a JSON record (a damaged line?); skipped",
+                   f"warning: {log} line 3: not a JSON record (a damaged line?); skipped"]  # fmt: skip

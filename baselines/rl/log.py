@@ -5,6 +5,11 @@ which fixes its episodes), ``gains``, ``action``, ``episodes`` (per-episode resu
 ``reward``), ``reward`` (their mean), ``n_episodes`` and ``wall_s``. Lines are appended with one
 ``write`` each, so several worker processes can share the file. Re-reading the file is how every
 method resumes: indices already logged are never evaluated again.
+
+A last line cut off mid-write (the machine stopped, the disk filled) is removed by
+``repair_torn_tail`` before a run resumes, which says so once, naming the file and the line; its
+evaluation is simply run again. Any other line that is not a JSON record is skipped with one
+warning naming the file and line.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -30,13 +36,9 @@ class RunLog:
 
     def records(self) -> list[dict[str, Any]]:
         """Every logged evaluation, by index (the first one wins if an index was logged twice)."""
-        if not self.path.exists():
-            return []
         by_index: dict[int, dict[str, Any]] = {}
-        for line in self.path.read_text(encoding="utf-8").splitlines():
-            if line.strip():
-                record = json.loads(line)
-                by_index.setdefault(record["index"], record)
+        for record in read_jsonl(self.path):
+            by_index.setdefault(record["index"], record)
         return [by_index[i] for i in sorted(by_index)]
 
     def done(self) -> set[int]:
@@ -46,13 +48,7 @@ class RunLog:
         return sum(r["n_episodes"] for r in self.records())
 
     def append(self, record: dict[str, Any]) -> None:
-        record = {"method": self.method, **record, "n_episodes": len(record["episodes"])}
-        line = (json.dumps(record) + "\n").encode("utf-8")
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-        try:
-            os.write(fd, line)  # one O_APPEND write: lines from concurrent workers never interleave
-        finally:
-            os.close(fd)
+        append_jsonl(self.path, {"method": self.method, **record, "n_episodes": len(record["episodes"])})
 
     def finish(self, extra: dict[str, Any] | None = None) -> dict[str, Any] | None:
         """Write the CSV, ``best.json`` (the best logged reward, plus ``extra``) and the plot."""
@@ -88,6 +84,68 @@ class RunLog:
                 writer.writerow(
                     [r["method"], r["index"], r["reward"], r["n_episodes"], r.get("wall_s"), *gains, episodes]
                 )
+
+
+_WARNED: set[tuple[str, int]] = set()  # (file, line) already reported by this process
+
+
+def _warn_once(path: Path, number: int, what: str) -> None:
+    if (str(path), number) not in _WARNED:
+        _WARNED.add((str(path), number))
+        print(f"warning: {path} line {number}: {what}", file=sys.stderr)
+
+
+def read_jsonl(path: Path) -> list[dict[str, Any]]:
+    """The JSON objects of a JSONL file, in order ([] if there is none); a line that is not one is
+    skipped, with one warning naming the file and the line."""
+    if not path.exists():
+        return []
+    records = []
+    for number, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            record = None
+        if isinstance(record, dict):
+            records.append(record)
+        else:
+            _warn_once(path, number, "not a JSON record (a damaged line?); skipped")
+    return records
+
+
+def repair_torn_tail(path: Path) -> None:
+    """Remove a last line cut off mid-write (no newline, not JSON), saying so once: every complete
+    line is kept and the next record starts on a line of its own."""
+    if not path.is_file():
+        return
+    data = path.read_bytes()
+    if not data or data.endswith(b"\n"):
+        return
+    cut = data.rfind(b"\n") + 1  # where the last line starts (0: the only line)
+    number = data.count(b"\n") + 1
+    try:
+        json.loads(data[cut:])
+    except ValueError:  # JSONDecodeError, or bytes that are not UTF-8
+        with path.open("r+b") as f:
+            f.truncate(cut)
+        print(f"warning: {path} line {number} was cut off mid-write ({len(data) - cut} bytes, no newline); "
+              f"removed it: the {number - 1} lines before it are kept and its evaluation runs again",
+              file=sys.stderr)  # fmt: skip
+        return
+    with path.open("ab") as f:  # a complete record that only lost its newline: keep it, end its line
+        f.write(b"\n")
+
+
+def append_jsonl(path: Path, record: dict[str, Any]) -> None:
+    """Append ``record`` as one JSON line in one ``O_APPEND`` write: concurrent workers' lines never interleave."""
+    line = (json.dumps(record) + "\n").encode("utf-8")
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+    finally:
+        os.close(fd)
 
 
 def best_so_far(records: list[dict[str, Any]]) -> tuple[list[int], list[float]]:

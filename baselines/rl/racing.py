@@ -8,7 +8,7 @@ The protocol (docs/tuning.md, "Racing"):
   from the training split (distinct mazes); every candidate runs them in the same order.
 * **Cost that requires perfection.** An episode costs its cycles, plus ``IMPERFECT_COST`` unless
   it finished at the start with the full map score, path score 1 and no collision — so one
-  imperfect episode outweighs any saving the others can make.
+  imperfect episode outweighs any saving the others can make (``baselines.rl.evaluator``).
 * **Racing.** A candidate reports its mean cost after each episode; optuna's
   ``SuccessiveHalvingPruner`` (asynchronous, reduction factor 3, first rung after one episode)
   stops it at a rung unless it is in the best third there. The budget counts episodes,
@@ -16,8 +16,14 @@ The protocol (docs/tuning.md, "Racing"):
 * The hand set is the first candidate. The result is the complete candidate (all episodes) with
   the lowest mean cost.
 
-Writes ``DIR/best.json`` (``gains``: the flat parameter dict, readable by
-``baselines.rl.evaluate``) and ``DIR/trials.csv``. Rerunning the same command continues the study.
+Writes ``DIR/episodes.jsonl`` (every episode), ``DIR/best.json`` (``gains``: the flat parameter
+dict, readable by ``baselines.rl.evaluate``) and ``DIR/trials.csv``. Rerunning the same command
+continues the study; Ctrl-C stops the workers (their running candidates fail and do not count)
+and prints that command.
+
+What is raced is pluggable: ``RaceConfig`` takes an ``Evaluator`` (``baselines.rl.evaluator``; the
+command line races ``ClassicalEvaluator``), its search space (``baselines.rl.param_space``, e.g. from
+a TOML file) and the first candidates; ``race(cfg)`` runs it.
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ import argparse
 import csv
 import json
 import math
+import shlex
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,18 +42,17 @@ from typing import Any
 
 import numpy as np
 
-from baselines.classical.run import perfect
+from ciberrato_gym.errors import EXIT_INTERRUPTED
 
-from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage, spawn_workers
+from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage, spawn_workers, spent
 from .episodes import Episode, short_name, training_mazes
-from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
+from .evaluator import ClassicalEvaluator, EpisodeSpec, Evaluator
+from .log import append_jsonl, repair_torn_tail
+from .param_space import Param, distributions
+from .space import HAND_VECTOR, PARAM_NAMES
 
-IMPERFECT_COST = 5000.0  # a whole C4 run's time
 REDUCTION_FACTOR = 3
-
-
-def episode_cost(result: dict[str, Any]) -> float:
-    return result["cycles"] + (0.0 if perfect(result) else IMPERFECT_COST)
+EPISODE_LOG = "episodes.jsonl"
 
 
 def race_episodes(seed: int, mazes: list[str], n: int) -> list[Episode]:
@@ -54,23 +61,6 @@ def race_episodes(seed: int, mazes: list[str], n: int) -> list[Episode]:
     picks = [mazes[int(i)] for i in rng.permutation(len(mazes))]
     picks = (picks * (n // len(picks) + 1))[:n]
     return [(m, int(s)) for m, s in zip(picks, rng.integers(2**31, size=n))]
-
-
-def vector_params(vector: Any, names: Sequence[str] = PARAM_NAMES) -> dict[str, float]:
-    """Optuna's parameters (``u_kp`` …) for the components ``names`` of a vector."""
-    return {f"u_{n}": float(u) for n, u in zip(PARAM_NAMES, vector) if n in names}
-
-
-def params_vector(params: dict[str, float]) -> list[float]:
-    """The vector of a trial's parameters; components the race does not tune stay at the hand set."""
-    return [params.get(f"u_{n}", float(h)) for n, h in zip(PARAM_NAMES, HAND_VECTOR)]
-
-
-def search_space(names: Sequence[str] = PARAM_NAMES, radius: float = 1.0) -> dict[str, Any]:
-    """Each tuned component uniform on [−radius, radius] (0 = the hand value)."""
-    from optuna.distributions import FloatDistribution
-
-    return {name: FloatDistribution(-radius, radius) for name in vector_params(HAND_VECTOR, names)}
 
 
 def sensitivity_starts(path: Path, names: Sequence[str]) -> list[dict[str, float]]:
@@ -90,37 +80,59 @@ def sensitivity_starts(path: Path, names: Sequence[str]) -> list[dict[str, float
 
 
 @dataclass(frozen=True)
-class EpisodeStep:
-    """Step k of a candidate: episode k of the race with the candidate's parameters (picklable)."""
+class RaceStep:
+    """Step k of a candidate: episode k of the race with the candidate's parameters, logged (picklable)."""
 
-    episodes: tuple[Episode, ...]
+    evaluator: Evaluator
+    episodes: tuple[EpisodeSpec, ...]
     log: Path
+    slot: int = 0  # the worker's index on this machine
 
-    def __call__(self, params: dict[str, float], k: int) -> float:
-        from baselines.classical.run import run_episode
-
-        gains, config = vector_to_params(params_vector(params))
-        maze, seed = self.episodes[k]
-        result = run_episode(maze, seed, gains, config=config)
-        result.pop("wall_s", None)
-        with self.log.open("a", encoding="utf-8") as f:
-            f.write(json.dumps({"params": params, "step": k, **result}) + "\n")
-        return episode_cost(result)
+    def __call__(self, params: dict[str, Any], k: int) -> float:
+        result = self.evaluator.evaluate(params, self.episodes[k], slot=self.slot)
+        append_jsonl(self.log, {"params": params, "step": k, **result.record})
+        return result.cost
 
 
 @dataclass(frozen=True)
 class RaceConfig:
+    """A race: ``budget`` episodes in all, each candidate on ``episodes`` in order, ``evaluator`` runs them."""
+
     out: Path
     budget: int
     seed: int
     workers: int
-    episodes: tuple[Episode, ...]
+    episodes: tuple[EpisodeSpec, ...]
     storage: str
     study: str
-    names: tuple[str, ...] = PARAM_NAMES  # the components tuned; the others keep the hand values
-    radius: float = 1.0  # TPE samples each tuned component in [−radius, radius]
-    starts: tuple[dict[str, float], ...] = ()  # evaluated right after the hand set: {name: u}
+    evaluator: Evaluator
+    space: tuple[Param, ...]  # what TPE (or random search) samples
+    starts: tuple[dict[str, Any], ...] = ()  # the first candidates, in order: the baseline (hand set) first
     sampler: str = "tpe"  # "tpe" or "random": what proposes the candidates (the race is the same)
+    notes: tuple[tuple[str, Any], ...] = ()  # more (key, value) settings for best.json
+
+
+def classical_race(
+    out: Path,
+    budget: int,
+    seed: int,
+    workers: int,
+    episodes: Sequence[Episode],
+    storage: str,
+    study: str,
+    names: tuple[str, ...] = PARAM_NAMES,
+    radius: float = 1.0,
+    starts: tuple[dict[str, float], ...] = (),
+    sampler: str = "tpe",
+) -> RaceConfig:
+    """The race of the classical agent: ``names`` tuned in [−radius, radius], the hand set first, then
+    ``starts`` ({name: u} moves from the hand set)."""
+    evaluator = ClassicalEvaluator(names, radius)
+    first = (evaluator.params(HAND_VECTOR), *(evaluator.start(moves) for moves in starts))
+    notes = (("tuned", list(names)), ("radius", radius), ("starts", list(starts)))
+    specs = tuple(EpisodeSpec(m, s) for m, s in episodes)
+    return RaceConfig(out, budget, seed, workers, specs, storage, study, evaluator, evaluator.space(), first,
+                      sampler, notes)  # fmt: skip
 
 
 def _sampler(cfg: RaceConfig, worker: int) -> Any:
@@ -148,12 +160,8 @@ def prepare(cfg: RaceConfig) -> None:
     with BudgetLock(cfg.storage, cfg.study).held():  # machines starting together enqueue the hand set once
         if study.get_trials(deepcopy=False):
             return
-        study.enqueue_trial(vector_params(HAND_VECTOR, cfg.names))
         for start in cfg.starts:
-            vector = HAND_VECTOR.copy()
-            for name, u in start.items():
-                vector[PARAM_NAMES.index(name)] = max(-cfg.radius, min(cfg.radius, u))
-            study.enqueue_trial(vector_params(vector, cfg.names))
+            study.enqueue_trial(start)
 
 
 def work(cfg: RaceConfig, worker: int) -> None:
@@ -163,9 +171,9 @@ def work(cfg: RaceConfig, worker: int) -> None:
     study = optuna.load_study(
         study_name=cfg.study, storage=make_storage(cfg.storage), sampler=_sampler(cfg, worker), pruner=_pruner()
     )
-    step = EpisodeStep(cfg.episodes, cfg.out / "episodes.jsonl")
+    step = RaceStep(cfg.evaluator, cfg.episodes, cfg.out / EPISODE_LOG, worker)
     lock = BudgetLock(cfg.storage, cfg.study)
-    Worker(study, lock, cfg.budget, len(cfg.episodes), step, search_space(cfg.names, cfg.radius)).run()
+    Worker(study, lock, cfg.budget, len(cfg.episodes), step, distributions(cfg.space)).run()
 
 
 def run(cfg: RaceConfig) -> None:
@@ -173,6 +181,22 @@ def run(cfg: RaceConfig) -> None:
     failed = spawn_workers(work, [(cfg, w) for w in range(cfg.workers)])
     if failed:
         raise SystemExit(f"racing workers exited with codes {failed}")
+
+
+def race(cfg: RaceConfig) -> dict[str, Any]:
+    """Run (or continue) the race to its budget; write ``trials.csv`` and ``best.json``; return the summary."""
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    repair_torn_tail(cfg.out / EPISODE_LOG)  # so the first line appended starts a line of its own
+    start = time.perf_counter()
+    run(cfg)
+    return summarise(cfg, time.perf_counter() - start)
+
+
+def baseline_trial(cfg: RaceConfig, complete: list[Any]) -> Any | None:
+    """The complete trial of the first candidate (the hand set), enqueued first (again if it failed)."""
+    if not cfg.starts:
+        return None
+    return next((t for t in complete if t.system_attrs.get("fixed_params") == cfg.starts[0]), None)
 
 
 def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
@@ -184,20 +208,20 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
     trials = study.get_trials(deepcopy=False)
     with (cfg.out / "trials.csv").open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
-        w.writerow(["number", "state", "episodes", "mean_cost", *PARAM_NAMES])
+        columns = list(cfg.evaluator.summary(cfg.starts[0] if cfg.starts else {})["gains"])
+        w.writerow(["number", "state", "episodes", "mean_cost", *columns])
         for t in trials:
             if not t.params:
                 continue
-            params = params_to_dict(*vector_to_params(params_vector(t.params)))
+            values = cfg.evaluator.summary(t.params)["gains"]
             last = t.intermediate_values[max(t.intermediate_values)] if t.intermediate_values else None
-            w.writerow([t.number, t.state.name, len(t.intermediate_values), last, *params.values()])
+            w.writerow([t.number, t.state.name, len(t.intermediate_values), last, *(values.get(c) for c in columns)])
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     best = min(complete, key=lambda t: float(t.value if t.value is not None else math.inf))
-    hand = next((t for t in complete if t.number == 0), None)
+    hand = baseline_trial(cfg, complete)
     summary = {
         "method": "racing" if cfg.sampler == "tpe" else f"racing-{cfg.sampler}",
-        "gains": params_to_dict(*vector_to_params(params_vector(best.params))),
-        "vector": [round(u, 6) for u in params_vector(best.params)],
+        **cfg.evaluator.summary(best.params),
         "trial": best.number,
         "mean_cost": best.value,
         "hand_mean_cost": hand.value if hand else None,
@@ -206,12 +230,10 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
         "trials": {s.name: sum(t.state == s for t in trials) for s in TrialState},
         "seed": cfg.seed,
         "workers": cfg.workers,
-        "train_episodes": [[short_name(m), s] for m, s in cfg.episodes],
+        "train_episodes": [[short_name(e.maze), e.seed] for e in cfg.episodes],
         "storage": cfg.storage.split("@")[-1],
         "study": cfg.study,
-        "tuned": list(cfg.names),
-        "radius": cfg.radius,
-        "starts": list(cfg.starts),
+        **dict(cfg.notes),
         "wall_s": round(wall_s, 1),
     }
     (cfg.out / "best.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
@@ -249,23 +271,42 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     if args.start is not None and not args.start.is_file():
         parser.error(f"--start: {args.start}: no such file")
     starts = tuple(sensitivity_starts(args.start, names)) if args.start else ()
-    return RaceConfig(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names,
-                      args.radius, starts, args.sampler)  # fmt: skip
+    return classical_race(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names,
+                          args.radius, starts, args.sampler)  # fmt: skip
+
+
+def interrupted(cfg: RaceConfig, argv: list[str]) -> int:
+    """After Ctrl-C (the workers are stopped, their running trials failed): one line saying what is kept."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        study = optuna.load_study(study_name=cfg.study, storage=make_storage(cfg.storage))
+        kept = (f"{spent(study)[0]} of {cfg.budget} episodes are kept in the study (those of the candidates "
+                "that were running do not count)")  # fmt: skip
+    except Exception:  # the study may not exist yet (Ctrl-C while it was being created)
+        kept = "nothing was lost"
+    command = "python -m baselines.rl.racing " + shlex.join(argv)
+    print(f"\nracing: interrupted; {kept}; continue with the same command: {command}", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     cfg = parse_args(argv)
-    cfg.out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    run(cfg)
-    s = summarise(cfg, time.perf_counter() - start)
+    try:
+        s = race(cfg)
+    except KeyboardInterrupt:
+        return interrupted(cfg, argv)
     print(f"racing: {s['episodes_spent']} episodes, trials {s['trials']}, {s['wall_s']:.0f} s")
     print(f"best trial {s['trial']}: mean cost {s['mean_cost']:.1f} (hand {s['hand_mean_cost']})")
-    hand = params_to_dict(*vector_to_params(HAND_VECTOR))
-    changed = {k: v for k, v in s["gains"].items() if abs(v - hand[k]) > 1e-12}
+    hand = cfg.evaluator.summary(cfg.starts[0])["gains"] if cfg.starts else {}
+    changed = {k: v for k, v in s["gains"].items() if k not in hand or abs(v - hand[k]) > 1e-12}
     print("changed: " + ", ".join(f"{k}={v:.4g}" for k, v in changed.items()))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)

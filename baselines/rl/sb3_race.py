@@ -26,7 +26,8 @@ import numpy as np
 from gymnasium import spaces
 
 from .episodes import Episode, Runner, short_name, training_mazes
-from .racing import episode_cost, race_episodes
+from .evaluator import episode_cost
+from .racing import race_episodes
 from .space import DIM, params_to_dict, vector_to_params
 
 PPO_KWARGS: dict[str, Any] = {"n_steps": 8, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.0, "gae_lambda": 1.0}

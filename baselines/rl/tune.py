@@ -28,7 +28,7 @@ from typing import Any
 
 from .config import RunConfig
 from .episodes import CYCLES_SCALE, episode_reward, short_name, success, training_mazes
-from .log import BEST, EVALUATIONS, RunLog
+from .log import BEST, EVALUATIONS, RunLog, read_jsonl, repair_torn_tail
 
 METHODS = ("ppo", "sac", "cma", "random", "optuna")
 RUN_FILE = "run.json"  # the settings that make a run what it is; an --out holds one run
@@ -84,6 +84,7 @@ def _parser() -> argparse.ArgumentParser:
 def parse_args(argv: list[str] | None) -> RunConfig:
     parser = _parser()
     args = parser.parse_args(argv)
+    repair_torn_tail(args.out / EVALUATIONS)  # before anything reads it or appends to it
     settings = run_settings(args, recorded_settings(args.out))
     if settings["method"] is None:
         parser.error("--method is required (or --resume to continue the run recorded in --out)")
@@ -112,9 +113,7 @@ def recorded_settings(out: Path) -> dict[str, Any] | None:
     """The settings of the run already in ``out`` (``run.json``; for older folders what their logs say)."""
     if (out / RUN_FILE).is_file():
         return json.loads((out / RUN_FILE).read_text(encoding="utf-8"))
-    log = out / EVALUATIONS
-    lines = log.read_text(encoding="utf-8").splitlines() if log.is_file() else []
-    methods = {json.loads(line)["method"] for line in lines if line.strip()}
+    methods = {str(record.get("method")) for record in read_jsonl(out / EVALUATIONS)}
     if not methods:
         return None
     legacy: dict[str, Any] = {"method": sorted(methods)[0]}
