@@ -111,13 +111,16 @@ def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_bud
     import signal
     import time
 
-    out, budget = tmp_path / "race", 4
+    from baselines.rl.episodes import write_config
+
+    out, budget, short = tmp_path / "race", 6, write_config(tmp_path / "short.xml", 400)  # quick (imperfect) episodes
     cmd = [sys.executable, "-m", "baselines.rl.racing", "--budget", str(budget), "--episodes", "2",
-           "--workers", "2", "--out", str(out)]  # fmt: skip
+           "--workers", "2", "--out", str(out), "--params", short]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     # Its own process group, which gets the SIGINT as a terminal's Ctrl-C would send it.
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True,  # fmt: skip
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as a terminal would
     try:
         end = time.monotonic() + 180
         episodes = out / "episodes.jsonl"
@@ -145,3 +148,45 @@ def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_bud
     assert rerun.returncode == 0, rerun.stderr
     best = json.loads((out / "best.json").read_text())
     assert best["episodes_spent"] == budget and best["hand_mean_cost"] is not None
+
+
+class QuadraticAgent:
+    """An evaluator that is no simulator: the cost of an episode is a known function of the params."""
+
+    def evaluate(self, params: dict, episode, *, slot: int = 0):
+        from baselines.rl.evaluator import EpisodeResult
+
+        cost = 100 * (params["x"] - 0.3) ** 2 + params["n"] + episode.seed % 3
+        return EpisodeResult(cost, cost < 2, {"maze": episode.maze, "seed": episode.seed, "cost": cost})
+
+    def summary(self, params: dict) -> dict:
+        return {"gains": dict(params)}
+
+
+def test_racing_takes_any_evaluator_and_a_toml_search_space(tmp_path: Path) -> None:
+    import csv
+    import json
+
+    from baselines.rl.evaluator import EpisodeSpec
+    from baselines.rl.param_space import defaults, load_space
+    from baselines.rl.racing import RaceConfig, race
+
+    (tmp_path / "space.toml").write_text(
+        '[[param]]\nname = "x"\nlow = 0\nhigh = 1\ndefault = 0.9\n'
+        '[[param]]\nname = "n"\nlow = 1\nhigh = 4\ninteger = true\ndefault = 4\n',
+        encoding="utf-8",
+    )
+    space = load_space(tmp_path / "space.toml")
+    episodes = tuple(EpisodeSpec(f"maze-{k}", seed) for k, seed in enumerate((3, 4, 5)))
+    out, budget = tmp_path / "race", 30
+    cfg = RaceConfig(out, budget, 0, 2, episodes, f"journal://{out / 'optuna.log'}", "agent", QuadraticAgent(), space,
+                     (defaults(space),), sampler="random")  # fmt: skip
+    summary = race(cfg)
+    assert summary["episodes_spent"] == budget and set(summary["gains"]) == {"x", "n"}
+    assert summary["hand_mean_cost"] == pytest.approx(100 * 0.6**2 + 4 + 1)  # the defaults: seeds 3, 4, 5 → 0, 1, 2
+    assert summary["mean_cost"] <= summary["hand_mean_cost"]
+    lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(lines) == budget and lines[0]["params"] == {"x": 0.9, "n": 4} and lines[0]["maze"] == "maze-0"
+    assert all(isinstance(line["params"]["n"], int) and 1 <= line["params"]["n"] <= 4 for line in lines)
+    with (out / "trials.csv").open() as f:
+        assert next(csv.reader(f))[4:] == ["x", "n"]

@@ -52,10 +52,10 @@ def distributions(space: tuple[Param, ...]) -> dict[str, Any]:
 
 
 def defaults(space: tuple[Param, ...]) -> dict[str, float] | None:
-    """The first candidate (every parameter's ``default``), None if the space gives none."""
+    """The first candidate (every parameter's ``default``, ``int`` if integer), None if the space gives none."""
     if not space or any(p.default is None for p in space):
         return None
-    return {p.name: float(p.default) for p in space if p.default is not None}
+    return {p.name: int(p.default) if p.integer else float(p.default) for p in space if p.default is not None}
 
 
 def _number(where: str, table: dict[str, Any], key: str) -> float:
@@ -76,16 +76,18 @@ def parse_param(where: str, table: Any) -> Param:
     """One ``[[param]]`` table, checked (``where`` names it in errors)."""
     if not isinstance(table, dict):
         raise ValueError(f"{where}: expected a table with name, low and high")
-    unknown = sorted(set(table) - set(FIELDS))
-    if unknown:
-        raise ValueError(f"{where}: unknown field {unknown[0]!r} (fields: {', '.join(FIELDS)})")
-    for key in ("name", "low", "high"):
-        if key not in table:
-            raise ValueError(f"{where}: missing {key}")
+    if "name" not in table:
+        raise ValueError(f"{where}: missing name")
     name = table["name"]
     if not isinstance(name, str) or not NAME.fullmatch(name):
         raise ValueError(f"{where}: name = {name!r} must be a letter or _ then letters, digits or _")
     where = f"{where} ({name})"
+    unknown = sorted(set(table) - set(FIELDS))
+    if unknown:
+        raise ValueError(f"{where}: unknown field {unknown[0]!r} (fields: {', '.join(FIELDS)})")
+    for key in ("low", "high"):
+        if key not in table:
+            raise ValueError(f"{where}: missing {key}")
     low, high = _number(where, table, "low"), _number(where, table, "high")
     log, integer = _flag(where, table, "log"), _flag(where, table, "integer")
     if not low < high:

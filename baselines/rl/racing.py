@@ -124,13 +124,15 @@ def classical_race(
     radius: float = 1.0,
     starts: tuple[dict[str, float], ...] = (),
     sampler: str = "tpe",
+    config: str | None = None,
 ) -> RaceConfig:
     """The race of the classical agent: ``names`` tuned in [−radius, radius], the hand set first, then
-    ``starts`` ({name: u} moves from the hand set)."""
+    ``starts`` ({name: u} moves from the hand set); ``config``: the C4 config XML of every episode."""
     evaluator = ClassicalEvaluator(names, radius)
     first = (evaluator.params(HAND_VECTOR), *(evaluator.start(moves) for moves in starts))
-    notes = (("tuned", list(names)), ("radius", radius), ("starts", list(starts)))
-    specs = tuple(EpisodeSpec(m, s) for m, s in episodes)
+    notes: tuple[tuple[str, Any], ...] = (("tuned", list(names)), ("radius", radius), ("starts", list(starts)))
+    notes += (("params", config),) if config is not None else ()
+    specs = tuple(EpisodeSpec(m, s, config) for m, s in episodes)
     return RaceConfig(out, budget, seed, workers, specs, storage, study, evaluator, evaluator.space(), first,
                       sampler, notes)  # fmt: skip
 
@@ -255,7 +257,10 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--start", type=Path, help="warm starts from a baselines.rl.sensitivity JSON report")
     parser.add_argument("--sampler", choices=("tpe", "random"), default="tpe",
                         help="what proposes candidates: optuna's TPE (default) or uniform random search")  # fmt: skip
+    parser.add_argument("--params", help="C4 config XML for every episode (default: each lab's own)")
     args = parser.parse_args(argv)
+    if args.params is not None and not Path(args.params).is_file():
+        parser.error(f"--params: {args.params}: no such file")
     names = PARAM_NAMES if not args.only else tuple(n.strip() for n in args.only.split(","))
     unknown = sorted(set(names) - set(PARAM_NAMES))
     if unknown:
@@ -272,7 +277,7 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
         parser.error(f"--start: {args.start}: no such file")
     starts = tuple(sensitivity_starts(args.start, names)) if args.start else ()
     return classical_race(args.out, args.budget, args.seed, args.workers, episodes, storage, args.study, names,
-                          args.radius, starts, args.sampler)  # fmt: skip
+                          args.radius, starts, args.sampler, args.params)  # fmt: skip
 
 
 def interrupted(cfg: RaceConfig, argv: list[str]) -> int:
