@@ -252,6 +252,7 @@ def test_a_trial_owner_is_gone_when_its_process_is_or_its_pid_was_reused() -> No
     assert not owner_gone(f"another-{host}:{pid}:{start}")  # elsewhere: only heartbeats can tell
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage is supposed to be used with Study.optimize")
 def test_a_trial_of_another_machine_is_failed_when_its_heartbeat_stops(postgres_url: str) -> None:
     import optuna
     from optuna.distributions import FloatDistribution

@@ -378,6 +378,12 @@ def spawn_workers(target: Callable[..., Any], worker_args: list[tuple[Any, ...]]
         for p in procs:
             p.join()
     except KeyboardInterrupt:
-        _stop(procs)
+        if main:  # a second Ctrl-C must not cut the stopping short (and print a traceback)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            _stop(procs)
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
         raise
     return [int(p.exitcode or 0) for p in procs if p.exitcode != 0]

@@ -210,7 +210,7 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
     trials = study.get_trials(deepcopy=False)
     with (cfg.out / "trials.csv").open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
-        columns = list(cfg.evaluator.summary(cfg.starts[0] if cfg.starts else {})["gains"])
+        columns = list(dict.fromkeys(c for t in trials if t.params for c in cfg.evaluator.summary(t.params)["gains"]))
         w.writerow(["number", "state", "episodes", "mean_cost", *columns])
         for t in trials:
             if not t.params:
