@@ -4,6 +4,11 @@ The README's bar for a tuned set is 100 % finished at the start, the full map sc
 and no collision on every held-out episode (C4, spec §8), so any other episode must cost more
 than any perfect one. The budget test runs three worker processes with successive halving over
 a cheap 4-step objective on a journal file: the steps of all trials together are the budget.
+
+Ctrl-C on a race (SIGINT to its process group, as a terminal sends it) must print one line, exit
+130, leave no worker and no RUNNING trial, and the same command must then finish the budget
+(issue 24). What is raced is pluggable (issue 21): an evaluator that is no simulator, with a
+search space read from TOML, is raced like the classical agent.
 """
 
 from __future__ import annotations
