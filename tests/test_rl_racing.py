@@ -4,6 +4,11 @@ The README's bar for a tuned set is 100 % finished at the start, the full map sc
 and no collision on every held-out episode (C4, spec §8), so any other episode must cost more
 than any perfect one. The budget test runs three worker processes with successive halving over
 a cheap 4-step objective on a journal file: the steps of all trials together are the budget.
+
+Ctrl-C on a race (SIGINT to its process group, as a terminal sends it) must print one line, exit
+130, leave no worker and no RUNNING trial, and the same command must then finish the budget
+(issue 24). What is raced is pluggable (issue 21): an evaluator that is no simulator, with a
+search space read from TOML, is raced like the classical agent.
 """
 
 from __future__ import annotations
@@ -16,7 +21,8 @@ from pathlib import Path
 import pytest
 
 from baselines.rl.episodes import training_mazes
-from baselines.rl.racing import IMPERFECT_COST, episode_cost, race_episodes
+from baselines.rl.evaluator import IMPERFECT_COST, episode_cost
+from baselines.rl.racing import race_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 PERFECT = {"finished": True, "finished_at_start": True, "cycles": 2400, "collisions": 0,
@@ -90,3 +96,102 @@ def test_three_racing_workers_spend_exactly_the_episode_budget(tmp_path: Path) -
     states = {t.state for t in trials}
     assert TrialState.PRUNED in states and TrialState.COMPLETE in states and TrialState.FAIL not in states
     assert all(len(t.intermediate_values) == 4 for t in trials if t.state == TrialState.COMPLETE)
+
+
+def _live_in_group(pgid: int) -> list[str]:
+    """The processes of a process group that still run (zombies excluded: whoever reaps them)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            found.append(stat.parent.name)
+    return found
+
+
+def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_budget(tmp_path: Path) -> None:
+    import json
+    import signal
+    import time
+
+    from baselines.rl.episodes import write_config
+
+    out, budget, short = tmp_path / "race", 6, write_config(tmp_path / "short.xml", 400)  # quick (imperfect) episodes
+    cmd = [sys.executable, "-m", "baselines.rl.racing", "--budget", str(budget), "--episodes", "2",
+           "--workers", "2", "--out", str(out), "--params", short]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # Its own process group, which gets the SIGINT as a terminal's Ctrl-C would send it.
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True,  # fmt: skip
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as a terminal would
+    try:
+        end = time.monotonic() + 180
+        episodes = out / "episodes.jsonl"
+        while not (episodes.exists() and episodes.read_text().strip()):
+            assert time.monotonic() < end and proc.poll() is None, "no episode was run"
+            time.sleep(0.1)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("racing: interrupted;") and "--out" in lines[0], err
+    assert not _live_in_group(proc.pid), "a worker outlived the interrupted run"
+    import optuna
+    from optuna.trial import TrialState
+
+    from baselines.rl.distributed import make_storage
+
+    study = optuna.load_study(study_name="ciberrato-racing", storage=make_storage(f"journal://{out / 'optuna.log'}"))
+    assert not study.get_trials(states=(TrialState.RUNNING,)), "the stopped workers left trials running"
+    rerun = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    best = json.loads((out / "best.json").read_text())
+    assert best["episodes_spent"] == budget and best["hand_mean_cost"] is not None
+
+
+class QuadraticAgent:
+    """An evaluator that is no simulator: the cost of an episode is a known function of the params."""
+
+    def evaluate(self, params: dict, episode, *, slot: int = 0):
+        from baselines.rl.evaluator import EpisodeResult
+
+        cost = 100 * (params["x"] - 0.3) ** 2 + params["n"] + episode.seed % 3
+        return EpisodeResult(cost, cost < 2, {"maze": episode.maze, "seed": episode.seed, "cost": cost})
+
+    def summary(self, params: dict) -> dict:
+        return {"gains": dict(params)}
+
+
+def test_racing_takes_any_evaluator_and_a_toml_search_space(tmp_path: Path) -> None:
+    import csv
+    import json
+
+    from baselines.rl.evaluator import EpisodeSpec
+    from baselines.rl.param_space import defaults, load_space
+    from baselines.rl.racing import RaceConfig, race
+
+    (tmp_path / "space.toml").write_text(
+        '[[param]]\nname = "x"\nlow = 0\nhigh = 1\ndefault = 0.9\n'
+        '[[param]]\nname = "n"\nlow = 1\nhigh = 4\ninteger = true\ndefault = 4\n',
+        encoding="utf-8",
+    )
+    space = load_space(tmp_path / "space.toml")
+    episodes = tuple(EpisodeSpec(f"maze-{k}", seed) for k, seed in enumerate((3, 4, 5)))
+    out, budget = tmp_path / "race", 30
+    cfg = RaceConfig(out, budget, 0, 2, episodes, f"journal://{out / 'optuna.log'}", "agent", QuadraticAgent(), space,
+                     (defaults(space),), sampler="random")  # fmt: skip
+    summary = race(cfg)
+    assert summary["episodes_spent"] == budget and set(summary["gains"]) == {"x", "n"}
+    assert summary["hand_mean_cost"] == pytest.approx(100 * 0.6**2 + 4 + 1)  # the defaults: seeds 3, 4, 5 → 0, 1, 2
+    assert summary["mean_cost"] <= summary["hand_mean_cost"]
+    lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(lines) == budget and lines[0]["params"] == {"x": 0.9, "n": 4} and lines[0]["maze"] == "maze-0"
+    assert all(isinstance(line["params"]["n"], int) and 1 <= line["params"]["n"] <= 4 for line in lines)
+    with (out / "trials.csv").open() as f:
+        assert next(csv.reader(f))[4:] == ["x", "n"]
