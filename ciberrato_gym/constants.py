@@ -93,6 +93,25 @@ MAX_VIEWER_COMMAND_BYTES = 63
 # a 1e9-unit lab would make the cell grid the scorers search (and the renderer) unbounded.
 MAX_LAB_SIZE = 200.0  # units per side (100 cells); also what the GPS observation's bounds cover
 MAX_SENSOR_LATENCY = 1000  # cycles; every sensor keeps a FIFO of this length (§5.1)
+# The limits below bound the work a file can cause before anything is built. Each is set far above
+# every shipped lab (docs/limits.md measures them: the factor is in brackets).
+MAX_XML_FILE_BYTES = 1_048_576  # one Lab, Grid or Parameters file, checked before parsing (shipped max 1,496: ×700)
+MAX_XML_ELEMENTS = 20_000  # elements of one file, counted while parsing (shipped max 24: ×800)
+MAX_BEACONS = 100  # <Beacon> elements of a lab (shipped max 5: ×20)
+MAX_TARGETS = 100  # <Target> elements of a lab (shipped max 5: ×20)
+MAX_WALLS = 2_500  # wall polygons once the Rows are decoded (shipped max 59: ×42)
+MAX_WALL_CORNERS = 10_000  # corners of all walls together: the World's edges (shipped max 236: ×42)
+MAX_CORNERS_PER_WALL = 100  # <Corner> elements of one <Wall> (shipped labs have none; a square has 4)
+# A Row pattern holds 3 characters per cell column less the last separator (41 for 14 columns,
+# §7.2); the seed-c4 files carry up to 3 more (trailing spaces, a '+', a '|'), so one cell's worth
+# of characters past the arena is accepted and anything longer (walls far outside it) refused.
+ROW_PATTERN_SLACK = 3
+MAX_GRID_SLOTS = 100  # <Position> elements of a grid (shipped max 1; the [N] default grid has 5)
+MAX_REQUESTS_PER_CYCLE = 1000  # NRequestsPerCycle (shipped 0); a robot has at most 4 + MAX_BEACONS + 3 sensors
+MAX_ANGLE_NOISE_DEG = 360.0  # σ of CompassNoise, BeaconNoise, GPSDirNoise (shipped max 5)
+MAX_MOTORS_NOISE = 100.0  # σ of MotorsNoise, in % (shipped max 1.5): beyond it a wheel runs backwards half the time
+MAX_GPS_LIN_NOISE = MAX_LAB_SIZE  # σ of GPSLinNoise, units (shipped max 0.5)
+MAX_C_INT = 2**31 - 1  # every whole-number attribute is a C int in the official parser
 
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1

@@ -219,7 +219,7 @@ def test_dash_in_an_even_row_is_a_height_0_line_in_the_middle_of_the_cell_row():
 
 
 def test_row_walls_are_counter_clockwise():
-    for wall in row_walls(5, dashes(0, 1) + "|  /  \\"):
+    for wall in row_walls(5, dashes(0, 1, n=34) + "|  /  \\"):  # 41 characters: the arena's width
         assert signed_area(wall.corners) > 0
 
 

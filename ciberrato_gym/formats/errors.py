@@ -27,3 +27,11 @@ class FormatError(ValueError):
         if attribute:
             where += f" {attribute}"
         super().__init__(f"{where}: {message}")
+
+
+class FormatWarning(UserWarning):
+    """Something in a CiberRato file that the official parser accepts but is probably a mistake.
+
+    For example an element with a misspelt tag (``<Traget>``): the official parser skips it, and so
+    does this one, but it says so once, naming the file, the element and its line.
+    """

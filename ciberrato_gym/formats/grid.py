@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from ..constants import MAX_GRID_SLOTS
 from .errors import FormatError
-from .xmlio import XmlSource, fmt_g, get_float, read_root
+from .xmlio import Schema, XmlSource, fmt_exact, get_float, read_root
 
 if TYPE_CHECKING:
     from .lab import Lab
@@ -29,9 +30,16 @@ class Grid:
     source: str = field(default="<grid>", compare=False)  # the file it was read from, for error messages
 
 
+GRID_SCHEMA = Schema("Grid", children={"Grid": frozenset({"Position"})}, limits={"Position": MAX_GRID_SLOTS})
+
+
 def parse_grid(source: XmlSource, name: str | None = None) -> Grid:
-    """Read a Grid file. Character data (the official files' stray ``\\n"``) is ignored."""
-    root, label = read_root(source, "Grid", name)
+    """Read a Grid file. Character data (the official files' stray ``\\n"``) is ignored.
+
+    At most ``MAX_GRID_SLOTS`` slots (docs/limits.md); an unknown element is skipped with a
+    :class:`FormatWarning`, as the official parser skips it.
+    """
+    root, label = read_root(source, GRID_SCHEMA, name)
     positions = tuple(
         Position(get_float(el, "X", None, label), get_float(el, "Y", None, label), get_float(el, "Dir", 0.0, label))
         for el in root
@@ -61,8 +69,7 @@ def check_grid_in_lab(grid: Grid, lab: Lab) -> None:
 
 
 def grid_to_xml(grid: Grid) -> str:
-    """Grid XML in the simulator's own layout (as sent to viewers and logged)."""
-    body = "".join(
-        f'\t<Position X="{fmt_g(p.x)}" Y="{fmt_g(p.y)}" Dir="{fmt_g(p.dir_deg)}"/>\n' for p in grid.positions
-    )
+    """Grid XML in the simulator's own layout (as sent to viewers and logged), numbers exact."""
+    n = fmt_exact
+    body = "".join(f'\t<Position X="{n(p.x)}" Y="{n(p.y)}" Dir="{n(p.dir_deg)}"/>\n' for p in grid.positions)
     return f"<Grid>\n{body}</Grid>\n"

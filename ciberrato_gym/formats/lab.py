@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -19,14 +20,20 @@ from ..constants import (
     DEFAULT_LAB_HEIGHT,
     DEFAULT_LAB_NAME,
     DEFAULT_LAB_WIDTH,
+    MAX_BEACONS,
+    MAX_CORNERS_PER_WALL,
     MAX_LAB_SIZE,
+    MAX_TARGETS,
+    MAX_WALL_CORNERS,
+    MAX_WALLS,
     ROW_LAST_COLUMN,
+    ROW_PATTERN_SLACK,
     TARGET_DEFAULT_RADIUS,
     WALL_DEFAULT_HEIGHT,
     WALL_HALF_WIDTH,
 )
 from .errors import FormatError
-from .xmlio import XmlSource, fmt_g, get_float, get_int, read_root
+from .xmlio import Schema, XmlSource, fmt_exact, fmt_g, get_float, get_int, read_root, xml_attr
 
 Point = tuple[float, float]
 
@@ -204,19 +211,30 @@ def order_counter_clockwise(corners: list[Point], label: str) -> tuple[Point, ..
 # ----------------------------------------------------------------------------------------------
 
 
+# The elements the official parser reads, and the limits of docs/limits.md (counted while parsing).
+LAB_SCHEMA = Schema(
+    "Lab",
+    children={"Lab": frozenset({"Beacon", "Target", "Row", "Wall"}), "Wall": frozenset({"Corner"})},
+    limits={"Beacon": MAX_BEACONS, "Target": MAX_TARGETS, "Wall": MAX_WALLS, "Corner": MAX_WALL_CORNERS},
+)
+
+
 def parse_lab(source: XmlSource, name: str | None = None) -> Lab:
     """Read a Lab XML file (path or XML text). Raises :class:`FormatError` naming the fault.
 
     Besides the format itself, values that make no physical sense are refused here, at the
-    boundary: a missing or non-positive ``Width``/``Height``, a side beyond ``MAX_LAB_SIZE``, and
-    beacons or targets outside the arena.
+    boundary: a missing or non-positive ``Width``/``Height``, a side beyond ``MAX_LAB_SIZE``,
+    beacons or targets outside the arena, a Row pattern longer than the arena, and more walls or
+    corners than the limits of docs/limits.md (so the World build stays bounded). An element the
+    official parser does not know (``<Traget>``) is skipped with a :class:`FormatWarning`.
     """
-    root, label = read_root(source, "Lab", name)
+    root, label = read_root(source, LAB_SCHEMA, name)
     width = _arena_side(root, "Width", DEFAULT_LAB_WIDTH, label)
     height = _arena_side(root, "Height", DEFAULT_LAB_HEIGHT, label)
     beacons: list[Beacon] = []
     targets: list[Target] = []
     layout: list[Row | Wall] = []
+    walls = corners = 0
     for el in root:
         if el.tag == "Beacon":
             x, y = _point_in_arena(el, width, height, label)
@@ -226,11 +244,33 @@ def parse_lab(source: XmlSource, name: str | None = None) -> Lab:
             if radius < 0:
                 raise FormatError(label, "radius must not be negative", "Target", "Radius")
             targets.append(Target(*_point_in_arena(el, width, height, label), radius))
-        elif el.tag == "Row":
-            layout.append(_parse_row(el, height, label))
-        elif el.tag == "Wall":
-            layout.append(_parse_wall(el, label))
+        elif el.tag in ("Row", "Wall"):
+            item = _parse_row(el, width, height, label) if el.tag == "Row" else _parse_wall(el, label)
+            n_walls, n_corners = _size(item)
+            walls, corners = walls + n_walls, corners + n_corners
+            _check_total(walls, MAX_WALLS, "wall polygons (Rows decoded)", el.tag, label)
+            _check_total(corners, MAX_WALL_CORNERS, "wall corners (a Row wall has 4)", el.tag, label)
+            layout.append(item)
     return Lab(root.get("Name", DEFAULT_LAB_NAME), width, height, tuple(beacons), tuple(targets), tuple(layout))
+
+
+def _size(item: Row | Wall) -> tuple[int, int]:
+    """(walls, corners) an item adds, counted without decoding a Row."""
+    if isinstance(item, Wall):
+        return 1, len(item.corners)
+    n = sum(item.pattern.count(ch) for ch in "|/\\") + len(_horizontal_runs(item.pattern))
+    return n, 4 * n
+
+
+def _check_total(count: int, limit: int, what: str, element: str, label: str) -> None:
+    if count > limit:
+        raise FormatError(label, f"the lab has more than {limit} {what}, the limit of one lab", element)
+
+
+def row_pattern_limit(width: float) -> int:
+    """The longest Row pattern of an arena ``width`` wide: 3 characters per column but the last
+    separator (§7.2), plus ``ROW_PATTERN_SLACK`` (docs/limits.md)."""
+    return max(3 * int(width // CELL_SIZE) - 1, 0) + ROW_PATTERN_SLACK
 
 
 def _arena_side(root: ET.Element, attr: str, official_default: float, label: str) -> float:
@@ -265,49 +305,64 @@ def _point_in_arena(el: ET.Element, width: float, height: float, label: str) -> 
     return point
 
 
-def _parse_row(el: ET.Element, lab_height: float, label: str) -> Row:
+def _parse_row(el: ET.Element, lab_width: float, lab_height: float, label: str) -> Row:
     pos = get_int(el, "Pos", None, label)
     if not 0 <= pos <= lab_height - CELL_SIZE:
         raise FormatError(label, f"Pos {pos} is outside the arena (0..{lab_height - CELL_SIZE:g})", "Row", "Pos")
     pattern = el.get("Pattern")
     if pattern is None:
         raise FormatError(label, "required attribute is missing", "Row", "Pattern")
+    limit = row_pattern_limit(lab_width)
+    if len(pattern) > limit:
+        columns = int(lab_width // CELL_SIZE)
+        raise FormatError(
+            label,
+            f"Pos {pos}: {len(pattern)} characters are longer than the arena: {lab_width:g} units are {columns} "
+            f"columns, written in {max(3 * columns - 1, 0)} characters (at most {limit} accepted, §7.2)",
+            "Row",
+            "Pattern",
+        )
     return Row(pos, pattern, get_float(el, "Height", WALL_DEFAULT_HEIGHT, label))
 
 
 def _parse_wall(el: ET.Element, label: str) -> Wall:
-    corners = [(get_float(c, "X", None, label), get_float(c, "Y", None, label)) for c in el.iter("Corner")]
+    elements = list(el.iter("Corner"))
+    if len(elements) > MAX_CORNERS_PER_WALL:
+        raise FormatError(label, f"{len(elements)} corners are more than the limit of {MAX_CORNERS_PER_WALL}", "Wall",
+                          "Corner")  # fmt: skip
+    corners = [(get_float(c, "X", None, label), get_float(c, "Y", None, label)) for c in elements]
     if len(corners) < 3:
         raise FormatError(label, f"a wall needs at least 3 corners, got {len(corners)}", "Wall", "Corner")
     return Wall(order_counter_clockwise(corners, label), get_float(el, "Height", WALL_DEFAULT_HEIGHT, label))
 
 
-def _wall_xml(wall: Wall) -> list[str]:
-    lines = [f'\t<Wall Height="{fmt_g(wall.height)}">']
-    lines += [f'\t\t<Corner X="{fmt_g(x)}" Y="{fmt_g(y)}"/>' for x, y in wall.corners]
+def _wall_xml(wall: Wall, number: Callable[[float], str]) -> list[str]:
+    lines = [f'\t<Wall Height="{fmt_exact(wall.height)}">']
+    lines += [f'\t\t<Corner X="{number(x)}" Y="{number(y)}"/>' for x, y in wall.corners]
     lines.append("\t</Wall>")
     return lines
 
 
 def lab_to_xml(lab: Lab, expand: bool = False) -> str:
-    """Lab XML text.
+    """Lab XML text; every text escaped and every number written so that it reads back exactly.
 
     ``expand=False`` keeps Row patterns (the official files' style, readable and diffable);
     ``expand=True`` writes every wall as a polygon in the simulator's own ``toXml`` layout
-    (beacons, then targets, then walls; no border), as sent to viewers and logged.
+    (beacons, then targets, then walls; no border), as sent to viewers and logged. The corners
+    the Row decoder computes are written with ``%g``, as the simulator writes them (its logs are
+    matched byte for byte); every value the file gave is written exactly (:func:`fmt_exact`).
     """
-    head = f'<Lab Name="{_escape(lab.name)}" Height="{fmt_g(lab.height)}" Width="{fmt_g(lab.width)}">'
-    lines = [head]
-    lines += [f'\t<Beacon X="{fmt_g(b.x)}" Y="{fmt_g(b.y)}" Height="{fmt_g(b.height)}"/>' for b in lab.beacons]
-    lines += [f'\t<Target X="{fmt_g(t.x)}" Y="{fmt_g(t.y)}" Radius="{fmt_g(t.radius)}"/>' for t in lab.targets]
-    for item in lab.walls if expand else lab.layout:
-        if isinstance(item, Row):
-            lines.append(f'\t<Row Pos="{item.pos}" Height="{fmt_g(item.height)}" Pattern="{_escape(item.pattern)}"/>')
+    n = fmt_exact
+    lines = [f'<Lab Name="{xml_attr(lab.name)}" Height="{n(lab.height)}" Width="{n(lab.width)}">']
+    lines += [f'\t<Beacon X="{n(b.x)}" Y="{n(b.y)}" Height="{n(b.height)}"/>' for b in lab.beacons]
+    lines += [f'\t<Target X="{n(t.x)}" Y="{n(t.y)}" Radius="{n(t.radius)}"/>' for t in lab.targets]
+    for item in lab.layout:
+        if isinstance(item, Wall):
+            lines += _wall_xml(item, fmt_exact)
+        elif expand:
+            for wall in decode_row(item):
+                lines += _wall_xml(wall, fmt_g)
         else:
-            lines += _wall_xml(item)
+            lines.append(f'\t<Row Pos="{item.pos}" Height="{n(item.height)}" Pattern="{xml_attr(item.pattern)}"/>')
     lines.append("</Lab>")
     return "\n".join(lines) + "\n"
-
-
-def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;")

@@ -14,7 +14,7 @@ from typing import Any
 
 from .. import constants as C
 from .errors import FormatError
-from .xmlio import XmlSource, fmt_g, get_bool, get_float, get_int, read_root
+from .xmlio import Schema, XmlSource, fmt_exact, get_bool, get_float, get_int, read_root, xml_attr
 
 
 @dataclass(frozen=True)
@@ -112,22 +112,29 @@ _READ = (
     ("HomeReward", "home_reward"),
 )
 _NON_NEGATIVE = {
-    "sim_time", "cycle_time", "compass_noise", "beacon_noise", "obstacle_noise", "motors_noise",
+    "sim_time", "cycle_time", "key_time", "compass_noise", "beacon_noise", "obstacle_noise", "motors_noise",
     "gps_lin_noise", "gps_dir_noise", "n_requests_per_cycle", "obstacle_latency", "beacon_latency",
     "ground_latency", "compass_latency", "collision_latency", "beacon_aperture",
 }  # fmt: skip
 _POSITIVE = {"cycle_time"}  # a cycle of 0 ms has no rate (the env's render rate is 1000 / CycleTime)
-_AT_MOST = {  # fields with an upper limit of this implementation (constants.py)
-    "obstacle_latency": C.MAX_SENSOR_LATENCY, "beacon_latency": C.MAX_SENSOR_LATENCY,
-    "ground_latency": C.MAX_SENSOR_LATENCY, "compass_latency": C.MAX_SENSOR_LATENCY,
-    "collision_latency": C.MAX_SENSOR_LATENCY,
+_AT_MOST = {  # upper limits of this implementation (constants.py, docs/limits.md), with their unit
+    "obstacle_latency": (C.MAX_SENSOR_LATENCY, "cycles"), "beacon_latency": (C.MAX_SENSOR_LATENCY, "cycles"),
+    "ground_latency": (C.MAX_SENSOR_LATENCY, "cycles"), "compass_latency": (C.MAX_SENSOR_LATENCY, "cycles"),
+    "collision_latency": (C.MAX_SENSOR_LATENCY, "cycles"),
+    "n_requests_per_cycle": (C.MAX_REQUESTS_PER_CYCLE, "requests"),
+    "compass_noise": (C.MAX_ANGLE_NOISE_DEG, "degrees"), "beacon_noise": (C.MAX_ANGLE_NOISE_DEG, "degrees"),
+    "gps_dir_noise": (C.MAX_ANGLE_NOISE_DEG, "degrees"), "motors_noise": (C.MAX_MOTORS_NOISE, "%"),
+    "obstacle_noise": (C.IR_SATURATION_VALUE, "(the IR reading's maximum)"),
+    "gps_lin_noise": (C.MAX_GPS_LIN_NOISE, "units"),
 }  # fmt: skip
+_PROBABILITIES = {"line_sensor_true_prob"}
+PARAMS_SCHEMA = Schema("Parameters", children={"Parameters": frozenset()})
 _FIELD_TYPES = {f.name: f.type for f in dataclasses.fields(SimParams)}
 
 
 def parse_params(source: XmlSource, name: str | None = None, base: SimParams | None = None) -> SimParams:
     """Apply a ``<Parameters …/>`` file over ``base`` (the built-in defaults by default)."""
-    root, label = read_root(source, "Parameters", name)
+    root, label = read_root(source, PARAMS_SCHEMA, name)
     current = base or SimParams()
     changes: dict[str, object] = {}
     for attr, fname in _READ:
@@ -143,9 +150,6 @@ def parse_params(source: XmlSource, name: str | None = None, base: SimParams | N
             value = get_float(root, attr, default, label)
         _check_range(fname, value, attr, root.get(attr), label)
         changes[fname] = value
-    prob = changes.get("line_sensor_true_prob", current.line_sensor_true_prob)
-    if not 0.0 <= prob <= 1.0:  # type: ignore[operator]
-        raise FormatError(label, "a probability must lie in [0, 1]", "Parameters", "LineSensorTrueProb")
     for attr, fname in (("Lab", "lab"), ("Grid", "grid")):
         if attr in root.attrib:
             changes[fname] = root.get(attr)
@@ -154,12 +158,28 @@ def parse_params(source: XmlSource, name: str | None = None, base: SimParams | N
 
 def _check_range(fname: str, value: object, attr: str, raw: str | None, label: str) -> None:
     """Refuse a value outside the physically meaningful range of its parameter (§6.1)."""
-    if fname in _POSITIVE and value <= 0:  # type: ignore[operator]
-        raise FormatError(label, f"must be positive, got {raw!r}", "Parameters", attr)
-    if fname in _NON_NEGATIVE and value < 0:  # type: ignore[operator]
-        raise FormatError(label, f"must not be negative, got {raw!r}", "Parameters", attr)
-    if fname in _AT_MOST and value > _AT_MOST[fname]:  # type: ignore[operator]
-        raise FormatError(label, f"{raw!r} is beyond the limit of {_AT_MOST[fname]} cycles", "Parameters", attr)
+    problem = param_problem(fname, value)  # type: ignore[arg-type]
+    if problem is not None:
+        raise FormatError(label, f"{raw!r} {problem}", "Parameters", attr)
+
+
+def param_problem(fname: str, value: float) -> str | None:
+    """What is wrong with ``value`` for parameter ``fname`` (a :class:`SimParams` field), or ``None``.
+
+    The one range rule of the parameters, for files and for the env's ``noise=`` overrides:
+    σ, latencies and counts are not negative, ``CycleTime`` is positive, probabilities lie in
+    [0, 1], and the fields of ``_AT_MOST`` have an upper limit (docs/limits.md).
+    """
+    if fname in _POSITIVE and value <= 0:
+        return "must be positive"
+    if fname in _NON_NEGATIVE and value < 0:
+        return "must not be negative"
+    if fname in _PROBABILITIES and not 0.0 <= value <= 1.0:
+        return "is a probability and must lie in [0, 1]"
+    if fname in _AT_MOST and value > _AT_MOST[fname][0]:
+        limit, unit = _AT_MOST[fname]
+        return f"is beyond the limit of {limit:g} {unit}"
+    return None
 
 
 def require_finite_run(params: SimParams, consumer: str) -> None:
@@ -184,14 +204,25 @@ def _on(flag: bool) -> str:
     return "On" if flag else "Off"
 
 
+def _aperture(value: float) -> str:
+    """``%f``, as the simulator writes BeaconAperture (π as 3.141593), unless that loses a value
+    the file gave: then the exact text."""
+    text = f"{value:f}"
+    return text if value == C.DEFAULT_BEACON_APERTURE or float(text) == value else repr(value)
+
+
 def params_to_xml(p: SimParams, n_beacons: int) -> str:
-    """The simulator's written Parameters element (Reply, log), byte for byte (§6.1)."""
+    """The simulator's written Parameters element (Reply, log), byte for byte (§6.1).
+
+    Paths are escaped and numbers written so that they read back exactly (``fmt_exact``: the
+    official values all print as ``%g`` does).
+    """
     lines = [
         f'<Parameters SimTime="{p.sim_time}" CycleTime="{p.cycle_time}"',
-        f'\t\tCompassNoise="{fmt_g(p.compass_noise)}" BeaconNoise="{fmt_g(p.beacon_noise)}" '
-        f'ObstacleNoise="{fmt_g(p.obstacle_noise)}"',
-        f'\t\tMotorsNoise="{fmt_g(p.motors_noise)}" KeyTime="{p.key_time}"',
-        f'\t\tGPS="{_on(p.gps)}" GPSLinNoise="{fmt_g(p.gps_lin_noise)}" GPSDirNoise="{fmt_g(p.gps_dir_noise)}" ',
+        f'\t\tCompassNoise="{fmt_exact(p.compass_noise)}" BeaconNoise="{fmt_exact(p.beacon_noise)}" '
+        f'ObstacleNoise="{fmt_exact(p.obstacle_noise)}"',
+        f'\t\tMotorsNoise="{fmt_exact(p.motors_noise)}" KeyTime="{p.key_time}"',
+        f'\t\tGPS="{_on(p.gps)}" GPSLinNoise="{fmt_exact(p.gps_lin_noise)}" GPSDirNoise="{fmt_exact(p.gps_dir_noise)}" ',
         f'\t\tBeaconSensor="{_on(p.beacon_sensor)}" ',
         f'\t\tCompassSensor="{_on(p.compass_sensor)}" ',
         f'\t\tScoreSensor="{_on(p.score_sensor)}" ShowActions="{p.show_actions}" NBeacons="{n_beacons}" ',
@@ -202,15 +233,15 @@ def params_to_xml(p: SimParams, n_beacons: int) -> str:
         f'\t\tObstacleLatency="{p.obstacle_latency}" BeaconLatency="{p.beacon_latency}" ',
         f'\t\tGroundLatency="{p.ground_latency}" CompassLatency="{p.compass_latency}"',
         f'\t\tCollisionLatency="{p.collision_latency}"',
-        f'\t\tBeaconAperture="{p.beacon_aperture:f}"',
-        f'\t\tReturnTimePenalty="{fmt_g(p.return_time_penalty)}" ArrivalTimePenalty="{fmt_g(p.arrival_time_penalty)}" ',
-        f'\t\tCollisionWallPenalty="{fmt_g(p.collision_wall_penalty)}" '
-        f'CollisionRobotPenalty="{fmt_g(p.collision_robot_penalty)}" ',
-        f'\t\tTargetReward="{fmt_g(p.target_reward)}" HomeReward="{fmt_g(p.home_reward)}"',
+        f'\t\tBeaconAperture="{_aperture(p.beacon_aperture)}"',
+        f'\t\tReturnTimePenalty="{fmt_exact(p.return_time_penalty)}" ArrivalTimePenalty="{fmt_exact(p.arrival_time_penalty)}" ',
+        f'\t\tCollisionWallPenalty="{fmt_exact(p.collision_wall_penalty)}" '
+        f'CollisionRobotPenalty="{fmt_exact(p.collision_robot_penalty)}" ',
+        f'\t\tTargetReward="{fmt_exact(p.target_reward)}" HomeReward="{fmt_exact(p.home_reward)}"',
     ]
     if p.lab is not None:
-        lines.append(f'\t\tLab="{p.lab}"')
+        lines.append(f'\t\tLab="{xml_attr(p.lab)}"')
     if p.grid is not None:
-        lines.append(f'\t\tGrid="{p.grid}"')
+        lines.append(f'\t\tGrid="{xml_attr(p.grid)}"')
     lines.append("/>")
     return "\n".join(lines) + "\n"

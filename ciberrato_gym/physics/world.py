@@ -101,9 +101,7 @@ class World:
         if len(self._heights) > _MAX_CATEGORIES:
             raise ValueError(f"{lab.name}: more than {_MAX_CATEGORIES} distinct wall heights")
         self.space = pymunk.Space()
-        self._add_polygon(self.space, lab.border, BORDER_HEIGHT)
-        for wall in self.solid_walls:
-            self._add_polygon(self.space, wall.corners, wall.height)
+        self._add_polygons(self.space, [(lab.border, BORDER_HEIGHT)] + [(w.corners, w.height) for w in self.solid_walls])
         corners = [c for w in self.solid_walls for c in w.corners] + list(lab.border)
         # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
         self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
@@ -111,8 +109,7 @@ class World:
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
         self.outline_space = pymunk.Space()
-        for wall in self.polygons:
-            self._add_polygon(self.outline_space, wall.corners, wall.height)
+        self._add_polygons(self.outline_space, [(w.corners, w.height) for w in self.polygons])
         self.ray_length = math.hypot(lab.width, lab.height) + 1.0
         self._solid = _RawQueries(self.space, raw_queries)
         self._outline = _RawQueries(self.outline_space, raw_queries)
@@ -121,13 +118,23 @@ class World:
     def _category(self, height: float) -> int:
         return 1 << bisect_left(self._heights, height)
 
-    def _add_polygon(self, space: pymunk.Space, corners: tuple[Point, ...], height: float) -> None:
+    def _add_polygons(self, space: pymunk.Space, polygons: list[tuple[tuple[Point, ...], float]]) -> None:
+        """Every polygon's edges as static segments, inserted in a balanced order (see below)."""
+        filters: dict[float, pymunk.ShapeFilter] = {}
+        edges: list[tuple[Point, Point, pymunk.ShapeFilter]] = []
+        for corners, height in polygons:
+            flt = filters.get(height)
+            if flt is None:
+                flt = filters[height] = pymunk.ShapeFilter(categories=self._category(height) if height > 0 else 1)
+            edges += [(a, b, flt) for a, b in _edges(corners)]
         body = space.static_body
-        flt = pymunk.ShapeFilter(categories=self._category(height) if height > 0 else 1)
-        for a, b in _edges(corners):
+        segments = []
+        for i in balanced_order(np.array([(a[0] + b[0], a[1] + b[1]) for a, b, _ in edges], dtype=float)):
+            a, b, flt = edges[i]
             seg = pymunk.Segment(body, a, b, 0.0)
             seg.filter = flt
-            space.add(seg)
+            segments.append(seg)
+        space.add(*segments)
 
     def blocking_filter(self, height: float) -> pymunk.ShapeFilter | None:
         """A filter selecting walls with height >= ``height``; ``None`` if no wall is that high."""
@@ -190,3 +197,43 @@ def point_in_polygon(x: float, y: float, corners: tuple[Point, ...]) -> bool:
             inside = not inside
         j = i
     return inside
+
+
+def balanced_order(points: np.ndarray) -> list[int]:
+    """An insertion order of n points (an n×2 array) that keeps Chipmunk's static BB tree balanced.
+
+    Chipmunk inserts each static shape greedily down its bounding-box tree and never rebalances
+    it, so edges added in the Row decoder's spatial order (left to right along a row) grow one
+    long spine: every insert walks it, and the build is quadratic in walls (a row of 4,000 walls
+    took 7 s). Sorting the edges along a Z-order curve and inserting the median first, then the
+    medians of each half, breadth first, builds a balanced tree: O(n log n) instead.
+
+    The order changes no answer: every query takes the minimum fraction or distance over the
+    edges it reaches, and each edge's own value does not depend on the tree (tests/test_world.py).
+    """
+    if len(points) == 0:
+        return []
+    low = points.min(axis=0)
+    scale = 65535.0 / max(float((points.max(axis=0) - low).max()), 1e-9)
+    cells = ((points - low) * scale).astype(np.uint64)
+    keys = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << np.uint64(1))
+    by_key = np.argsort(keys, kind="stable").tolist()
+    order: list[int] = []
+    spans = [(0, len(by_key))]
+    while spans:
+        next_spans: list[tuple[int, int]] = []
+        for lo, hi in spans:
+            if lo < hi:
+                mid = (lo + hi) // 2
+                order.append(by_key[mid])
+                next_spans += [(lo, mid), (mid + 1, hi)]
+        spans = next_spans
+    return order
+
+
+def _spread_bits(v: np.ndarray) -> np.ndarray:
+    """The 16 low bits of each value moved to the even bit positions (half a Morton code)."""
+    v = v & np.uint64(0xFFFF)
+    for shift, mask in ((8, 0x00FF00FF), (4, 0x0F0F0F0F), (2, 0x33333333), (1, 0x55555555)):
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v
