@@ -63,7 +63,8 @@ class CiberRatoEnv(gym.Env):
     ``MAX_POWER`` = 0.15 (so 1.0 is the simulator's full power 0.15 units/cycle), then one
     channel per requested LED (``leds=("end",)`` etc.): a value > 0 switches it on. As in the
     simulator, motor inputs are clipped and filtered, so a command takes effect gradually.
-    NaN or infinite actions raise ``ValueError``.
+    An action of another shape (``(3, 1)``), text, complex, NaN or infinite values raise
+    ``ValueError``, also after the episode's end.
 
     ## Observation space
     A ``Dict`` with one key per sensor the parameters switch on (spec §5):
@@ -86,7 +87,9 @@ class CiberRatoEnv(gym.Env):
     ``terminated`` when the robot has finished (sent Finish, EndLed; in the competitive mode 0
     also by ReturningLed, §8.6), ``truncated`` at ``SimTime``. The simulator moves a finished
     robot no more, so a ``step()`` after the end repeats the last observation, ``terminated``,
-    ``truncated`` and ``info`` with reward 0 (and ``submit()`` still grades: see the tasks).
+    ``truncated`` and ``info`` with reward 0 (and ``submit()`` still grades: see the tasks). As
+    Gymnasium's own envs do, the first such step of an episode logs a warning (``gym.logger``);
+    the action is still checked. Call ``reset()`` for a new episode.
 
     ## Arguments
     ``lab``, ``grid``, ``params``: paths or parsed objects (default: the shipped RMI 2024/25
@@ -173,6 +176,7 @@ class CiberRatoEnv(gym.Env):
         self.ghost: tuple[float, float, float] | None = None
         self._robot: Robot | None = None
         self._over: tuple[dict[str, Any], bool, bool, dict[str, Any]] | None = None  # the end, once reached
+        self._warned_over = False
 
     @property
     def robot(self) -> Robot:
@@ -220,6 +224,7 @@ class CiberRatoEnv(gym.Env):
         self.trail.append((robot.x, robot.y))
         self.ghost = None
         self._over = None
+        self._warned_over = False
         self._reset_task()
         # What the registration Reply tells a real agent: the number of beacons (= targets).
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
@@ -227,14 +232,16 @@ class CiberRatoEnv(gym.Env):
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self._robot is None:
             raise RuntimeError("call reset() before step()")
+        a = check.check_action(action, self._n_actions)  # checked after the end too
         if self._over is not None:  # after the end: the same outcome again, nothing earned
+            if not self._warned_over:  # as Gymnasium's own envs (CartPole) do, once per episode
+                self._warned_over = True
+                gym.logger.warn(
+                    "step() called after the episode ended (terminated or truncated): the outcome is repeated "
+                    "with reward 0; call reset() to start a new episode"
+                )
             obs, terminated, truncated, info = copy.deepcopy(self._over)  # new objects, as gymnasium asks
             return obs, 0.0, terminated, truncated, {**info, "rewards": {}}
-        a = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
-        if len(a) != self._n_actions:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {np.shape(action)}")
-        if not all(map(math.isfinite, a)):
-            raise ValueError(f"action contains NaN or infinity: {a}")
         act = Action(left=a[0] * MAX_POWER, right=a[1] * MAX_POWER)
         for name, value in zip(self.leds, a[2:]):
             setattr(act, f"{name}_led", bool(value > 0))

@@ -43,8 +43,9 @@ from ..physics.simulator import Scorer
 from ..resources import DEFAULT_YEAR, challenge, preset
 from ..scoring.cells import Cell, cell_of
 from ..scoring.grading import grade_episode, map_ratio, year_script
-from ..scoring.live import make_scorer
+from ..scoring.live import SCORING_MODES, make_scorer
 from ..scoring.reference import reference_file
+from . import validation as check
 from .ciberrato_env import CiberRatoEnv
 
 YEAR = DEFAULT_YEAR
@@ -94,6 +95,9 @@ class ChallengeEnv(CiberRatoEnv):
         script: str | None = None,
         **kwargs: Any,
     ) -> None:
+        checked_scoring = check.check_scoring(scoring, SCORING_MODES)  # before anything is built
+        defaults = self.default_config()["reward_weights"]
+        overrides = check.check_weights(reward_weights or {}, defaults, type(self).__name__)
         variant = self.challenge if challenge is None else challenge
         if challenge_base(variant) != self.challenge:
             raise ValueError(f"challenge {variant!r} is not a {self.challenge} challenge; make the "
@@ -106,14 +110,10 @@ class ChallengeEnv(CiberRatoEnv):
         self._lab_source = lab.name if isinstance(lab, Lab) else str(lab)
         super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
         self.year, self.variant = year, variant
-        self.scoring = self._official_scoring(year, variant) if scoring is None else int(scoring)
+        self.scoring = self._official_scoring(year, variant) if checked_scoring is None else checked_scoring
         self.line_files = self.scoring in LINE_MODES
         self.script = script if script is not None else year_script(year)
-        weights = dict(self.default_config()["reward_weights"])
-        unknown = sorted(set(reward_weights or {}) - set(weights))
-        if unknown:
-            raise ValueError(f"unknown reward term(s) {unknown}; {type(self).__name__} has {sorted(weights)}")
-        weights.update({k: float(v) for k, v in (reward_weights or {}).items()})
+        weights = {**defaults, **overrides}
         self.reward_weights = weights
         self.config.update(
             challenge=variant, year=year, scoring=self.scoring, script=self.script, reward_weights=dict(weights)
@@ -140,12 +140,16 @@ class ChallengeEnv(CiberRatoEnv):
         map_file: str | os.PathLike | None = None,
         path_file: str | os.PathLike | None = None,
     ) -> dict[str, Any] | None:
-        """Hand in the agent's ``.map`` and/or ``.path`` (text or files).
+        """Hand in the agent's ``.map`` and/or ``.path`` (text or files); returns the grade once the episode has ended.
 
-        During the episode they are graded at its end (``info["official"]`` of the last step,
-        and the final reward terms). After the end, ``submit`` grades them at once and returns
-        the official grade (the natural loop: run the episode, then hand in the files); the
-        final reward is not paid again. Returns ``None`` while the episode runs.
+        Returns:
+            After the episode's end (terminated or truncated): the official grade of the files,
+            at once (the natural loop: run the episode, then hand in the files); the final
+            reward is not paid again. **While the episode runs: ``None``**, by design and not an
+            error: the files are kept and graded at the end, in ``info["official"]`` of the last
+            step and in its final reward terms (``map``, ``path``), so that an agent can hand in
+            its map before its last step and be rewarded for it. A later ``submit`` during the
+            same episode replaces the earlier text; ``reset()`` forgets it.
         """
         if map_file is not None:
             map_text = Path(map_file).read_text()

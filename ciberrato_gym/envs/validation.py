@@ -13,7 +13,10 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from ..constants import GPS_OFFSET_RANGE, NUM_IR_SENSORS
+from ..formats.params import param_problem
 
 # The parameters ``noise=`` may override (§6.1): the σ of every noise term, and the line sensor's
 # probability of a true reading (``noise_free=True`` sets that to 1).
@@ -44,10 +47,9 @@ def check_noise(noise: Mapping[str, Any] | None) -> dict[str, float]:
     checked: dict[str, float] = {}
     for key, value in noise.items():
         number = _finite_number(value, f"noise[{key!r}]")
-        if key in NOISE_PROBABILITIES and not 0.0 <= number <= 1.0:
-            raise ValueError(f"noise[{key!r}] is a probability and must lie in [0, 1], got {value!r}")
-        if number < 0.0:
-            raise ValueError(f"noise[{key!r}] is a standard deviation and must not be negative, got {value!r}")
+        problem = param_problem(key, number)  # the parameters' own range rule (docs/limits.md)
+        if problem is not None:
+            raise ValueError(f"noise[{key!r}]={value!r} {problem}")
         checked[key] = number
     return checked
 
@@ -90,3 +92,44 @@ def check_file_argument(name: str, value: Any, parsed: type) -> Any:
     if value is None or isinstance(value, (str, bytes, os.PathLike, parsed)):
         return value
     raise ValueError(f"{name} must be a file path, XML text or a {parsed.__name__}, got {type(value).__name__}")
+
+
+def check_weights(weights: Mapping[str, Any], known: Mapping[str, float], task: str) -> dict[str, float]:
+    """``reward_weights=``: known term names (``known``) to finite numbers (a NaN weight makes every reward NaN)."""
+    if not isinstance(weights, Mapping):
+        raise ValueError(f"reward_weights must be a dict such as {{'explore': 1.0}}, got {weights!r}")
+    unknown = sorted(str(k) for k in weights if k not in known)
+    if unknown:
+        raise ValueError(f"unknown reward term(s) {unknown}; {task} has {sorted(known)}")
+    return {key: _finite_number(value, f"reward_weights[{key!r}]") for key, value in weights.items()}
+
+
+def check_scoring(scoring: Any, modes: Sequence[int]) -> int | None:
+    """``scoring=``: ``None`` (the challenge's own mode) or one of the live scoring ``modes`` (§8)."""
+    if scoring is None:
+        return None
+    if isinstance(scoring, bool) or not isinstance(scoring, numbers.Integral) or int(scoring) not in modes:
+        raise ValueError(f"scoring must be None or one of the scoring modes {min(modes)}-{max(modes)} (§8), got {scoring!r}")
+    return int(scoring)
+
+
+def check_action(action: Any, n: int) -> list[float]:
+    """A ``step`` action: ``n`` finite real numbers, shape ``(n,)`` (a list, tuple or array).
+
+    Refused with a ``ValueError`` naming what is wrong: another shape (``(3, 1)``), text,
+    complex numbers (numpy would drop their imaginary part), NaN or infinity.
+    """
+    if isinstance(action, (str, bytes)):
+        raise ValueError(f"action must be {n} numbers (shape ({n},)), got text {action!r}")
+    try:
+        array = np.asarray(action)
+    except ValueError:  # ragged nesting
+        raise ValueError(f"action must be {n} numbers (shape ({n},)), got {action!r}") from None
+    if array.dtype.kind not in "iuf":
+        raise ValueError(f"action must hold real numbers, got dtype {array.dtype} ({action!r})")
+    if array.shape != (n,):
+        raise ValueError(f"action must have shape ({n},), got shape {array.shape}")
+    values = array.astype(np.float64).tolist()
+    if not all(map(math.isfinite, values)):
+        raise ValueError(f"action contains NaN or infinity: {values}")
+    return values
