@@ -99,8 +99,8 @@ MAX_XML_FILE_BYTES = 1_048_576  # one Lab, Grid or Parameters file, checked befo
 MAX_XML_ELEMENTS = 20_000  # elements of one file, counted while parsing (shipped max 24: ×800)
 MAX_BEACONS = 100  # <Beacon> elements of a lab (shipped max 5: ×20)
 MAX_TARGETS = 100  # <Target> elements of a lab (shipped max 5: ×20)
-MAX_WALLS = 2_500  # wall polygons once the Rows are decoded (shipped max 59: ×42)
-MAX_WALL_CORNERS = 10_000  # corners of all walls together: the World's edges (shipped max 236: ×42)
+MAX_WALLS = 1_000  # wall polygons once the Rows are decoded (shipped max 59: ×17; a 28×14 lab's 13 Rows hold < 600)
+MAX_WALL_CORNERS = 4_000  # corners of all walls together, the World's edges (shipped max 236: ×17)
 MAX_CORNERS_PER_WALL = 100  # <Corner> elements of one <Wall> (shipped labs have none; a square has 4)
 # A Row pattern holds 3 characters per cell column less the last separator (41 for 14 columns,
 # §7.2); the seed-c4 files carry up to 3 more (trailing spaces, a '+', a '|'), so one cell's worth

@@ -29,6 +29,7 @@ XmlSource = str | os.PathLike | bytes
 # ("١٢"), which C's atof does not. inf/nan are matched so that they get the "not finite" message.
 _NUMBER = re.compile(r"\s*[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)\s*", re.I)
 _CHUNK = 65536  # bytes fed to expat at a time
+_WARNED: dict[object, object] = {}  # the warnings registry: a file read again is not warned about again
 
 
 def parse_number(raw: str) -> float:
@@ -125,15 +126,19 @@ def read_root(source: XmlSource, schema: Schema | str, name: str | None = None) 
 
 
 def _warn_unknown(unknown: list[tuple[str, str, int]], schema: Schema, label: str) -> None:
-    """One warning for every element the official parser would skip (a typo such as <Traget>)."""
+    """One warning for every file with elements the official parser skips (a typo such as <Traget>).
+
+    It is issued at the file and line of the first such element, so Python shows it as
+    ``FILE:LINE: FormatWarning: …`` followed by that line of the file.
+    """
     parts = []
     for tag, parent, line in unknown[:5]:
         guess = difflib.get_close_matches(tag, sorted(schema.children.get(parent, ())), n=1)
         hint = f" (did you mean <{guess[0]}>?)" if guess else ""
-        parts.append(f"line {line}: <{tag}> in <{parent}>{hint}")
+        parts.append(f"<{tag}> in <{parent}> at line {line}{hint}")
     more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
-    message = f"{label}: ignored unknown element(s), as the official parser does: {'; '.join(parts)}{more}"
-    warnings.warn(message, FormatWarning, stacklevel=4)
+    message = f"ignored unknown element(s), as the official parser does: {'; '.join(parts)}{more}"
+    warnings.warn_explicit(message, FormatWarning, label, unknown[0][2], __name__, _WARNED)
 
 
 def load_source(source: XmlSource, name: str | None = None, limit: int = MAX_XML_FILE_BYTES) -> tuple[bytes, str]:

@@ -108,12 +108,26 @@ class World:
         self.vertex_rows = np.ascontiguousarray(self.vertices.T)  # 2×n, for broadcasting
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
-        self.outline_space = pymunk.Space()
-        self._add_polygons(self.outline_space, [(w.corners, w.height) for w in self.polygons])
         self.ray_length = math.hypot(lab.width, lab.height) + 1.0
         self._solid = _RawQueries(self.space, raw_queries)
-        self._outline = _RawQueries(self.outline_space, raw_queries)
+        self._outline: _RawQueries | None = None  # built on first use: only the line sensor needs it
         self.has_lines = any(w.is_line for w in lab.walls)
+
+    @property
+    def outline_space(self) -> pymunk.Space:
+        """Every polygon's edges but the border's (lines included), built on first use.
+
+        Only the line sensor asks for it, so a lab without lines never pays for a second copy
+        of its edges (half the build time of a large lab).
+        """
+        return self._outline_queries().space
+
+    def _outline_queries(self) -> _RawQueries:
+        if self._outline is None:
+            space = pymunk.Space()
+            self._add_polygons(space, [(w.corners, w.height) for w in self.polygons])
+            self._outline = _RawQueries(space, self.raw_queries)
+        return self._outline
 
     def _category(self, height: float) -> int:
         return 1 << bisect_left(self._heights, height)
@@ -178,7 +192,7 @@ class World:
 
     def outline_distance(self, x: float, y: float, max_distance: float) -> float:
         """Distance to the nearest edge of any polygon but the border (lines included)."""
-        return self._outline.nearest((x, y), max_distance, _NO_FILTER)
+        return self._outline_queries().nearest((x, y), max_distance, _NO_FILTER)
 
     def inside_any_polygon(self, x: float, y: float) -> bool:
         """Even-odd point-in-polygon over every wall but the border (the line sensor's test)."""
