@@ -194,8 +194,12 @@ def test_steps_after_the_end_repeat_it_with_no_reward() -> None:
     finish = np.array([0.0, 0.0, 1.0], dtype=np.float32)
     obs, _, terminated, truncated, info = env.step(finish)
     assert terminated and not truncated and "official" in info
-    for _ in range(3):
-        again, reward, terminated, truncated, info2 = env.step(-finish)
-        assert terminated and not truncated and reward == 0.0 and info2["rewards"] == {}
-        assert again is not obs and all(np.array_equal(again[k], obs[k]) for k in obs)
-        assert info2["official"] == info["official"] and info2["time"] == info["time"]
+    with pytest.warns(UserWarning, match="after the episode ended") as warned:  # as Gymnasium's envs warn
+        for _ in range(3):
+            again, reward, terminated, truncated, info2 = env.step(-finish)
+            assert terminated and not truncated and reward == 0.0 and info2["rewards"] == {}
+            assert again is not obs and all(np.array_equal(again[k], obs[k]) for k in obs)
+            assert info2["official"] == info["official"] and info2["time"] == info["time"]
+    assert len([w for w in warned if "after the episode ended" in str(w.message)]) == 1  # once per episode
+    with pytest.raises(ValueError, match="shape"):  # the action is still checked after the end
+        env.step(np.zeros((3, 1)))
