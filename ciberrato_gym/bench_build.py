@@ -10,6 +10,7 @@ tests also use to check that each is accepted and that one element more is refus
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import statistics
 import time
@@ -59,7 +60,10 @@ def free_walls_lab(walls: int = MAX_WALLS, corners: int = 4, size: float = MAX_L
     for k in range(walls):
         cx, cy = pitch * (k % side + 0.5), pitch * (k // side + 0.5)
         r = pitch / 4
-        pts = [(cx + r * math.cos(2 * math.pi * i / corners), cy + r * math.sin(2 * math.pi * i / corners)) for i in range(corners)]
+        pts = [
+            (cx + r * math.cos(2 * math.pi * i / corners), cy + r * math.sin(2 * math.pi * i / corners))
+            for i in range(corners)
+        ]
         lines.append('<Wall Height="3">' + "".join(f'<Corner X="{x!r}" Y="{y!r}"/>' for x, y in pts) + "</Wall>")
     return _lab("free walls", size, lines)
 
@@ -117,9 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     print("lab | bytes | walls | parse | World() | World() + outline (labs with lines); min / median / max")
     for name, text in largest_labs().items():
         lab = parse_lab(text, name)
-        parse = _times(lambda text=text, name=name: parse_lab(text, name), args.repeats)
-        build = _times(lambda lab=lab: World(lab), args.repeats)
-        both = _times(lambda lab=lab: _world_with_outline(lab), args.repeats)
+        parse = _times(functools.partial(parse_lab, text, name), args.repeats)
+        build = _times(functools.partial(World, lab), args.repeats)
+        both = _times(functools.partial(_world_with_outline, lab), args.repeats)
         print(f"{name} | {len(text)} | {len(lab.walls)} | {_summary(parse)} | {_summary(build)} | {_summary(both)}")
     return 0
 

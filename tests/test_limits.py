@@ -321,7 +321,9 @@ def test_a_misspelt_target_is_skipped_with_one_warning_naming_file_line_and_elem
 
 def test_a_misspelt_corner_and_position_are_warned_about_too() -> None:
     with pytest.warns(FormatWarning, match="<Coner> in <Wall>"):
-        parse_lab(_lab('<Wall><Corner X="1" Y="1"/><Corner X="2" Y="1"/><Corner X="2" Y="2"/><Coner X="1" Y="2"/></Wall>'))
+        parse_lab(
+            _lab('<Wall><Corner X="1" Y="1"/><Corner X="2" Y="1"/><Corner X="2" Y="2"/><Coner X="1" Y="2"/></Wall>')
+        )
     with pytest.warns(FormatWarning, match="<Postion> in <Grid>"):
         parse_grid('<Grid><Position X="1" Y="1"/><Postion X="2" Y="1"/></Grid>')
 

@@ -109,7 +109,9 @@ def check_scoring(scoring: Any, modes: Sequence[int]) -> int | None:
     if scoring is None:
         return None
     if isinstance(scoring, bool) or not isinstance(scoring, numbers.Integral) or int(scoring) not in modes:
-        raise ValueError(f"scoring must be None or one of the scoring modes {min(modes)}-{max(modes)} (§8), got {scoring!r}")
+        raise ValueError(
+            f"scoring must be None or one of the scoring modes {min(modes)}-{max(modes)} (§8), got {scoring!r}"
+        )
     return int(scoring)
 
 

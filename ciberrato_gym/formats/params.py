@@ -222,7 +222,8 @@ def params_to_xml(p: SimParams, n_beacons: int) -> str:
         f'\t\tCompassNoise="{fmt_exact(p.compass_noise)}" BeaconNoise="{fmt_exact(p.beacon_noise)}" '
         f'ObstacleNoise="{fmt_exact(p.obstacle_noise)}"',
         f'\t\tMotorsNoise="{fmt_exact(p.motors_noise)}" KeyTime="{p.key_time}"',
-        f'\t\tGPS="{_on(p.gps)}" GPSLinNoise="{fmt_exact(p.gps_lin_noise)}" GPSDirNoise="{fmt_exact(p.gps_dir_noise)}" ',
+        f'\t\tGPS="{_on(p.gps)}" GPSLinNoise="{fmt_exact(p.gps_lin_noise)}" '
+        f'GPSDirNoise="{fmt_exact(p.gps_dir_noise)}" ',
         f'\t\tBeaconSensor="{_on(p.beacon_sensor)}" ',
         f'\t\tCompassSensor="{_on(p.compass_sensor)}" ',
         f'\t\tScoreSensor="{_on(p.score_sensor)}" ShowActions="{p.show_actions}" NBeacons="{n_beacons}" ',
@@ -234,7 +235,8 @@ def params_to_xml(p: SimParams, n_beacons: int) -> str:
         f'\t\tGroundLatency="{p.ground_latency}" CompassLatency="{p.compass_latency}"',
         f'\t\tCollisionLatency="{p.collision_latency}"',
         f'\t\tBeaconAperture="{_aperture(p.beacon_aperture)}"',
-        f'\t\tReturnTimePenalty="{fmt_exact(p.return_time_penalty)}" ArrivalTimePenalty="{fmt_exact(p.arrival_time_penalty)}" ',
+        f'\t\tReturnTimePenalty="{fmt_exact(p.return_time_penalty)}" '
+        f'ArrivalTimePenalty="{fmt_exact(p.arrival_time_penalty)}" ',
         f'\t\tCollisionWallPenalty="{fmt_exact(p.collision_wall_penalty)}" '
         f'CollisionRobotPenalty="{fmt_exact(p.collision_robot_penalty)}" ',
         f'\t\tTargetReward="{fmt_exact(p.target_reward)}" HomeReward="{fmt_exact(p.home_reward)}"',

@@ -27,9 +27,12 @@ XmlSource = str | os.PathLike | bytes
 
 # C's strtod decimal syntax, ASCII only: Python's float() also takes "1_000" and non-ASCII digits
 # ("١٢"), which C's atof does not. inf/nan are matched so that they get the "not finite" message.
-_NUMBER = re.compile(r"\s*[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)\s*", re.I)
+_NUMBER = re.compile(
+    r"\s*[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)\s*", re.I | re.ASCII
+)
 _CHUNK = 65536  # bytes fed to expat at a time
-_WARNED: dict[object, object] = {}  # the warnings registry: a file read again is not warned about again
+# The warnings registry of the unknown-element warning: a file read again is not warned about again.
+_WARNED: dict[str | tuple[str, type[Warning], int], int] = {}
 
 
 def parse_number(raw: str) -> float:
@@ -218,7 +221,7 @@ def fmt_exact(value: float) -> str:
 
 
 _ATTR_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\t": "&#9;", "\n": "&#10;", "\r": "&#13;"}
-_ATTR_SPECIAL = re.compile("[&<>\"\t\n\r]")
+_ATTR_SPECIAL = re.compile('[&<>"\t\n\r]')
 
 
 def xml_attr(text: str) -> str:

@@ -101,7 +101,9 @@ class World:
         if len(self._heights) > _MAX_CATEGORIES:
             raise ValueError(f"{lab.name}: more than {_MAX_CATEGORIES} distinct wall heights")
         self.space = pymunk.Space()
-        self._add_polygons(self.space, [(lab.border, BORDER_HEIGHT)] + [(w.corners, w.height) for w in self.solid_walls])
+        self._add_polygons(
+            self.space, [(lab.border, BORDER_HEIGHT)] + [(w.corners, w.height) for w in self.solid_walls]
+        )
         corners = [c for w in self.solid_walls for c in w.corners] + list(lab.border)
         # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
         self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
