@@ -66,6 +66,8 @@ DEFAULT_HOME_REWARD = 100.0
 
 # --- §8 live scores ------------------------------------------------------------------------
 SCORE_BITS = 32  # the live score is an unsigned 32-bit integer (§8.1, §8.5.2)
+# The widest whole number the files carry: a C int in the parameters, the unsigned live score in logs.
+MAX_WHOLE_NUMBER = 2**SCORE_BITS - 1
 COMPETITIVE_BASE_PENALTY = 100  # §8.6: the penalty starts at 100 + 100·nTargets in mode 0
 COMPETITIVE_TARGET_PENALTY = 100  # per target, and for starting the return (§8.6)
 COMPETITIVE_VISIT_SCORE = 100  # BASESCORE: added while VisitingLed is on in Running (§8.6)
@@ -87,6 +89,7 @@ DEFAULT_PORT = 6000
 MAX_REGISTRATION_BYTES = 1023
 MAX_ACTION_BYTES = 1023
 MAX_VIEWER_COMMAND_BYTES = 63
+MAX_UDP_PAYLOAD = 65_507  # the most one IPv4 UDP datagram carries: the expanded <Lab> a viewer gets (§9.5)
 
 # --- limits of this implementation (the original accepts anything and then hangs or crashes) ---
 # A lab side longer than this is refused when the file is read: the official labs are 28×14, and
@@ -111,7 +114,6 @@ MAX_REQUESTS_PER_CYCLE = 1000  # NRequestsPerCycle (shipped 0); a robot has at m
 MAX_ANGLE_NOISE_DEG = 360.0  # σ of CompassNoise, BeaconNoise, GPSDirNoise (shipped max 5)
 MAX_MOTORS_NOISE = 100.0  # σ of MotorsNoise, in % (shipped max 1.5): beyond it a wheel runs backwards half the time
 MAX_GPS_LIN_NOISE = MAX_LAB_SIZE  # σ of GPSLinNoise, units (shipped max 0.5)
-MAX_C_INT = 2**31 - 1  # every whole-number attribute is a C int in the official parser
 
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1

@@ -37,7 +37,7 @@ from ciberrato_gym.formats import (
     parse_lab,
     parse_params,
 )
-from ciberrato_gym.formats.lab import Lab, Wall, row_pattern_limit
+from ciberrato_gym.formats.lab import Lab, Wall, check_lab_fits_datagram, row_pattern_limit
 from ciberrato_gym.formats.params import SimParams
 from ciberrato_gym.formats.xmlio import parse_number
 from ciberrato_gym.physics.world import World
@@ -193,6 +193,14 @@ def test_grid_slots_and_datagram_sized_labs_are_bounded() -> None:
     # A <Lab> datagram (the live viewer, at most 64 KB) goes through the same limits as a file.
     with pytest.raises(FormatError, match="Pattern"):
         parse_lab(_lab(f'<Row Pos="0" Pattern="{"|" * 20000}"/>').encode(), "datagram")
+
+
+def test_a_lab_too_big_for_one_viewer_datagram_is_detected() -> None:
+    for path in _shipped("Lab"):
+        check_lab_fits_datagram(parse_lab(path), str(path))
+    with pytest.raises(FormatError, match="UDP datagram") as err:
+        check_lab_fits_datagram(parse_lab(rows_lab()), "big.xml")
+    assert err.value.source == "big.xml"
 
 
 def test_entity_declarations_are_refused() -> None:

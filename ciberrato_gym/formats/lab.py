@@ -24,6 +24,7 @@ from ..constants import (
     MAX_CORNERS_PER_WALL,
     MAX_LAB_SIZE,
     MAX_TARGETS,
+    MAX_UDP_PAYLOAD,
     MAX_WALL_CORNERS,
     MAX_WALLS,
     ROW_LAST_COLUMN,
@@ -366,3 +367,20 @@ def lab_to_xml(lab: Lab, expand: bool = False) -> str:
             lines.append(f'\t<Row Pos="{item.pos}" Height="{n(item.height)}" Pattern="{xml_attr(item.pattern)}"/>')
     lines.append("</Lab>")
     return "\n".join(lines) + "\n"
+
+
+def check_lab_fits_datagram(lab: Lab, label: str) -> None:
+    """Refuse a lab whose expanded XML cannot reach a viewer: the simulator answers ``<LabReq/>``
+    with it in one UDP datagram (§9.5), and one carries at most ``MAX_UDP_PAYLOAD`` bytes.
+
+    Not part of :func:`parse_lab`: the env and the scorers take any lab within the format's
+    limits; only a server with viewers needs this (the shipped labs are at most 8.4 KB expanded).
+    """
+    size = len(lab_to_xml(lab, expand=True).encode()) + 1  # + the trailing NUL (§9.1)
+    if size > MAX_UDP_PAYLOAD:
+        raise FormatError(
+            label,
+            f"its walls written out are {size} bytes, more than one UDP datagram carries to a viewer "
+            f"({MAX_UDP_PAYLOAD} bytes, §9.5): use fewer walls",
+            "Lab",
+        )

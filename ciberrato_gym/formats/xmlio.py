@@ -20,7 +20,7 @@ from collections.abc import Mapping, Set
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..constants import MAX_C_INT, MAX_XML_ELEMENTS, MAX_XML_FILE_BYTES
+from ..constants import MAX_WHOLE_NUMBER, MAX_XML_ELEMENTS, MAX_XML_FILE_BYTES
 from .errors import FormatError, FormatWarning
 
 XmlSource = str | os.PathLike | bytes
@@ -193,12 +193,14 @@ def get_float(el: ET.Element, attr: str, default: float | None, label: str) -> f
 
 
 def get_int(el: ET.Element, attr: str, default: int | None, label: str) -> int:
-    """An integer attribute (C ``atoi``-like: ``"5000.0"`` is accepted as 5000), within a C int."""
+    """An integer attribute (C ``atoi``-like: ``"5000.0"`` is accepted as 5000) of at most 32 bits."""
     value = get_float(el, attr, None if default is None else float(default), label)
     if value != int(value):
         raise FormatError(label, f"{el.get(attr)!r} is not a whole number", el.tag, attr)
-    if abs(value) > MAX_C_INT:
-        raise FormatError(label, f"{el.get(attr)!r} is beyond the range of a whole number (±{MAX_C_INT})", el.tag, attr)
+    if abs(value) > MAX_WHOLE_NUMBER:
+        raise FormatError(
+            label, f"{el.get(attr)!r} is beyond the range of a whole number (±{MAX_WHOLE_NUMBER})", el.tag, attr
+        )
     return int(value)
 
 
