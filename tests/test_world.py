@@ -87,3 +87,25 @@ def test_world_copies_rebuild_the_same_geometry(raw: bool, how: str) -> None:
     twin = pickle.loads(pickle.dumps(world)) if how == "pickle" else copy.deepcopy(world)
     assert twin.space is not world.space and twin.raw_queries is raw and twin._solid.raw is raw
     assert _answers(twin) == _answers(world)
+
+
+@pytest.mark.parametrize("year", ["rmi-2425", "rmi-2324"])  # a wall maze and a line lab
+def test_the_balanced_insertion_order_changes_no_answer(year: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The World inserts its edges in a balanced order (linear-time builds); the order the lab
+    lists them in, as before, gives exactly the same answers, on both query paths."""
+    import ciberrato_gym.physics.world as world_module
+
+    lab = parse_lab(preset(year, "C4")[0])
+    balanced = [_answers(World(lab, raw_queries=raw)) for raw in (True, False)]
+    monkeypatch.setattr(world_module, "balanced_order", lambda points: list(range(len(points))))
+    listed = [_answers(World(lab, raw_queries=raw)) for raw in (True, False)]
+    assert balanced == listed
+
+
+def test_a_long_row_of_walls_builds_in_a_balanced_tree() -> None:
+    """The order is a permutation that starts at the median of the Z-order sort (the tree's root)."""
+    from ciberrato_gym.physics.world import balanced_order
+
+    points = np.array([(float(i), 0.0) for i in range(1000)])
+    order = balanced_order(points)
+    assert sorted(order) == list(range(1000)) and order[0] == 500 and set(order[1:3]) == {250, 750}
