@@ -125,6 +125,19 @@ def test_a_100_kb_lab_of_rows_is_refused_at_the_wall_limit() -> None:
     assert err.value.element == "Row" and f"more than {C.MAX_WALLS} wall" in str(err.value)
 
 
+@pytest.mark.parametrize("command", ["serve", "rollout"])
+def test_the_commands_refuse_a_100_kb_lab_in_one_line_with_exit_2(command: str, tmp_path: Path) -> None:
+    """Issue 24: `serve --lab` on a 100 KB lab printed no "listening" line within 100 s."""
+    row = f'<Row Pos="0" Pattern="{"|  " * 13 + "|"}"/>'
+    path = tmp_path / "rows-lab.xml"
+    path.write_text(_lab(row * (100_000 // len(row))))
+    extra = ["--port", "0"] if command == "serve" else ["--policy", "wander"]
+    cmd = [sys.executable, "-m", "ciberrato_gym", command, "--lab", str(path), *extra]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=REPO_DIR)
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert run.stderr.strip().count("\n") == 0 and str(path) in run.stderr and "<Row>" in run.stderr
+
+
 def test_one_wall_more_than_the_limits_is_refused() -> None:
     for text, element in (
         (rows_lab(C.MAX_WALLS + 1), "Row"),
