@@ -66,6 +66,8 @@ DEFAULT_HOME_REWARD = 100.0
 
 # --- §8 live scores ------------------------------------------------------------------------
 SCORE_BITS = 32  # the live score is an unsigned 32-bit integer (§8.1, §8.5.2)
+# The widest whole number the files carry: a C int in the parameters, the unsigned live score in logs.
+MAX_WHOLE_NUMBER = 2**SCORE_BITS - 1
 COMPETITIVE_BASE_PENALTY = 100  # §8.6: the penalty starts at 100 + 100·nTargets in mode 0
 COMPETITIVE_TARGET_PENALTY = 100  # per target, and for starting the return (§8.6)
 COMPETITIVE_VISIT_SCORE = 100  # BASESCORE: added while VisitingLed is on in Running (§8.6)
@@ -87,12 +89,31 @@ DEFAULT_PORT = 6000
 MAX_REGISTRATION_BYTES = 1023
 MAX_ACTION_BYTES = 1023
 MAX_VIEWER_COMMAND_BYTES = 63
+MAX_UDP_PAYLOAD = 65_507  # the most one IPv4 UDP datagram carries: the expanded <Lab> a viewer gets (§9.5)
 
 # --- limits of this implementation (the original accepts anything and then hangs or crashes) ---
 # A lab side longer than this is refused when the file is read: the official labs are 28×14, and
 # a 1e9-unit lab would make the cell grid the scorers search (and the renderer) unbounded.
 MAX_LAB_SIZE = 200.0  # units per side (100 cells); also what the GPS observation's bounds cover
 MAX_SENSOR_LATENCY = 1000  # cycles; every sensor keeps a FIFO of this length (§5.1)
+# The limits below bound the work a file can cause before anything is built. Each is set far above
+# every shipped lab (docs/limits.md measures them: the factor is in brackets).
+MAX_XML_FILE_BYTES = 1_048_576  # one Lab, Grid or Parameters file, checked before parsing (shipped max 1,496: ×700)
+MAX_XML_ELEMENTS = 20_000  # elements of one file, counted while parsing (shipped max 24: ×800)
+MAX_BEACONS = 100  # <Beacon> elements of a lab (shipped max 5: ×20)
+MAX_TARGETS = 100  # <Target> elements of a lab (shipped max 5: ×20)
+MAX_WALLS = 1_000  # wall polygons once the Rows are decoded (shipped max 59: ×17; a 28×14 lab's 13 Rows hold < 600)
+MAX_WALL_CORNERS = 4_000  # corners of all walls together, the World's edges (shipped max 236: ×17)
+MAX_CORNERS_PER_WALL = 100  # <Corner> elements of one <Wall> (shipped labs have none; a square has 4)
+# A Row pattern holds 3 characters per cell column less the last separator (41 for 14 columns,
+# §7.2); the seed-c4 files carry up to 3 more (trailing spaces, a '+', a '|'), so one cell's worth
+# of characters past the arena is accepted and anything longer (walls far outside it) refused.
+ROW_PATTERN_SLACK = 3
+MAX_GRID_SLOTS = 100  # <Position> elements of a grid (shipped max 1; the [N] default grid has 5)
+MAX_REQUESTS_PER_CYCLE = 1000  # NRequestsPerCycle (shipped 0); a robot has at most 4 + MAX_BEACONS + 3 sensors
+MAX_ANGLE_NOISE_DEG = 360.0  # σ of CompassNoise, BeaconNoise, GPSDirNoise (shipped max 5)
+MAX_MOTORS_NOISE = 100.0  # σ of MotorsNoise, in % (shipped max 1.5): beyond it a wheel runs backwards half the time
+MAX_GPS_LIN_NOISE = MAX_LAB_SIZE  # σ of GPSLinNoise, units (shipped max 0.5)
 
 # --- §8 map files ----------------------------------------------------------------------------
 MAP_COLUMNS = 55  # 4 * 14 - 1
