@@ -218,6 +218,8 @@ def _feed(path: Path, reader: _Reader) -> str | None:
         parser.close()
     except OSError as err:
         raise FormatError(reader.label, f"cannot be read ({err.strerror})") from None
+    except LookupError as err:  # a declared encoding expat and Python do not know
+        raise FormatError(reader.label, f"not a CiberRato log: {err}") from None
     except ET.ParseError as err:
         if reader.root is None:
             raise FormatError(reader.label, f"not a CiberRato log: not well-formed XML ({err})") from None

@@ -233,6 +233,15 @@ def test_an_unknown_declared_encoding_is_a_format_error_naming_the_file(tmp_path
     assert err.value.source == str(path)
 
 
+def test_a_log_with_an_unknown_declared_encoding_is_a_format_error(tmp_path: Path) -> None:
+    from ciberrato_gym.logread import read_log  # view and replay read logs through it
+
+    path = tmp_path / "enc.log"
+    path.write_text('<?xml version="1.0" encoding="foo"?>\n<Log/>')
+    with pytest.raises(FormatError, match="unknown encoding"):
+        read_log(path)
+
+
 def test_rollout_reports_a_bad_encoding_in_one_line_with_exit_2(tmp_path: Path) -> None:
     path = tmp_path / "enc-lab.xml"
     path.write_text('<?xml version="1.0" encoding="foo"?>\n' + C4_LAB)
