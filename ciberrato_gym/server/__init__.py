@@ -2,10 +2,27 @@
 
 ``protocol`` turns datagrams into core objects and back, ``log`` writes the ``--log`` file,
 ``server`` runs the cycle loop over the :class:`~ciberrato_gym.physics.simulator.Simulator`
-core, ``answers`` decides when a robot has finished answering (sync mode), ``cli`` parses the
-official simulator's flags and ``bench`` measures sync-mode speed.
+core, ``answers`` decides when a robot has finished answering (sync mode), ``listen`` binds
+the public port before anything slow is built, ``agents`` runs ``--agent`` commands, ``cli``
+parses the official simulator's flags and ``bench`` measures sync-mode speed.
+
+``Server`` and ``ServerConfig`` are imported on first use, so that ``serve`` can bind its port
+before the core is imported.
 """
 
-from .server import Server, ServerConfig
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .server import Server, ServerConfig
 
 __all__ = ["Server", "ServerConfig"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        from . import server
+
+        return getattr(server, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,4 +1,5 @@
-"""``python -m ciberrato_gym.server.bench``: sync-mode cycles/s with a Python agent over UDP loopback.
+"""``python -m ciberrato_gym.server.bench``: sync-mode cycles/s with a Python agent over UDP loopback,
+and (``--launch N``) how soon a freshly launched ``serve`` listens and answers a registration.
 
 The server runs in this process (a thread); the agent, a small reactive wanderer that parses
 every Measures with ElementTree as pClient does, runs in a child process so the two do not
@@ -11,7 +12,10 @@ times the bare in-process ``step()``.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import socket
+import statistics
 import subprocess
 import sys
 import threading
@@ -84,15 +88,84 @@ def bench_step(cycles: int) -> float:
     return (time.perf_counter() - began) / cycles
 
 
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _bound(port: int) -> bool:
+    """Is a UDP socket bound to ``port`` (``/proc/net/udp``)?"""
+    suffix = f":{port:04X}"
+    try:
+        with open("/proc/net/udp") as f:
+            return any(len(cols) > 1 and cols[1].endswith(suffix) for cols in map(str.split, f))
+    except OSError:
+        return False
+
+
+def launch_once(command: list[str], timeout: float = 10.0) -> tuple[float, float, float]:
+    """Seconds from launching ``command`` (a serve on a free port) to: its port bound, the Reply
+    to a registration (sent every 5 ms from launch, as a pClient started at once would be), and
+    its ``listening`` line on stderr."""
+    port = _free_port()
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    probe.settimeout(0.005)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    began = time.perf_counter()
+    proc = subprocess.Popen([*command, "--port", str(port), "--max-seconds", str(timeout)],
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=env)  # fmt: skip
+    heard: list[float] = []
+    reader = threading.Thread(target=lambda: heard.extend(
+        time.perf_counter() for line in proc.stderr or () if "listening on" in line), daemon=True)  # fmt: skip
+    reader.start()
+    bound = reply = float("nan")
+    try:
+        while time.perf_counter() - began < timeout and reply != reply:
+            if bound != bound and _bound(port):
+                bound = time.perf_counter() - began
+            probe.sendto(b'<Robot Name="launch" Id="1"/>', ("127.0.0.1", port))
+            try:
+                if b"Ok" in probe.recvfrom(4096)[0]:
+                    reply = time.perf_counter() - began
+            except (TimeoutError, ConnectionRefusedError):
+                pass
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(10)
+        reader.join(5)
+        probe.close()
+    return bound, reply, (heard[0] - began) if heard else float("nan")
+
+
+def bench_launch(runs: int, command: list[str]) -> list[tuple[str, float, float, float]]:
+    """(what, min, median, max) in ms over ``runs`` launches."""
+    rows = [launch_once(command) for _ in range(runs)]
+    names = ("port bound", "Reply to a registration", "'listening' line")
+    out = []
+    for k, name in enumerate(names):
+        ms = [r[k] * 1e3 for r in rows]
+        out.append((name, min(ms), statistics.median(ms), max(ms)))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ciberrato_gym.server.bench", description=__doc__)
     ap.add_argument("--cycles", type=int, default=5000, help="SimTime of the run (5000)")
     ap.add_argument("--log", help="also write a log file (measures the logging cost)")
     ap.add_argument("--datagrams", type=int, choices=(1, 2), help="only this agent (default: both)")
+    ap.add_argument("--launch", type=int, metavar="N", help="only time N launches of serve to listening")
     ap.add_argument("--agent", type=int, metavar="PORT", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.agent is not None:
         agent(args.agent, args.datagrams or 1)
+        return 0
+    if args.launch:
+        command = [sys.executable, "-m", "ciberrato_gym", "serve"]
+        print(f"launch of `{' '.join(command[1:])}` ({args.launch} runs): min / median / max")
+        for name, lo, mid, hi in bench_launch(args.launch, command):
+            print(f"  {name}: {lo:.0f} / {mid:.0f} / {hi:.0f} ms")
         return 0
     for datagrams in (args.datagrams,) if args.datagrams else (1, 2):
         rate = bench_server(args.cycles, args.log, datagrams)

@@ -1,45 +1,80 @@
-"""``ciberrato-gym serve``: the official simulator's flags (§12) plus sync/autostart, into a Server."""
+"""``ciberrato-gym serve``: the official simulator's flags (§12) plus sync/autostart, into a Server.
+
+The order of ``main`` is what makes the start race-free: the flags are checked (one line,
+exit 2), the public port is bound, ``--agent`` commands are started, and only then is the
+slow part built (the core's imports, the lab, the scorer). A registration sent meanwhile
+waits in the kernel's queue and is answered in the first cycle. Heavy modules are imported
+inside functions for that reason.
+"""
 
 from __future__ import annotations
 
 import argparse
 import errno
+import math
+import signal
 import sys
+import threading
+import time
+from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING
 
 from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
-from ..formats import FormatError, SimParams, parse_grid, parse_lab, parse_params
-from ..resources import labs_dir, preset
-from .server import Server, ServerConfig
+from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
+from .agents import Agents
+from .listen import bind_public, reach_warning
+
+if TYPE_CHECKING:
+    import socket
+
+    from ..formats import SimParams
+    from .server import Server, ServerConfig
 
 MAX_PORT = 65535
+PREFIX = "ciberrato-gym serve"
+AGENT_POLL_S = 0.1
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="ciberrato-gym serve",
-        description="A drop-in CiberRato simulator over UDP (default: the RMI 2024/25 C4 preset).",
+        description="A drop-in CiberRato simulator over UDP (default: the RMI 2024/25 C4 preset, scoring 3).",
         allow_abbrev=False,
     )
     official = ap.add_argument_group("flags of the official simulator")
-    official.add_argument("--lab", help="Lab XML (default: the param file's Lab, else the C4 preset)")
-    official.add_argument("--grid", help="Grid XML (default: the param file's Grid, else the C4 preset)")
-    official.add_argument("--param", help="Parameters XML (default: the C4 preset config)")
+    official.add_argument("--lab", help="Lab XML (default: the param file's Lab, else the preset's)")
+    official.add_argument("--grid", help="Grid XML (default: the param file's Grid, else the preset's)")
+    official.add_argument("--param", help="Parameters XML (default: the preset's config)")
     official.add_argument("--log", help="write the log file (§10)")
     official.add_argument("--port", type=int, default=DEFAULT_PORT, help="registration port (0 = any free port)")
-    official.add_argument("--scoring", type=int, default=0, choices=range(8), help="scoring mode (§8)")
+    official.add_argument(
+        "--scoring", type=int, choices=range(8), help="scoring mode (§8; default: the preset's official mode, else 0)"
+    )
     official.add_argument("--gps", action="store_true", help="switch the GPS on")
     official.add_argument("--beacon", action="store_true", help="switch the beacon sensor on")
     official.add_argument("--compass", action="store_true", help="switch the compass on")
     official.add_argument("--showactions", action="store_true", help="ShowActions in the written parameters")
     official.add_argument("--showgraph", type=int, metavar="ID", help="accepted and ignored (no GUI)")
     ours = ap.add_argument_group("ciberrato-gym additions")
+    ours.add_argument(
+        "--challenge", metavar="NAME", help=f"an official challenge's files and mode ({DEFAULT_CHALLENGE})"
+    )
+    ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge ({DEFAULT_YEAR})")
+    ours.add_argument(
+        "--agent",
+        action="append",
+        metavar="CMD",
+        help="start this agent command once listening (shell-split; {pos}, {port} are replaced); implies "
+        "--autostart; repeat it, or give --robots N, for several robots",
+    )
     mode = ours.add_mutually_exclusive_group()
     mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
     mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
     ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most MS for an answer (1000)")
     ours.add_argument(
-        "--sync-silence", type=float, default=2.0, metavar="S", help="sync: stop waiting for a robot silent S s (2)"
+        "--sync-silence", type=float, default=2.0, metavar="S", help="stop waiting for a robot silent S s (2)"
     )
     ours.add_argument(
         "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: answered = MS without a datagram (auto)"
@@ -51,12 +86,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="sync: ask /proc whether a local agent has finished answering (default on)",
     )
     ours.add_argument("--autostart", action="store_true", help="start the run when the robots have registered")
-    ours.add_argument("--robots", type=int, default=1, metavar="N", help="--autostart waits for N robots (1)")
+    ours.add_argument("--robots", type=int, metavar="N", help="--autostart waits for N robots (1)")
     ours.add_argument(
         "--exit-on-finish",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="exit when the run has finished (default: on with --sync or --autostart)",
+        help="exit when the run has finished (default: on with --sync, --autostart or --agent)",
     )
     ours.add_argument("--grace", type=float, default=1.0, metavar="S", help="seconds served after the finish (1)")
     ours.add_argument("--max-seconds", type=float, metavar="S", help="exit after this wall time in any case")
@@ -73,12 +108,110 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def load_params(args: argparse.Namespace) -> tuple[SimParams, Path, Path]:
+# --- checking the flags (before binding anything) ------------------------------------------------
+
+
+def _numbers(args: argparse.Namespace) -> list[tuple[str, float | None, str]]:
+    """(flag, value, rule) of every numeric flag; rule is one of ``>0``, ``>=0``, ``port``, ``any``."""
+    offset = args.gps_offset or (None, None)
+    return [
+        ("--port", args.port, "port"),
+        ("--web", args.web, "port"),
+        ("--robots", args.robots, ">0"),
+        ("--sync-timeout", args.sync_timeout, ">0"),
+        ("--sync-silence", args.sync_silence, ">0"),
+        ("--sync-settle", args.sync_settle, ">=0"),
+        ("--grace", args.grace, ">=0"),
+        ("--max-seconds", args.max_seconds, ">0"),
+        ("--seed", args.seed, ">=0"),
+        ("--gps-offset", offset[0], "any"),
+        ("--gps-offset", offset[1], "any"),
+    ]
+
+
+def check_flags(args: argparse.Namespace) -> str | None:
+    """The first numeric flag out of its range, as one line; None if all are fine."""
+    for flag, value, rule in _numbers(args):
+        if value is None:
+            continue
+        if not math.isfinite(value):
+            return f"{flag} {value}: not a finite number"
+        if rule == "port" and not 0 <= value <= MAX_PORT:
+            return f"{flag} {value:g}: a port is 0..{MAX_PORT}"
+        if rule == ">0" and value <= 0:
+            return f"{flag} {value:g}: must be greater than 0"
+        if rule == ">=0" and value < 0:
+            return f"{flag} {value:g}: must be 0 or more"
+    agents = args.agent or []
+    if len(agents) > 1 and args.robots is not None and args.robots != len(agents):
+        return f"--robots {args.robots} with {len(agents)} --agent commands: give one command, or one per robot"
+    if args.year is not None and args.challenge is None:
+        return "--year needs --challenge (e.g. --challenge C1 --year rmi-2425)"
+    return None
+
+
+# --- which files, which mode ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Setup:
+    """The files to load and the scoring mode, with where the mode came from (for the start-up line)."""
+
+    param: Path
+    lab: Path | None  # None: the param file's Lab, else the preset's
+    grid: Path | None
+    preset: Challenge
+    scoring: int
+    mode_note: str
+
+
+def choose_setup(args: argparse.Namespace) -> Setup:
+    """A preset (no --lab/--grid/--param, or --challenge) runs in its official mode unless
+    --scoring says otherwise; the user's own files in mode 0, the simulator's default."""
+    named = args.challenge is not None
+    base = challenge(args.year or DEFAULT_YEAR, args.challenge or DEFAULT_CHALLENGE)
+    lab0, grid0, config0 = base.paths()
+    own = not named and any(x is not None for x in (args.lab, args.grid, args.param))
+    lab = Path(args.lab) if args.lab else None
+    grid = Path(args.grid) if args.grid else None
+    param = Path(args.param) if args.param else config0
+    if not own:
+        lab, grid = lab or lab0, grid or grid0
+    if args.scoring is not None:
+        return Setup(param, lab, grid, base, args.scoring, "as --scoring says")
+    if not own:
+        return Setup(param, lab, grid, base, base.scoring, f"the official mode of {base.year} {base.name}")
+    match = _official_lab(lab)
+    note = "mode 0, the simulator's default"
+    if match is not None and match.scoring != 0:
+        note += f"; the start scripts pass --scoring {match.scoring} for {match.year} {match.name}"
+    return Setup(param, lab, grid, base, 0, note)
+
+
+def _official_lab(lab: Path | None) -> Challenge | None:
+    """The official challenge whose lab file has exactly these bytes, if any."""
+    if lab is None:
+        return None
+    try:
+        data = lab.read_bytes()
+    except OSError:
+        return None
+    for c in official_challenges().values():
+        path = labs_dir() / c.lab
+        if path.exists() and path.stat().st_size == len(data) and path.read_bytes() == data:
+            return c
+    return None
+
+
+def load_params(args: argparse.Namespace, setup: Setup | None = None) -> tuple[SimParams, Path, Path]:
     """Parameters with the command-line overrides, and the lab and grid paths to load."""
-    lab0, grid0, config0 = preset()
-    params = parse_params(args.param or config0)
-    lab = Path(args.lab or params.lab or lab0)
-    grid = Path(args.grid or params.grid or grid0)
+    from ..formats import parse_params
+
+    setup = setup or choose_setup(args)
+    lab0, grid0, _ = setup.preset.paths()
+    params = parse_params(setup.param)
+    lab = setup.lab or Path(params.lab or lab0)
+    grid = setup.grid or Path(params.grid or grid0)
     params = params.replace(
         lab=_written_name(lab),
         grid=_written_name(grid),
@@ -105,24 +238,44 @@ def _gps_offset(args: argparse.Namespace) -> tuple[float, float] | None:
     return (args.gps_offset[0], args.gps_offset[1]) if args.gps_offset else None
 
 
-def config_from_args(args: argparse.Namespace) -> ServerConfig:
-    params, lab, grid = load_params(args)
-    exit_on_finish = args.exit_on_finish if args.exit_on_finish is not None else args.sync or args.autostart
+def robots_wanted(args: argparse.Namespace) -> int:
+    """Robots the run waits for: --robots, else one per --agent command, else 1."""
+    if args.robots is not None:
+        return int(args.robots)
+    return max(1, len(args.agent or []))
+
+
+def agent_commands(args: argparse.Namespace) -> list[str]:
+    """One command per robot: the --agent commands, or the one command --robots times."""
+    commands = list(args.agent or [])
+    if len(commands) == 1:
+        commands *= robots_wanted(args)
+    return commands
+
+
+def config_from_args(args: argparse.Namespace, setup: Setup | None = None) -> ServerConfig:
+    from ..formats import parse_grid, parse_lab
+    from .server import ServerConfig
+
+    setup = setup or choose_setup(args)
+    params, lab, grid = load_params(args, setup)
+    autostart = args.autostart or bool(args.agent)
+    exit_on_finish = args.exit_on_finish if args.exit_on_finish is not None else args.sync or autostart
     return ServerConfig(
         lab=parse_lab(lab),
         grid=parse_grid(grid),
         params=params,
         host=args.host,
         port=args.port,
-        scoring=args.scoring,
+        scoring=setup.scoring,
         log_path=args.log,
         sync=args.sync,
         sync_timeout_ms=args.sync_timeout,
         silent_after_s=args.sync_silence,
         sync_settle_ms=args.sync_settle,
         sync_proc=args.sync_proc,
-        autostart=args.autostart,
-        autostart_robots=max(1, args.robots),
+        autostart=autostart,
+        autostart_robots=robots_wanted(args),
         exit_on_finish=exit_on_finish,
         grace_s=args.grace,
         max_seconds=args.max_seconds,
@@ -133,60 +286,170 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
 
 
 def check(config: ServerConfig) -> str | None:
-    """A reason the run cannot work as asked, found before binding."""
+    """A reason the run cannot work as asked (the config's own checks)."""
     if not 0 <= config.port <= MAX_PORT:
-        return f"--port {config.port}: a UDP port is 0..{MAX_PORT}"
+        return f"--port {config.port}: a port is 0..{MAX_PORT}"
     slots = len(config.grid.positions)
     if config.autostart and config.autostart_robots > slots:
         return f"--robots {config.autostart_robots}: the grid has only {slots} slot(s)"
-    if config.log_path is not None and not Path(config.log_path).resolve().parent.is_dir():
-        return f"--log {config.log_path}: the folder does not exist"
+    return _log_problem(config.log_path)
+
+
+def _log_problem(log: str | None) -> str | None:
+    if log is not None and not Path(log).resolve().parent.is_dir():
+        return f"--log {log}: the folder does not exist"
     return None
+
+
+# --- running ---------------------------------------------------------------------------------
+
+
+def _say(text: str) -> None:
+    print(f"{PREFIX}: {text}", file=sys.stderr, flush=True)
+
+
+def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = None) -> int:
+    if agents is not None:
+        agents.stop(wait=0.5)
+    if sock is not None:
+        sock.close()
+    _say(text)
+    return 2
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    problem = check_flags(args) or _log_problem(args.log)
+    if problem:
+        return _fail(problem)
     try:
-        config = config_from_args(args)
+        setup = choose_setup(args)
+    except FileNotFoundError as err:
+        return _fail(str(err))
+    try:
+        sock = bind_public(args.host, args.port)  # first: registrations queue from now on
+    except OSError as err:
+        return _fail(_bind_problem(args.host, args.port, err))
+    agents = Agents()
+    try:
+        return _start_and_serve(args, setup, sock, agents)
+    finally:
+        agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
+
+
+def _start_and_serve(args: argparse.Namespace, setup: Setup, sock: socket.socket, agents: Agents) -> int:
+    try:
+        agents.start(agent_commands(args), sock.getsockname()[1])
+    except (OSError, ValueError) as err:
+        return _fail(f"--agent: {err}", agents, sock)
+    built = _build(args, setup, sock)
+    if isinstance(built, str):
+        return _fail(built, agents, sock)
+    server, config = built
+    _announce(args, setup, config, server)
+    viewer = _start_web(args, config, server)
+    if isinstance(viewer, str):
+        server.close()
+        return _fail(viewer, agents)
+    return _serve(server, agents, config)
+
+
+def _build(args: argparse.Namespace, setup: Setup, sock: socket.socket) -> tuple[Server, ServerConfig] | str:
+    """The Server on the bound socket, or the one-line reason it cannot be built."""
+    from ..formats import FormatError
+    from .server import Server
+
+    try:
+        config = config_from_args(args, setup)
         problem = check(config)
         if problem:
-            print(f"ciberrato-gym serve: {problem}", file=sys.stderr)
-            return 2
-        server = Server(config)
+            return problem
+        return Server(config, sock=sock), config
     except (FormatError, FileNotFoundError) as err:
-        print(f"ciberrato-gym serve: {err}", file=sys.stderr)
-        return 2
+        return str(err)
     except ValueError as err:  # a lab the scoring mode cannot score (a beacon off the line network)
-        print(f"ciberrato-gym serve: --scoring {args.scoring}: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"ciberrato-gym serve: {_bind_problem(args.host, args.port, err)}", file=sys.stderr)
-        return 2
+        return f"--scoring {setup.scoring}: {err}"
+
+
+def _announce(args: argparse.Namespace, setup: Setup, config: ServerConfig, server: Server) -> None:
     how = "sync" if config.sync else "realtime"
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
-    where = f"{config.host}:{server.port}"
-    print(f"ciberrato-gym serve: listening on {where} ({how}, {start})", file=sys.stderr, flush=True)
-    if args.web is not None:
-        try:
-            from ..web.spawn import ViewerProcess  # a child process: the cycle loop keeps its core
+    if args.agent:
+        start = f"autostart, {len(agent_commands(args))} agent(s) started"
+    _say(f"listening on {config.host}:{server.port} ({how}, {start})")
+    p = config.params
+    mode = setup.mode_note if setup.mode_note.startswith("mode 0,") else f"mode {setup.scoring}, {setup.mode_note}"
+    _say(f"lab {p.lab}, grid {p.grid}, params {_written_name(setup.param)}; {mode}")
+    warning = reach_warning(config.host)
+    if warning:
+        _say(f"warning: {warning}")
 
-            url = ViewerProcess(config.host, server.port, args.web).url
-        except (RuntimeError, OSError) as err:
-            server.close()
-            print(f"ciberrato-gym serve: --web {args.web}: {err}", file=sys.stderr)
-            return 2
-        print(f"ciberrato-gym serve: viewer at {url}", file=sys.stderr, flush=True)
+
+def _start_web(args: argparse.Namespace, config: ServerConfig, server: Server) -> str | None:
+    if args.web is None:
+        return None
+    try:
+        from ..web.spawn import ViewerProcess  # a child process: the cycle loop keeps its core
+
+        url = ViewerProcess(config.host, server.port, args.web).url
+    except (RuntimeError, OSError) as err:
+        return f"--web {args.web}: {err}"
+    _say(f"viewer at {url}")
+    return None
+
+
+class _Signals:
+    """SIGTERM and SIGHUP end the run as Ctrl-C does: the loop stops, the log is closed, the
+    summary printed."""
+
+    def __init__(self, server: Server) -> None:
+        self.server, self.received = server, 0
+        self._old = {sig: signal.signal(sig, self._handle) for sig in (signal.SIGTERM, signal.SIGHUP)}
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self.received = signum
+        self.server.shutdown()
+
+    def restore(self) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def _watch_agents(agents: Agents, server: Server, grace: float) -> None:
+    """Every agent gone before the run started: nothing will start it, so stop serving."""
+    from ..physics.simulator import SimState
+
+    while not server.stopping:
+        if agents.all_exited():
+            if server.sim.state in (SimState.INIT, SimState.STOPPED) and server.sim.time == 0:
+                time.sleep(grace)
+                server.shutdown()
+            return
+        time.sleep(AGENT_POLL_S)
+
+
+def _serve(server: Server, agents: Agents, config: ServerConfig) -> int:
     status = 0
+    signals = _Signals(server)
+    if agents.agents:
+        threading.Thread(target=_watch_agents, args=(agents, server, config.grace_s), daemon=True).start()
     try:
         server.run()
     except KeyboardInterrupt:
         server.close()
         status = 130
     except ValueError as err:  # a lab the scoring mode cannot score (e.g. --scoring 1 without a loop)
-        print(f"ciberrato-gym serve: --scoring {config.scoring}: {err}", file=sys.stderr, flush=True)
+        server.close()
+        _say(f"--scoring {config.scoring}: {err}")
         status = 2
-    for line in server.summary():
-        print(f"ciberrato-gym serve: {line}", file=sys.stderr, flush=True)
+    finally:
+        signals.restore()
+    if signals.received:
+        status = 128 + signals.received
+        _say(f"stopped by {signal.Signals(signals.received).name}")
+    agents.stop()
+    for line in server.summary() + agents.summary():
+        _say(line)
     return status
 
 

@@ -15,9 +15,7 @@ from typing import TextIO
 
 from ..formats.xmlio import fmt_g
 from ..physics.robot import Measures, Robot, RobotState
-from .protocol import LED_FIELDS, format_measures, on_off, pose_attrs, robot_head, score_attrs
-
-FLUSH_EVERY = 200  # entries between flushes
+from .protocol import LED_FIELDS, format_measures, on_off, pose_attrs, robot_head, score_attrs, xml_attr
 
 
 def record_head(robot: Robot, state: RobotState | None = None) -> str:
@@ -49,17 +47,16 @@ class LogWriter:
 
     def __init__(self, path: str | Path, header: str) -> None:
         self._file: TextIO | None = open(path, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
-        self._file.write(f'<Log Date="{time.ctime()}" >\n{header}')
-        self._count = 0
+        self._file.write(f'<Log Date="{xml_attr(time.ctime())}" >\n{header}')
+        self._file.flush()
 
     def entry(self, cycle: int, records: Iterable[str]) -> None:
-        """One ``<LogInfo Time>`` with each robot's record text."""
+        """One ``<LogInfo Time>`` with each robot's record text, flushed at once: a killed server
+        (kill -9) loses no cycle it has run (issue 24)."""
         if self._file is None:
             return
         self._file.write(f'<LogInfo Time="{cycle}">\n{"".join(records)}</LogInfo>\n')
-        self._count += 1
-        if self._count % FLUSH_EVERY == 0:
-            self._file.flush()
+        self._file.flush()
 
     def close(self) -> None:
         if self._file is not None:

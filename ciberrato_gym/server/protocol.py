@@ -91,8 +91,9 @@ def on_off(flag: bool) -> str:
     return "On" if flag else "Off"
 
 
-def _attr(text: str) -> str:
-    """Escape text for a double-quoted XML attribute."""
+def xml_attr(text: str) -> str:
+    """Text as the value of a double-quoted XML attribute: ``&``, ``<``, ``>`` and ``"`` escaped.
+    The one escaping function for everything the server writes (Reply, viewer states, log)."""
     return escape(text, {'"': "&quot;"})
 
 
@@ -274,11 +275,11 @@ def pose_attrs(robot: Robot) -> str:
 def format_viewer_robot(robot: Robot, time: int) -> str:
     """The per-cycle robot state a viewer receives (§9.5)."""
     return (
-        f'<Robot Name="{_attr(robot.name)}" Id="{robot.id}" Time="{time}" {score_attrs(robot.score, unsigned=True)} '
+        f'<Robot Name="{xml_attr(robot.name)}" Id="{robot.id}" Time="{time}" {score_attrs(robot.score, unsigned=True)} '
         f'State="{robot.state.value}">\n\t<Position {pose_attrs(robot)}/>\n</Robot>\n'
     )
 
 
 def robot_head(robot: Robot, state: RobotState | None = None) -> str:
     """``<Robot Name Id State>`` as the log writes it (``state`` overrides the robot's)."""
-    return f'<Robot Name="{_attr(robot.name)}" Id="{robot.id}" State="{(state or robot.state).value}">'
+    return f'<Robot Name="{xml_attr(robot.name)}" Id="{robot.id}" State="{(state or robot.state).value}">'

@@ -33,12 +33,14 @@ from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
 from . import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
+from .listen import bind_public
 from .log import LogWriter, action_line, record_body, record_head
 
 RECV_BYTES = 4096  # larger than every input limit, so oversized datagrams are seen and refused
 PENDING_CAP = 64  # parsed datagrams kept per client between two cycles (oldest dropped)
 DRAIN_CAP = 256  # datagrams read from one socket per wake-up
 MAX_VIEWERS = 8
+VIEWER_IDLE_S = 10.0  # a viewer silent this long gives its link to a new one when all are taken
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
 SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
@@ -72,6 +74,7 @@ class ServerConfig:
     gps_offset: tuple[float, float] | None = None  # None: drawn per run, as the original
     workdir: Path = field(default_factory=Path.cwd)
     quiet: bool = False
+    hold_start: bool = True  # a Start before any robot is kept until the first one registers
 
 
 class Complaints:
@@ -123,16 +126,27 @@ class _Link:
         self.watch: ProcessWatch | None = None
         self.gone = False  # /proc saw the agent's process exit
         self.quiet: QuietPeriod | None = None  # robots: gaps inside answers are noted here
+        self.heard = False  # any valid datagram since registration
+        self.last_cycle = 0  # the simulator's Time when its last datagram was applied
+        self.silent_since: int | None = None  # the last cycle it was heard in, while it is silent
+        self.refused = False  # the kernel said nobody listens there any more (ICMP unreachable)
 
     def send(self, text: str) -> None:
-        with contextlib.suppress(OSError):  # vanished client (ICMP unreachable) or full buffer: go on
+        try:
             self.sock.send(P.encode(text))
+        except ConnectionRefusedError:  # ICMP port unreachable: the client's socket is closed
+            self.refused = True
+        except OSError:  # a full buffer: go on
+            pass
 
     def drain(self, complain: Callable[[str], None]) -> None:
         for _ in range(DRAIN_CAP):
             try:
                 data = self.sock.recv(RECV_BYTES)
             except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:
+                self.refused = True
                 return
             except OSError:
                 return
@@ -148,7 +162,7 @@ class _Link:
             if self.answers and self.quiet is not None:
                 self.quiet.gap(now - self.last_heard)
             self.answers += 1
-            self.last_heard = now
+            self.last_heard, self.heard = now, True
 
     def close(self) -> None:
         self.sock.close()
@@ -159,7 +173,9 @@ class _Link:
 class Server:
     """A CiberRato simulator over UDP; ``run()`` until finished, ``shutdown()`` from another thread."""
 
-    def __init__(self, config: ServerConfig, stderr: TextIO | None = None) -> None:
+    def __init__(self, config: ServerConfig, stderr: TextIO | None = None, sock: socket.socket | None = None) -> None:
+        """``sock``: the public port already bound (``bind_public``), so that registrations sent
+        while the world is built wait in the kernel's queue and are answered in the first cycle."""
         self.config = config
         self.complain = Complaints(stderr, quiet=config.quiet)
         # Built with the grid so that a lab the mode cannot score (no loop in modes 1/4/7, a
@@ -176,13 +192,7 @@ class Server:
             scorer=scorer,
             line_sensor=True,
         )
-        # no SO_REUSEADDR (the original sets it, §9.1): a taken port is an error, not a shared one
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            self.sock.bind((config.host, config.port))
-        except OSError:
-            self.sock.close()
-            raise
+        self.sock = sock if sock is not None else bind_public(config.host, config.port)
         self.sock.setblocking(False)
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.sock, selectors.EVENT_READ, None)
@@ -206,6 +216,12 @@ class Server:
         self._run_ended: float | None = None
         self._told_waiting = False
         self._closed = False
+        self._held_start = False  # a Start that came before any robot (hold_start)
+        self._run_resumed = time.monotonic()  # the last Start: silence is counted from it
+        self.silent: dict[int, int] = {}  # robot id -> the cycle since which it was silent (summary)
+        self.exited: dict[int, int] = {}  # robot id -> the cycle at which /proc saw its process exit
+        self.dropped_registrations = 0
+        self._told_dropped = False
 
     @property
     def port(self) -> int:
@@ -230,6 +246,11 @@ class Server:
 
     def shutdown(self) -> None:
         self._stop.set()
+
+    @property
+    def stopping(self) -> bool:
+        """``shutdown()`` was called (or the run loop has ended)."""
+        return self._stop.is_set() or self._closed
 
     def close(self) -> None:
         """End the log and close every socket (idempotent)."""
@@ -317,12 +338,19 @@ class Server:
                 link.watch.close()
                 link.watch, link.gone = None, True  # its process has exited: never waited for again
                 return None
-            return None if verdict is Verdict.WAITING else now + self._poll
-        if now - link.last_heard >= self.config.silent_after_s:
+            if verdict is Verdict.WAITING or self._is_silent(link, now):
+                return None  # answered; or alive but not reading (issue 24): not waited for
+            return now + self._poll
+        if self._is_silent(link, now):
             return None  # silent for long: not waited for until it speaks again
         settle = self.config.sync_settle_ms / 1000.0  # > 0: the fixed quiet period of the command line
         quiet = settle if settle > 0 else self.quiet.seconds
         return None if link.answers and now - link.last_heard >= quiet else self._quiet_wake(link, now, quiet)
+
+    def _is_silent(self, link: _Link, now: float) -> bool:
+        """Nothing heard from ``link`` for ``silent_after_s``, counted from the last Start at the
+        earliest (an agent waiting for the Start sends nothing, and is not silent then)."""
+        return now - max(link.last_heard, self._run_resumed) >= self.config.silent_after_s
 
     @staticmethod
     def _quiet_wake(link: _Link, now: float, quiet: float) -> float:
@@ -348,9 +376,13 @@ class Server:
             except OSError:
                 return
             try:
-                self.registrations.append((P.parse_registration(data), addr))
+                reg = P.parse_registration(data)
             except P.ProtocolError as err:
                 self.complain(f"ignored registration from {addr[0]}:{addr[1]}: {err}")
+                continue
+            if len(self.registrations) == self.registrations.maxlen:
+                self.dropped_registrations += 1  # the oldest waiting one gets no Reply
+            self.registrations.append((reg, addr))
 
     # --- one cycle ---------------------------------------------------------------------------
 
@@ -370,6 +402,36 @@ class Server:
         self._write_log(heads, arrived, was_running)
         if was_running and self.sim.state is SimState.FINISHED:
             self._run_ended = time.monotonic()
+        if self.sim.state is SimState.RUNNING:
+            self._note_silence()
+        self._note_dropped_registrations()
+
+    def _note_silence(self) -> None:
+        """Say once that a running robot fell silent (or that its process exited), with its cycle."""
+        now = time.monotonic()
+        for rid, link in self.robots.items():
+            robot = self.sim.robots.get(rid)
+            if robot is None or robot.state not in ANSWERING_STATES:
+                continue
+            if link.gone and rid not in self.exited:
+                self.exited[rid] = link.last_cycle
+                last = link.last_cycle
+                self.complain.say(f"robot {rid} {robot.name!r}: agent process exited (last heard at cycle {last})")
+            elif link.silent_since is None and not link.gone and self._is_silent(link, now):
+                link.silent_since = self.silent[rid] = link.last_cycle
+                gap = self.config.silent_after_s
+                self.complain.say(
+                    f"robot {rid} {robot.name!r} silent since cycle {link.last_cycle} (nothing for {gap:g} s); "
+                    "it is not waited for until it speaks again"
+                )
+
+    def _note_dropped_registrations(self) -> None:
+        if self.dropped_registrations and not self._told_dropped:
+            self._told_dropped = True
+            self.complain.say(
+                f"registrations came faster than they are answered: {self.dropped_registrations} got no Reply "
+                f"(at most {PENDING_CAP} wait between two cycles; said once)"
+            )
 
     def _queue_actions(self) -> dict[int, set[str]]:
         """Hand every robot's datagrams to the core; returns, per robot that sent any, the LEDs set."""
@@ -378,6 +440,11 @@ class Server:
             if not link.inbox:
                 continue
             leds = arrived.setdefault(rid, set())
+            link.last_cycle = self.sim.time
+            if link.silent_since is not None:
+                link.silent_since = None
+                self.silent.pop(rid, None)
+                self.complain.say(f"robot {rid} speaks again at cycle {self.sim.time}")
             while link.inbox:
                 action: Action = link.inbox.popleft()
                 leds.update(name for attr, name in P.LED_FIELDS if getattr(action, attr) is not None)
@@ -392,18 +459,44 @@ class Server:
             reg, addr = self.registrations.popleft()
             if reg.kind == "robot":
                 self._register_robot(reg, addr)
-            elif reg.kind == "view" and len(self.viewers) < MAX_VIEWERS:
-                link = self._link(addr, P.parse_viewer_command)
-                self.viewers.append(link)
-                link.send(P.format_reply(self.sim.params, len(self.sim.lab.beacons)))
-                self._open_log()
+            elif reg.kind == "view":
+                self._register_viewer(addr)
             else:
-                why = f"at most {MAX_VIEWERS} viewers" if reg.kind == "view" else "not supported"
-                self.complain(f"refused a {reg.kind} registration from {addr[0]}:{addr[1]} ({why})")
+                self.complain(f"refused a {reg.kind} registration from {addr[0]}:{addr[1]} (not supported)")
                 self._refuse(addr)
         cfg = self.config
         if cfg.autostart and not self._autostarted and len(self.robots) >= cfg.autostart_robots:
             self._autostarted = self._start_pending = True
+        if self._held_start and self.robots:
+            self._held_start, self._start_pending = False, True
+            self.complain.say("the Start that came before any robot now starts the run")
+
+    def _register_viewer(self, addr: tuple[str, int]) -> None:
+        """One link per address: a re-registration gets the Reply again from its existing link; a
+        link whose client is gone (ICMP unreachable) is freed; when all are taken, the one silent
+        longest (at least ``VIEWER_IDLE_S``) gives way, so one-shot ``<View/>`` senders cannot lock
+        real viewers out."""
+        self._free_gone_viewers()
+        link = next((v for v in self.viewers if v.addr == addr), None)
+        if link is None and len(self.viewers) >= MAX_VIEWERS:
+            idle = min(self.viewers, key=lambda v: v.last_heard)
+            if time.monotonic() - idle.last_heard < VIEWER_IDLE_S:
+                self.complain(f"refused a view registration from {addr[0]}:{addr[1]} (at most {MAX_VIEWERS} viewers)")
+                self._refuse(addr)
+                return
+            self.viewers.remove(idle)
+            self._forget(idle)
+        if link is None:
+            link = self._link(addr, P.parse_viewer_command)
+            self.viewers.append(link)
+        link.last_heard = time.monotonic()  # a registration is a sign of life
+        link.send(P.format_reply(self.sim.params, len(self.sim.lab.beacons)))
+        self._open_log()
+
+    def _free_gone_viewers(self) -> None:
+        for link in [v for v in self.viewers if v.refused]:
+            self.viewers.remove(link)
+            self._forget(link)
 
     def _register_robot(self, reg: P.Registration, addr: tuple[str, int]) -> None:
         if not reg.name.strip():
@@ -455,6 +548,8 @@ class Server:
     def _view_command(self, link: _Link, cmd: P.ViewerCommand) -> None:
         if cmd.kind == "Start":
             self._start_pending = True
+            if self.config.hold_start and not self.robots and self.sim.time == 0:
+                self._hold_start()
         elif cmd.kind == "Stop":
             self._stop_pending = True
         elif cmd.kind == "LabReq":
@@ -465,6 +560,13 @@ class Server:
             self.sim.remove_robot(cmd.robot_id)
         elif cmd.kind == "Reset":
             self._reset()
+
+    def _hold_start(self) -> None:
+        """A Start before any robot: kept until the first robot registers, so the clock does not
+        run (and, in sync mode, race through the run) with nobody to drive (issue 19)."""
+        if not self._held_start:
+            self._held_start = True
+            self.complain.say("Start before any robot registered: the run starts when the first robot registers")
 
     def _reset(self) -> None:
         """Remove all robots (their clients stop receiving Measures), redraw GPS, tell viewers."""
@@ -478,7 +580,7 @@ class Server:
         if self.log is not None:  # the original opens a file dialog here; we end the log instead
             self.log.close()
             self.log = None
-        self._start_pending = self._stop_pending = self._autostarted = False
+        self._start_pending = self._stop_pending = self._autostarted = self._held_start = False
         for viewer in self.viewers:
             viewer.send(P.RESTART)
 
@@ -488,8 +590,9 @@ class Server:
         if self._start_pending and self.sim.state is SimState.STOPPED:
             first = self.sim.time == 0
             self.sim.start()
+            self._run_resumed = time.monotonic()
             if first and self.sim.state is SimState.RUNNING:
-                self._run_began = time.monotonic()
+                self._run_began = self._run_resumed
                 self._write_reference_files()
         self._start_pending = self._stop_pending = False
 
@@ -528,6 +631,13 @@ class Server:
             seconds = (self._run_ended or time.monotonic()) - self._run_began
             rate = f" ({self.sim.time / seconds:,.0f} cycles/s)" if seconds > 0 and self.sim.time else ""
             lines.append(f"{self.sim.time} cycles in {seconds:.2f} s of wall time{rate}")
+        for rid, cycle in sorted(self.exited.items()):
+            lines.append(f"robot {rid}: its agent's process exited during the run (last heard at cycle {cycle})")
+        for rid, cycle in sorted(self.silent.items()):
+            if rid not in self.exited:
+                lines.append(f"robot {rid}: silent since cycle {cycle} (nothing for {self.config.silent_after_s:g} s)")
+        if self.dropped_registrations:
+            lines.append(f"{self.dropped_registrations} registration(s) got no Reply (too many at once)")
         if self.timeouts:
             lines.append(
                 f"{self.timeouts} cycle(s) waited the whole --sync-timeout for an answer "
@@ -552,6 +662,7 @@ class Server:
             link.send(P.format_measures(m))
 
     def _send_views(self) -> None:
+        self._free_gone_viewers()
         if not self.viewers:
             return
         states = [P.format_viewer_robot(r, self.sim.time) for r in self.sim.active_robots()]
