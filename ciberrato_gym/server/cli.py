@@ -69,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="start this agent command once listening (shell-split; {pos}, {port} are replaced); implies "
         "--autostart; repeat it, or give --robots N, for several robots",
     )
+    ours.add_argument(
+        "--background",
+        action="store_true",
+        help="return once the port is bound and serve on in the background (serve --background && agent)",
+    )
     mode = ours.add_mutually_exclusive_group()
     mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
     mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
@@ -330,11 +335,27 @@ def main(argv: list[str] | None = None) -> int:
         sock = bind_public(args.host, args.port)  # first: registrations queue from now on
     except OSError as err:
         return _fail(_bind_problem(args.host, args.port, err))
+    if args.background and _detached_parent(sock):
+        return 0
     agents = Agents()
     try:
         return _start_and_serve(args, setup, sock, agents)
     finally:
         agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
+
+
+def _detached_parent(sock: socket.socket) -> bool:
+    """Fork: the parent (True) returns at once, so that ``serve --background && agent`` starts the
+    agent only once registrations are queued; the child (False) builds and serves."""
+    import os
+
+    pid = os.fork()
+    if pid == 0:
+        return False
+    host, port = sock.getsockname()[:2]
+    sock.close()  # the child's copy stays open
+    _say(f"serving in the background (pid {pid}) on {host}:{port}: registrations are answered from now on")
+    return True
 
 
 def _start_and_serve(args: argparse.Namespace, setup: Setup, sock: socket.socket, agents: Agents) -> int:
