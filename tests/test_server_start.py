@@ -272,7 +272,8 @@ def test_sigterm_and_sighup_close_the_log_and_print_the_summary(tmp_path: Path, 
     finally:
         _stop(proc)
     assert f"stopped by {sig.name}" in rest and "robot 1 'termed'" in rest and "wrote" in rest
-    assert len(read_log(log).entries) >= 30  # well-formed: the reader accepts it
+    read = read_log(log)
+    assert read.error is None and len(read.entries) >= 30  # well-formed, to its </Log>
 
 
 def test_kill_9_loses_no_logged_cycle(tmp_path: Path) -> None:
