@@ -148,7 +148,7 @@ def _zombie(pid: int) -> bool:
         return True
 
 
-def test_background_returns_once_bound_so_the_agent_after_it_cannot_race(tmp_path: Path) -> None:
+def test_background_returns_once_ready_so_the_agent_after_it_cannot_race(tmp_path: Path) -> None:
     port = _free_port()
     cmd = [*SERVE, "--port", str(port), "--sync", "--autostart", "--background", "--max-seconds", "60"]
     cmd += ["--param", str(_short_param(tmp_path, 40)), "--log", str(tmp_path / "bg.log")]
@@ -156,11 +156,12 @@ def test_background_returns_once_bound_so_the_agent_after_it_cannot_race(tmp_pat
     parent = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
     try:
         assert parent.wait(60) == 0
-        first = parent.stderr.readline() if parent.stderr else ""
+        lines = [parent.stderr.readline() for _ in range(3)] if parent.stderr else []
     finally:
         _stop(parent)
-    match = re.search(r"background \(pid (\d+)\)", first)
-    assert match, first
+    assert "listening on" in lines[0]
+    match = re.search(r"background \(pid (\d+)\)", lines[2])
+    assert match, lines
     child = int(match.group(1))
     try:
         assert _bound(port)  # bound when the command returned

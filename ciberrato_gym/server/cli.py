@@ -335,8 +335,6 @@ def main(argv: list[str] | None = None) -> int:
         sock = bind_public(args.host, args.port)  # first: registrations queue from now on
     except OSError as err:
         return _fail(_bind_problem(args.host, args.port, err))
-    if args.background and _detached_parent(sock):
-        return 0
     agents = Agents()
     try:
         return _start_and_serve(args, setup, sock, agents)
@@ -344,25 +342,20 @@ def main(argv: list[str] | None = None) -> int:
         agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
 
 
-def _detached_parent(sock: socket.socket) -> bool:
-    """Fork: the parent (True) returns at once, so that ``serve --background && agent`` starts the
-    agent only once registrations are queued; the child (False) builds and serves."""
+def _detach(server: Server) -> None:
+    """``--background``: fork once the server is built; the parent leaves at once (status 0), so
+    ``serve --background && agent`` starts the agent when a registration is answered within a
+    cycle; the child serves on."""
     import os
 
     pid = os.fork()
     if pid == 0:
-        return False
-    host, port = sock.getsockname()[:2]
-    sock.close()  # the child's copy stays open
-    _say(f"serving in the background (pid {pid}) on {host}:{port}: registrations are answered from now on")
-    return True
+        return
+    _say(f"serving in the background (pid {pid}) on {server.config.host}:{server.port}")
+    os._exit(0)  # the sockets, the log and the loop are the child's now
 
 
 def _start_and_serve(args: argparse.Namespace, setup: Setup, sock: socket.socket, agents: Agents) -> int:
-    try:
-        agents.start(agent_commands(args), sock.getsockname()[1])
-    except (OSError, ValueError) as err:
-        return _fail(f"--agent: {err}", agents, sock)
     built = _build(args, setup, sock)
     if isinstance(built, str):
         return _fail(built, agents, sock)
@@ -372,6 +365,15 @@ def _start_and_serve(args: argparse.Namespace, setup: Setup, sock: socket.socket
     if isinstance(viewer, str):
         server.close()
         return _fail(viewer, agents)
+    if args.background:
+        _detach(server)
+    # The agents start once the server is built, so a registration is answered within a cycle
+    # however loaded the machine (pClient gives its Reply 2 s): what is slow is already done.
+    try:
+        agents.start(agent_commands(args), server.port)
+    except (OSError, ValueError) as err:
+        server.close()
+        return _fail(f"--agent: {err}", agents)
     return _serve(server, agents, config)
 
 
@@ -396,7 +398,7 @@ def _announce(args: argparse.Namespace, setup: Setup, config: ServerConfig, serv
     how = "sync" if config.sync else "realtime"
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     if args.agent:
-        start = f"autostart, {len(agent_commands(args))} agent(s) started"
+        start = f"autostart, starting {len(agent_commands(args))} agent(s)"
     _say(f"listening on {config.host}:{server.port} ({how}, {start})")
     p = config.params
     mode = setup.mode_note if setup.mode_note.startswith("mode 0,") else f"mode {setup.scoring}, {setup.mode_note}"
@@ -437,14 +439,12 @@ class _Signals:
 
 
 def _watch_agents(agents: Agents, server: Server, grace: float) -> None:
-    """Every agent gone before the run started: nothing will start it, so stop serving."""
-    from ..physics.simulator import SimState
-
+    """Every agent gone (before the run, or during it): nothing drives the robots any more, so
+    serve stops ``grace`` s later rather than run the remaining cycles on their last commands."""
     while not server.stopping:
         if agents.all_exited():
-            if server.sim.state in (SimState.INIT, SimState.STOPPED) and server.sim.time == 0:
-                time.sleep(grace)
-                server.shutdown()
+            time.sleep(grace)
+            server.shutdown()
             return
         time.sleep(AGENT_POLL_S)
 

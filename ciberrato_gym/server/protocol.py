@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from xml.sax.saxutils import escape
 
 from ..constants import (
     IR_DEFAULT_ANGLES_DEG,
@@ -94,6 +93,8 @@ def on_off(flag: bool) -> str:
 def xml_attr(text: str) -> str:
     """Text as the value of a double-quoted XML attribute: ``&``, ``<``, ``>`` and ``"`` escaped.
     The one escaping function for everything the server writes (Reply, viewer states, log)."""
+    from xml.sax.saxutils import escape  # here: it imports urllib and http.client (0.1-0.3 s of start-up)
+
     return escape(text, {'"': "&quot;"})
 
 
