@@ -123,6 +123,34 @@ def test_an_agent_that_fails_before_registering_ends_serve_with_its_status(tmp_p
     assert "no robot registered" in run.stderr
 
 
+def test_serve_stops_when_its_agent_exits_during_the_run(tmp_path: Path) -> None:
+    """The agent drives 10 cycles and exits: serve ends the run then, not after the 5000 cycles."""
+    script = tmp_path / "brief.py"
+    script.write_text(
+        f"import sys; sys.path.insert(0, {str(CLIENTS)!r})\n"
+        "from croblink_like import CRobLink\n"
+        "robot = CRobLink('brief', 0, port=int(sys.argv[1]))\n"
+        "while robot.readSensors().time < 10:\n"
+        "    robot.driveMotors(0.1, 0.1)\n"
+        "print('done at 10')\n"
+    )
+    cmd = [
+        *SERVE,
+        "--port",
+        "0",
+        "--sync",
+        "--grace",
+        "0",
+        "--agent",
+        f"{shlex.quote(sys.executable)} {script} {{port}}",
+    ]
+    run = subprocess.run(cmd, capture_output=True, text=True, env=ENV, cwd=tmp_path, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "exit status 0" in run.stderr and "agent 1| done at 10" in run.stderr
+    cycles = int(re.search(r"robot 1 'brief': (\d+) cycles", run.stderr).group(1))  # type: ignore[union-attr]
+    assert 10 <= cycles < 5000
+
+
 def test_an_agent_left_running_is_killed_with_its_process_group(tmp_path: Path) -> None:
     """The agent starts a child that ignores SIGTERM; neither outlives serve."""
     pidfile = tmp_path / "child.pid"
