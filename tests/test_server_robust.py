@@ -211,3 +211,17 @@ def test_a_non_loopback_host_is_warned_about() -> None:
     warning = reach_warning("0.0.0.0")
     assert warning is not None and "not a loopback address" in warning and "all its interfaces" in warning
     assert "192.0.2.7" in (reach_warning("192.0.2.7") or "")
+
+
+def test_autostart_without_a_robot_says_once_what_it_waits_for(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(server_module, "NO_ROBOT_NOTICE_S", 0.0)  # the delay, without waiting for it
+    err = io.StringIO()
+    server = Server(c4_config(tmp_path, quiet=False, autostart=True), stderr=err)
+    loop = threading.Thread(target=server.run, daemon=True)
+    loop.start()
+    try:
+        assert wait_until(lambda: server.cycles > 5)
+    finally:
+        server.shutdown()
+        loop.join(10)
+    assert err.getvalue().count("0 of 1 robot(s) registered") == 1

@@ -40,6 +40,7 @@ RECV_BYTES = 4096  # larger than every input limit, so oversized datagrams are s
 PENDING_CAP = 64  # parsed datagrams kept per client between two cycles (oldest dropped)
 DRAIN_CAP = 256  # datagrams read from one socket per wake-up
 MAX_VIEWERS = 8
+NO_ROBOT_NOTICE_S = 5.0  # --autostart and still no robot after this long: say what is awaited
 VIEWER_IDLE_S = 10.0  # a viewer silent this long gives its link to a new one when all are taken
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
@@ -222,6 +223,8 @@ class Server:
         self.exited: dict[int, int] = {}  # robot id -> the cycle at which /proc saw its process exit
         self.dropped_registrations = 0
         self._told_dropped = False
+        self._born = time.monotonic()
+        self._told_no_robot = False
 
     @property
     def port(self) -> int:
@@ -405,6 +408,20 @@ class Server:
         if self.sim.state is SimState.RUNNING:
             self._note_silence()
         self._note_dropped_registrations()
+        self._note_no_robot()
+
+    def _note_no_robot(self) -> None:
+        """Once: --autostart has waited ``NO_ROBOT_NOTICE_S`` for a robot (an agent started too early,
+        before the port was bound, has lost its one registration)."""
+        cfg = self.config
+        if self._told_no_robot or not cfg.autostart or self._autostarted or self.sim.time:
+            return
+        if time.monotonic() - self._born >= NO_ROBOT_NOTICE_S:
+            self._told_no_robot = True
+            self.complain.say(
+                f"{len(self.robots)} of {cfg.autostart_robots} robot(s) registered after {NO_ROBOT_NOTICE_S:g} s; "
+                f"waiting on {cfg.host}:{self.port} (an agent started before serve listened must be restarted)"
+            )
 
     def _note_silence(self) -> None:
         """Say once that a running robot fell silent (or that its process exited), with its cycle."""
