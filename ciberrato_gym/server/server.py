@@ -127,7 +127,6 @@ class _Link:
         self.watch: ProcessWatch | None = None
         self.gone = False  # /proc saw the agent's process exit
         self.quiet: QuietPeriod | None = None  # robots: gaps inside answers are noted here
-        self.heard = False  # any valid datagram since registration
         self.last_cycle = 0  # the simulator's Time when its last datagram was applied
         self.silent_since: int | None = None  # the last cycle it was heard in, while it is silent
         self.refused = False  # the kernel said nobody listens there any more (ICMP unreachable)
@@ -163,7 +162,7 @@ class _Link:
             if self.answers and self.quiet is not None:
                 self.quiet.gap(now - self.last_heard)
             self.answers += 1
-            self.last_heard, self.heard = now, True
+            self.last_heard = now
 
     def close(self) -> None:
         self.sock.close()
