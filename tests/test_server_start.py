@@ -375,3 +375,18 @@ def test_serving_harness_still_works_with_the_default_api(tmp_path: Path) -> Non
         assert client.status == 0
         client.close()
     assert server.summary()[0].startswith("robot 1 'api'")
+
+
+def test_the_start_up_lines_warn_about_a_non_loopback_host(capsys: pytest.CaptureFixture[str]) -> None:
+    """Checked without binding anything but loopback: the announcement of a config whose host is
+    0.0.0.0 carries the warning."""
+    args = _args("--host", "0.0.0.0")
+    setup = serve_cli.choose_setup(args)
+    config = serve_cli.config_from_args(args, setup)
+
+    class _Bound:
+        port = 6000
+
+    serve_cli._announce(args, setup, config, _Bound())  # type: ignore[arg-type]
+    err = capsys.readouterr().err
+    assert "listening on 0.0.0.0:6000" in err and "warning: --host 0.0.0.0 is not a loopback address" in err

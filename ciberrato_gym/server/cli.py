@@ -361,12 +361,12 @@ def _start_and_serve(args: argparse.Namespace, setup: Setup, sock: socket.socket
         return _fail(built, agents, sock)
     server, config = built
     _announce(args, setup, config, server)
+    if args.background:
+        _detach(server)  # before --web: the viewer process is the serving child's (it ends with its stdin)
     viewer = _start_web(args, config, server)
     if isinstance(viewer, str):
         server.close()
         return _fail(viewer, agents)
-    if args.background:
-        _detach(server)
     # The agents start once the server is built, so a registration is answered within a cycle
     # however loaded the machine (pClient gives its Reply 2 s): what is slow is already done.
     try:
