@@ -20,7 +20,9 @@ DEFAULT_YEAR, DEFAULT_CHALLENGE = "rmi-2425", "C4"  # what every command uses un
 
 @dataclass(frozen=True)
 class Challenge:
-    """One official challenge: its files (relative to :func:`labs_dir`) and ``--scoring`` mode."""
+    """One official challenge: its files (relative to :func:`labs_dir`), ``--scoring`` mode and,
+    where its year's rule differs from the mode's default, its C1 loop turn order (§8.1;
+    ``None``: the mode's default, :data:`ciberrato_gym.scoring.modes.MODES`)."""
 
     year: str
     name: str
@@ -28,6 +30,12 @@ class Challenge:
     grid: str
     config: str
     scoring: int
+    loop_order: str | None = None
+
+    @property
+    def base(self) -> str:
+        """The challenge this one is a variant of (:func:`challenge_base`)."""
+        return challenge_base(self.name)
 
     @property
     def key(self) -> str:
@@ -38,10 +46,17 @@ class Challenge:
         return _ROOT / self.lab, _ROOT / self.grid, _ROOT / self.config
 
 
-def _standard(year: str, name: str, scoring: int, lab: str = "", config: str = "") -> Challenge:
+def challenge_base(name: str) -> str:
+    """The challenge a variant belongs to: ``C1a`` → ``C1``, ``C2-min`` → ``C2``, ``C4XL`` → ``C4``."""
+    return name.split("-")[0].removesuffix("XL").removesuffix("a")
+
+
+def _standard(
+    year: str, name: str, scoring: int, lab: str = "", config: str = "", loop_order: str | None = None
+) -> Challenge:
     """A challenge whose files follow the official ``CN-lab.xml`` / ``-grid`` / ``-config`` names,
     except a variant's own lab or config file (C1a, the ``-min`` labs)."""
-    base = name.split("-")[0].removesuffix("a")
+    base = challenge_base(name)
     return Challenge(
         year,
         name,
@@ -49,12 +64,14 @@ def _standard(year: str, name: str, scoring: int, lab: str = "", config: str = "
         f"{year}/{base}-grid.xml",
         f"{year}/{config or f'{base}-config.xml'}",
         scoring,
+        loop_order,
     )
 
 
 # The start scripts' modes (§8.5.1). The -min variants and C1a/C2a take the base challenge's grid.
+# 2021/22's C1 turned right first (§8.1); every other C1 of mode 1 keeps the mode's default.
 _CHALLENGES: tuple[Challenge, ...] = (
-    _standard("rmi-2122", "C1", 1),
+    _standard("rmi-2122", "C1", 1, loop_order="2122"),
     _standard("rmi-2122", "C2", 2),
     _standard("rmi-2122", "C2-min", 2, lab="C2-lab-min.xml", config="C2-config-min.xml"),
     _standard("rmi-2122", "C3", 3),

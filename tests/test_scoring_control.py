@@ -20,16 +20,25 @@ def _centre(cell: tuple[int, int]) -> tuple[float, float]:
     return 2 * cell[0] + 1.0, 2 * cell[1] + 1.0
 
 
-@pytest.mark.parametrize(("year", "order", "length"), [("rmi-2425", "2425", 52), ("rmi-2122", "2122", 40)])
-def test_official_loop_lengths_and_shape(year: str, order: str, length: int) -> None:
+HEADINGS = [(1, 0), (0, 1), (-1, 0), (0, -1)]  # east, north, west, south: +1 is a left turn
+
+
+@pytest.mark.parametrize(("year", "order", "turns"), [("rmi-2425", "2425", (0, -1, 1)), ("rmi-2122", "2122", (-1, 0, 1))])
+def test_official_loops_follow_the_rule(year: str, order: str, turns: tuple[int, ...]) -> None:
+    # §8.1: from the start cell, first step east; then at each cell the first turn of the year's
+    # order (2425: straight, right, left; 2122: right, straight, left) whose neighbour has no wall
+    # between the centres; the walk stops back at the start cell.
     lab = parse_lab(MAZES / year / "C1-lab.xml")
     loop = c1_loop(lab, START, order)
-    assert len(loop) == length
-    assert loop[0] == (1, 5) and loop[1] == (2, 5)  # from the start cell, first step east
+    assert loop[0] == (1, 5) and loop[1] == (2, 5)
     world = World(lab)
-    for a, b in zip(loop, loop[1:] + loop[:1]):  # closed, every step to an open 4-neighbour
-        assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
-        assert world.reachable(_centre(a), _centre(b))
+    closed = loop + loop[:1]  # the step out of the start is east by rule, not by the turns
+    for a, b, c in zip(closed, closed[1:], closed[2:]):
+        heading = HEADINGS.index((b[0] - a[0], b[1] - a[1]))
+        options = [(b[0] + HEADINGS[(heading + t) % 4][0], b[1] + HEADINGS[(heading + t) % 4][1]) for t in turns]
+        first_open = next(o for o in options if world.reachable(_centre(b), _centre(o)))
+        assert c == first_open, f"at {b}, heading {HEADINGS[heading]}"
+    assert len(set(loop)) > 10  # a real tour of the maze, not a stub
 
 
 def _open_lab(rows: dict[int, str] | None = None) -> Lab:
@@ -92,3 +101,22 @@ def test_finish_keeps_only_the_penalty() -> None:
     sim.queue_action(1, Action(end_led=True))
     sim.step()
     assert robot.score.score == -5
+
+
+def test_the_scorer_counts_its_laps() -> None:
+    # The open lab's 2122 loop is four cells (above); one walk round it is one lap of 4 × 10
+    # points (§8.1), and Finish throws the control points, and so the laps, away.
+    from types import SimpleNamespace
+
+    scorer = ControlScorer(_open_lab(), 5.0, "2122")
+    robot = SimpleNamespace(id=1, x=START[0], y=START[1], end_led=False, score=SimpleNamespace(score=0))
+    assert scorer.laps(1) == 0  # not started
+    scorer.on_start(None, robot)  # type: ignore[arg-type]
+    for lap in (1, 2):
+        for cell in [(2, 5), (2, 4), (1, 4), (1, 5)]:
+            robot.x, robot.y = _centre(cell)
+            scorer.update(None, robot, False)  # type: ignore[arg-type]
+        assert scorer.laps(1) == lap and robot.score.score == 40 * lap
+    robot.end_led = True
+    scorer.update(None, robot, False)  # type: ignore[arg-type]
+    assert scorer.laps(1) == 0 and robot.score.score == 0

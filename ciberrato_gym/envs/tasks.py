@@ -40,22 +40,15 @@ from ..formats import require_finite_run
 from ..formats.errors import FormatError
 from ..formats.lab import Lab
 from ..physics.simulator import Scorer
-from ..resources import DEFAULT_YEAR, challenge, preset
+from ..resources import DEFAULT_YEAR, challenge, challenge_base, preset
 from ..scoring.cells import Cell, cell_of
 from ..scoring.grading import grade_episode, map_ratio, year_script
-from ..scoring.live import SCORING_MODES, make_scorer
-from ..scoring.reference import reference_file
+from ..scoring.modes import MAPPING, MODES, PLANNING, SCORING_MODES, LapCounter, make_scorer, reference_text
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
 
 YEAR = DEFAULT_YEAR
-LINE_MODES = (4, 5, 6, 7)  # the line years' modes: their reference files are the 49 x 21 line maps (§8.5.6)
-CELL_FILES, LINE_FILES = (2, 3), (5, 6)  # the modes that write (mapping.out, planning.out)
-
-
-def challenge_base(name: str) -> str:
-    """The challenge a variant belongs to: ``C1a`` → ``C1``, ``C2-min`` → ``C2``, ``C4XL`` → ``C4``."""
-    return name.split("-")[0].removesuffix("XL").removesuffix("a")
+__all__ = ["C1ControlEnv", "C2MappingEnv", "C3PlanningEnv", "C4Env", "ChallengeEnv", "challenge_base"]
 
 
 class ChallengeEnv(CiberRatoEnv):
@@ -65,8 +58,8 @@ class ChallengeEnv(CiberRatoEnv):
     As :class:`CiberRatoEnv`, plus ``year`` (the shipped preset folder, e.g. ``"rmi-2425"``;
     ``lab``/``grid``/``params`` override its files), ``challenge`` (a variant of the task's
     challenge in that year, e.g. ``"C1a"``, ``"C2-min"``, ``"C4XL"``; default the challenge
-    itself), ``scoring`` (the live scoring mode 0–7 of §8, from
-    :func:`ciberrato_gym.scoring.live.make_scorer`; default the mode that year's challenge used,
+    itself), ``scoring`` (the live scoring mode 0–7 of §8, a row of
+    :data:`ciberrato_gym.scoring.modes.MODES`: its scorer and its map kind; default the mode that year's challenge used,
     :func:`ciberrato_gym.resources.challenge`), ``script`` (the scoring-script version that grades
     the files, :data:`ciberrato_gym.scoring.scripts.SCRIPTS`; default the year's in the line
     modes, :func:`ciberrato_gym.scoring.grading.year_script`) and ``reward_weights`` (overrides
@@ -111,7 +104,7 @@ class ChallengeEnv(CiberRatoEnv):
         super().__init__(lab=lab, grid=grid, params=params, leds=self.default_leds if leds is None else leds, **kwargs)
         self.year, self.variant = year, variant
         self.scoring = self._official_scoring(year, variant) if checked_scoring is None else checked_scoring
-        self.line_files = self.scoring in LINE_MODES
+        self.maps = MODES[self.scoring].maps if self.scoring is not None else MODES[0].maps  # cells or lines
         self.script = script if script is not None else year_script(year)
         weights = {**defaults, **overrides}
         self.reward_weights = weights
@@ -121,7 +114,7 @@ class ChallengeEnv(CiberRatoEnv):
         require_finite_run(self.params, f"the {self.challenge} task (scored at the episode's end)")
         self._submitted: dict[str, str] = {}
         self._ended = False
-        self._references: dict[int, str] = {}
+        self._references: dict[str, str] = {}
 
     @classmethod
     def _official_scoring(cls, year: str, variant: str) -> int | None:
@@ -218,25 +211,22 @@ class ChallengeEnv(CiberRatoEnv):
 
     # --- references (built on first use, the lab never changes) -------------------------------
 
-    def _reference(self, which: int) -> str:
-        """Reference file ``which`` (0: mapping.out, 1: planning.out) of this lab and start, in the
-        cell years' form (modes 2/3, §8.2–8.3) or, in the line modes, the line years' (5/6, §8.5.6)."""
-        mode = (LINE_FILES if self.line_files else CELL_FILES)[which]
-        if mode not in self._references:
-            written = reference_file(mode, self.lab, self.start_xy)
-            assert written is not None
-            self._references[mode] = written[1]
-        return self._references[mode]
+    def _reference(self, name: str) -> str:
+        """Reference file ``name`` of this lab and start in the mode's map kind (the table of modes):
+        the cell years' form (§8.2–8.3) or, in the line modes, the line years' (§8.5.6)."""
+        if name not in self._references:
+            self._references[name] = reference_text(self.maps, name, self.lab, self.start_xy)
+        return self._references[name]
 
     @property
     def reference_map(self) -> str:
         """``mapping.out`` for this lab and start (§8.2; the 49 × 21 line map in the line modes)."""
-        return self._reference(0)
+        return self._reference(MAPPING)
 
     @property
     def reference_planning(self) -> str:
         """``planning.out`` for this lab and start (§8.3; the line map and tour in the line modes)."""
-        return self._reference(1)
+        return self._reference(PLANNING)
 
 
 class C1ControlEnv(ChallengeEnv):
@@ -259,12 +249,14 @@ class C1ControlEnv(ChallengeEnv):
     The grid's slot 1 pose; ``info["score"]`` is the live score from then on.
     ## Episode end
     Truncated at SimTime (5000 cycles). ``info["official"]``: ``score`` (the live score),
-    ``loop_cells`` (the loop's cells, or points in mode 7), ``laps`` (completed laps: mode 1
-    from the score, modes 4/7 from the loop points paid, 0 after Finish), ``collisions``,
+    ``loop_cells`` (the loop's cells, or points in mode 7), ``laps`` (completed laps, as the
+    mode's scorer counts the loop points it paid; 0 after Finish), ``collisions``,
     ``cycles`` and ``finished``.
     ## Arguments
     As :class:`ChallengeEnv`, plus ``loop_order`` ("2425": straight/right/left, or "2122":
-    right/straight/left, §8.1). ``scoring=4`` or ``7`` works with any lab; one without a loop
+    right/straight/left, §8.1; default the year's challenge's,
+    :attr:`ciberrato_gym.resources.Challenge.loop_order`, else mode 1's in
+    :data:`ciberrato_gym.scoring.modes.MODES`: never guessed from a path). ``scoring=4`` or ``7`` works with any lab; one without a loop
     of the mode fails at ``reset`` with :class:`~ciberrato_gym.scoring.line_control.NoLoopError`
     naming the lab file.
     ## Registered configurations
@@ -284,10 +276,22 @@ class C1ControlEnv(ChallengeEnv):
     def default_config(cls) -> dict[str, Any]:
         return {"reward_weights": {"score": 1.0}}
 
-    def __init__(self, loop_order: str = "2425", **kwargs: Any) -> None:
+    def __init__(self, loop_order: str | None = None, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.loop_order = loop_order
-        self.config["loop_order"] = loop_order
+        self.loop_order = loop_order or self._official_loop_order(self.year, self.variant)
+        self.config["loop_order"] = self.loop_order
+
+    @staticmethod
+    def _official_loop_order(year: str, variant: str) -> str:
+        """The turn order of the year's challenge (:class:`~ciberrato_gym.resources.Challenge`),
+        else mode 1's default (the table of modes), never a guess from a file name."""
+        try:
+            official = challenge(year, variant).loop_order
+        except FileNotFoundError:
+            official = None
+        default = MODES[1].loop_order
+        assert default is not None
+        return official or default
 
     def _make_scorer(self) -> Scorer | None:
         return self._checked_scorer(self.loop_order if self.scoring == 1 else None)
@@ -295,12 +299,10 @@ class C1ControlEnv(ChallengeEnv):
     def _reset_task(self) -> None:
         super()._reset_task()
         self._last_score = self.robot.score.score
-        self._paid = 0  # loop points paid (modes 4, 7): the cycles whose score rose
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         score = self.robot.score.score
         delta, self._last_score = float(score - self._last_score), score
-        self._paid += delta > 0
         return {"score": delta}
 
     @property
@@ -313,26 +315,12 @@ class C1ControlEnv(ChallengeEnv):
         return self._loop
 
     def official_scores(self) -> dict[str, Any]:
-        from ..scoring.control import CONTROL_CELL_REWARD
-
         grade = {**super().official_scores(), "score": self.robot.score.score}
-        if self.scoring in (4, 7):
-            return {**grade, **self._line_laps()}
-        if self.scoring != 1:  # modes 0, 2, 3, 5, 6 have no loop: the live score only
-            return grade
-        # The live score is +10 per loop cell minus the penalty per collision episode (§8.1);
-        # after Finish only the penalty is left, and so no lap counts.
-        penalty = self.params.collision_wall_penalty * grade["collisions"]
-        cells = 0 if self.robot.end_led else round((grade["score"] + penalty) / CONTROL_CELL_REWARD)
-        return {**grade, "loop_cells": len(self.loop), "laps": cells // len(self.loop)}
-
-    def _line_laps(self) -> dict[str, int]:
-        """Modes 4 and 7: the loop's length and the laps paid. The score rises only when a loop
-        point pays (+10; the off-loop −10 and a payment never meet, and CollisionWallPenalty is
-        below 10), so the paid points are the rising cycles, this step's included (§8.5.3–8.5.4)."""
-        loop = self.sim.scorer.loop_for(self.start_xy)  # type: ignore[union-attr]
-        paid = self._paid + (self.robot.score.score > self._last_score)
-        return {"loop_cells": len(loop), "laps": 0 if self.robot.end_led else paid // len(loop)}
+        if self.scoring is None or MODES[self.scoring].loop is None:
+            return grade  # modes 0, 2, 3, 5, 6 have no loop: the live score only
+        scorer: LapCounter = self.sim.scorer  # type: ignore[assignment]
+        # The scorer counts the loop points paid; after Finish no lap counts (§8.1, §8.5.2).
+        return {**grade, "loop_cells": len(scorer.loop_for(self.start_xy)), "laps": scorer.laps(self.robot.id)}
 
 
 class C2MappingEnv(ChallengeEnv):

@@ -24,7 +24,7 @@ from ..formats.xmlio import load_source as load_bytes
 from .awk import to_string
 from .mapscore import score_map
 from .pathscore import score_path
-from .reference import REFERENCE_FILES, reference_file
+from .modes import reference_file, writing_modes
 from .scripts import SCRIPTS
 
 EXIT_BAD_INPUT = 2
@@ -68,8 +68,8 @@ def _reference_parser() -> argparse.ArgumentParser:
 def reference_main(argv: list[str]) -> int:
     """``ciberrato-gym reference --lab L --grid G --scoring 2|3|5|6 -o FILE``."""
     args = _reference_parser().parse_args(argv)
-    if args.scoring not in REFERENCE_FILES:
-        modes = ", ".join(str(m) for m in REFERENCE_FILES)
+    if args.scoring not in writing_modes():  # the table of modes says which write one
+        modes = ", ".join(str(m) for m in writing_modes())
         return _fail(f"--scoring {args.scoring} writes no reference file (only {modes} do)")
     try:
         lab = parse_lab(args.lab)
@@ -82,7 +82,7 @@ def reference_main(argv: list[str]) -> int:
         found = reference_file(args.scoring, lab, (positions[args.slot - 1].x, positions[args.slot - 1].y))
     except ValueError as err:
         return _fail(f"{args.lab}: {err}")
-    assert found is not None  # every mode of REFERENCE_FILES writes one
+    assert found is not None  # every mode of writing_modes() writes one
     text = found[1]
     if args.output == "-":
         sys.stdout.write(text)

@@ -77,6 +77,7 @@ class _Progress:
     next_index: int = 1  # the start cell itself is not worth points
     cells: int = 0
     collisions: int = 0
+    finished: bool = False  # EndLed was on in the last update: the control points are void
 
 
 class ControlScorer:
@@ -99,6 +100,14 @@ class ControlScorer:
     def on_start(self, sim: Simulator, robot: Robot) -> None:
         self._progress[robot.id] = _Progress(self.loop_for((robot.x, robot.y)))
 
+    def laps(self, robot_id: int) -> int:
+        """Completed laps of the loop (0 before the robot's start and after Finish, which throws
+        the control points away, §8.1)."""
+        progress = self._progress.get(robot_id)
+        if progress is None or progress.finished:
+            return 0
+        return progress.cells // len(progress.loop)
+
     def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None:
         progress = self._progress.get(robot.id)
         if progress is None:  # attached after the start: take the current cell as the start
@@ -109,6 +118,7 @@ class ControlScorer:
         if cell_of(robot.x, robot.y) == progress.loop[progress.next_index]:
             progress.cells += 1
             progress.next_index = (progress.next_index + 1) % len(progress.loop)
+        progress.finished = robot.end_led
         penalty_term = -self.penalty * progress.collisions
         points = penalty_term if robot.end_led else CONTROL_CELL_REWARD * progress.cells + penalty_term
         robot.score.score = int(points)

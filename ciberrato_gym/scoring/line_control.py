@@ -10,10 +10,8 @@ by CollisionWallPenalty (robot–robot: CollisionRobotPenalty) per collision epi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
-
-import pymunk
 
 from ..constants import (
     BORDER_HEIGHT,
@@ -108,6 +106,8 @@ class _Progress:
     next_index: int = 1
     control: int = 0
     penalty: int = 0
+    paid: int = 0  # loop points paid, +10 each
+    finished: bool = False  # EndLed was on in the last update: the control points are void
 
 
 class _LoopScorer:
@@ -127,6 +127,14 @@ class _LoopScorer:
     def _extract(self, start: tuple[float, float]) -> list[Point]:
         raise NotImplementedError
 
+    def laps(self, robot_id: int) -> int:
+        """Laps of the loop the robot has been paid for (0 before its start and after Finish,
+        which throws the control points away, §8.5.2)."""
+        progress = self._progress.get(robot_id)
+        if progress is None or progress.finished:
+            return 0
+        return progress.paid // len(progress.loop)
+
     def _advance(self, progress: _Progress, x: float, y: float) -> None:
         raise NotImplementedError
 
@@ -142,6 +150,7 @@ class _LoopScorer:
         if collision_started:
             progress.penalty -= collision_penalty(robot, self.params)
         self._advance(progress, robot.x, robot.y)
+        progress.finished = robot.end_led
         score = progress.penalty if robot.end_led else progress.penalty + progress.control
         robot.score.score = signed_score(score)
 
@@ -157,6 +166,7 @@ class LineControl2022Scorer(_LoopScorer):
         loop = progress.loop
         if cell == loop[progress.next_index]:
             progress.control += CONTROL_CELL_REWARD
+            progress.paid += 1
             progress.next_index = (progress.next_index + 1) % len(loop)
         if cell not in progress.members:
             progress.control -= LINE_OFF_PENALTY
@@ -179,9 +189,11 @@ class LineControl2023Scorer(_LoopScorer):
         after, before = loop[(k + 1) % n], loop[(k - 1 + n) % n]
         if near(loop[k]):
             progress.control += CONTROL_CELL_REWARD
+            progress.paid += 1
             progress.next_index = 0 if k + 1 >= n else k + 1
         elif abs(after[0] - before[0]) + abs(after[1] - before[1]) < LINE_2023_CORNER and near(after):
             progress.control += CONTROL_CELL_REWARD
+            progress.paid += 1
             progress.next_index = 0 if k + 2 >= n else k + 2
         # The integer points within 1 of (X, Y) on both axes: floor and ceil of each.
         xs = {math.floor(dx), math.ceil(dx)}
@@ -193,23 +205,31 @@ class LineControl2023Scorer(_LoopScorer):
 
 class LineAwayScorer:
     """``--scoring 5`` and ``6`` (§8.5.7): +10 per Running cycle with the robot centre farther
-    than 0.5 from every edge of every wall of height > −1 (lines and border included)."""
+    than 0.5 from every edge of every wall of height > −1 (lines and border included).
 
-    def __init__(self, lab: Lab, params: SimParams) -> None:
+    The edges are :class:`~ciberrato_gym.physics.world.World`'s: its solid edges (the border and
+    the walls) and its outline edges (every polygon, lines included). A lab with a wall of height
+    ≤ −1, which the rule leaves out, gets a World of the other walls.
+    """
+
+    def __init__(self, lab: Lab, params: SimParams, world: World | None = None) -> None:
         self.lab, self.params = lab, params
-        self.space = pymunk.Space()
-        border = list(lab.border)
-        polygons = [border] if BORDER_HEIGHT > LINE_AWAY_MIN_HEIGHT else []
-        polygons += [list(w.corners) for w in lab.walls if w.height > LINE_AWAY_MIN_HEIGHT]
-        for corners in polygons:
-            for i, a in enumerate(corners):
-                self.space.add(pymunk.Segment(self.space.static_body, a, corners[(i + 1) % len(corners)], 0.0))
+        assert BORDER_HEIGHT > LINE_AWAY_MIN_HEIGHT  # the border counts (§8.5.7)
+        kept = tuple(w for w in lab.walls if w.height > LINE_AWAY_MIN_HEIGHT)
+        if len(kept) < len(lab.walls):
+            world = World(replace(lab, layout=kept))
+        elif world is None or world.lab is not lab:
+            world = World(lab)
+        self.world = world
         self._penalty: dict[int, int] = {}
 
     def away(self, x: float, y: float) -> bool:
         """No wall edge within 0.5 of (x, y)."""
-        info = self.space.point_query_nearest((x, y), LINE_AWAY_DISTANCE, pymunk.ShapeFilter())
-        return info is None or info.distance > LINE_AWAY_DISTANCE
+        world = self.world
+        return (
+            world.edge_distance(x, y, LINE_AWAY_DISTANCE) > LINE_AWAY_DISTANCE
+            and world.outline_distance(x, y, LINE_AWAY_DISTANCE) > LINE_AWAY_DISTANCE
+        )
 
     def on_start(self, sim: Simulator, robot: Robot) -> None:
         self._penalty[robot.id] = 0

@@ -5,8 +5,8 @@ centre-to-centre ray test; flood-fill ``X`` from the start over the non-corner p
 still spaces; erase walls with no ``X`` on either side; write ``I`` at the start. planning.out
 adds target digits, the shortest closed tour from target 0 and its length (§8.3).
 
-:func:`reference_file` is the one entry point for every mode that writes a file: 2 and 3 here, 5 and 6
-(the line years) in :mod:`.linemap`.
+Which mode writes which file is a row of :data:`.modes.MODES`; :func:`reference_file` reads it
+(2 and 3 are written here, 5 and 6, the line years, in :mod:`.linemap`).
 
 Defined behaviour where the original gives none:
 
@@ -26,7 +26,6 @@ from ..constants import CELL_SIZE
 from ..formats.grid import Grid
 from ..formats.lab import Lab
 from .cells import DIRECTIONS, Cell, CellGraph, cell_of
-from .linemap import line_mapping_out, line_planning_out
 from .mapfile import EMPTY, OPEN, START, WALL_HORIZONTAL, WALL_VERTICAL, MapCanvas
 
 MAX_TOUR_TARGETS = 12  # targets besides target 0; the exact tour search is O(2^n n^2)
@@ -166,19 +165,9 @@ def planning_out(lab: Lab, start: tuple[float, float]) -> str:
     return _canvas(lab, start, graph, digits=True).to_text() + f"{tour_line}\n{length:f}\n"
 
 
-REFERENCE_FILES = {2: "mapping.out", 3: "planning.out", 5: "mapping.out", 6: "planning.out"}  # §7.4
-
-
 def reference_file(mode: int, lab: Lab, start: tuple[float, float] | Grid) -> tuple[str, str] | None:
-    """(file name, text) of the reference file ``--scoring mode`` writes at Time 0, or ``None`` if it writes none.
+    """(file name, text) of the reference file ``--scoring mode`` writes at Time 0, or ``None``:
+    :func:`.modes.reference_file`, the row of the mode in the table of modes."""
+    from .modes import reference_file as from_table  # the table imports this module's writers
 
-    ``start`` is the robot's start (x, y), or a grid (its slot 1). Modes 2 and 3 are the maze years'
-    27 × 55 files, 5 and 6 the line years' 49 × 21 ones (§8.5.6). A beacon off the line network in mode 6
-    raises :class:`ValueError` naming it, where the simulator aborts.
-    """
-    if isinstance(start, Grid):
-        start = (start.positions[0].x, start.positions[0].y)
-    writers = {2: mapping_out, 3: planning_out, 5: line_mapping_out, 6: line_planning_out}
-    if mode not in writers:
-        return None
-    return REFERENCE_FILES[mode], writers[mode](lab, start)
+    return from_table(mode, lab, start)

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
+from ..scoring.control import TURN_ORDERS
 from .agents import Agents
 from .listen import bind_public, reach_warning
 
@@ -62,6 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--challenge", metavar="NAME", help=f"an official challenge's files and mode ({DEFAULT_CHALLENGE})"
     )
     ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge ({DEFAULT_YEAR})")
+    ours.add_argument(
+        "--loop-order",
+        choices=tuple(TURN_ORDERS),
+        help="--scoring 1's turn order (§8.1; default: the challenge's, else 2425: straight, right, left)",
+    )
     ours.add_argument(
         "--agent",
         action="append",
@@ -273,6 +279,7 @@ def config_from_args(args: argparse.Namespace, setup: Setup | None = None) -> Se
         host=args.host,
         port=args.port,
         scoring=setup.scoring,
+        loop_order=args.loop_order or setup.preset.loop_order,  # a preset's own, never its path's
         log_path=args.log,
         sync=args.sync,
         sync_timeout_ms=args.sync_timeout,

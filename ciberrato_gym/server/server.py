@@ -60,6 +60,7 @@ class ServerConfig:
     host: str = "127.0.0.1"
     port: int = DEFAULT_PORT
     scoring: int = 0
+    loop_order: str | None = None  # the C1 turn order (§8.1); None: the mode's (scoring.modes.MODES)
     log_path: str | None = None
     sync: bool = False
     sync_timeout_ms: float | None = None  # None: SYNC_ANSWER_TIMEOUT_MS
@@ -180,7 +181,7 @@ class Server:
         self.complain = Complaints(stderr, quiet=config.quiet)
         # Built with the grid so that a lab the mode cannot score (no loop in modes 1/4/7, a
         # beacon off the line network in mode 6) is refused now, not at the Start (§8.5.2, §8.5.6).
-        scorer = make_scorer(config.scoring, config.lab, config.params, grid=config.grid)
+        scorer = make_scorer(config.scoring, config.lab, config.params, grid=config.grid, order=config.loop_order)
         self._slot1_reference = reference_file(config.scoring, config.lab, config.grid)  # reused at the Start
         # line_sensor=True: the original computes (and flips, §5.7) the line sensor in every lab
         self.sim = Simulator(
