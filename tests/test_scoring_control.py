@@ -23,7 +23,10 @@ def _centre(cell: tuple[int, int]) -> tuple[float, float]:
 HEADINGS = [(1, 0), (0, 1), (-1, 0), (0, -1)]  # east, north, west, south: +1 is a left turn
 
 
-@pytest.mark.parametrize(("year", "order", "turns"), [("rmi-2425", "2425", (0, -1, 1)), ("rmi-2122", "2122", (-1, 0, 1))])
+ORDERS = [("rmi-2425", "2425", (0, -1, 1)), ("rmi-2122", "2122", (-1, 0, 1))]  # §8.1's turn orders
+
+
+@pytest.mark.parametrize(("year", "order", "turns"), ORDERS)
 def test_official_loops_follow_the_rule(year: str, order: str, turns: tuple[int, ...]) -> None:
     # §8.1: from the start cell, first step east; then at each cell the first turn of the year's
     # order (2425: straight, right, left; 2122: right, straight, left) whose neighbour has no wall

@@ -170,5 +170,7 @@ def test_variants_name_their_base_challenge() -> None:
 
     assert tasks_base is challenge_base
     got = {c.key: c.base for c in official_challenges().values() if c.base != c.name}
-    assert got == {"rmi-2122-C2-min": "C2", "rmi-2122-C3-2": "C3", "rmi-2122-C3-min": "C3", "rmi-2223-C2a": "C2",
-                   "rmi-2223-C4XL": "C4", "rmi-2324-C1a": "C1", "rmi-2324-C2-min": "C2", "rmi-2324-C3-min": "C3"}  # fmt: skip
+    assert got == {
+        "rmi-2122-C2-min": "C2", "rmi-2122-C3-2": "C3", "rmi-2122-C3-min": "C3", "rmi-2223-C2a": "C2",
+        "rmi-2223-C4XL": "C4", "rmi-2324-C1a": "C1", "rmi-2324-C2-min": "C2", "rmi-2324-C3-min": "C3",
+    }  # fmt: skip

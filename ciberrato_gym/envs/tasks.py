@@ -256,7 +256,8 @@ class C1ControlEnv(ChallengeEnv):
     As :class:`ChallengeEnv`, plus ``loop_order`` ("2425": straight/right/left, or "2122":
     right/straight/left, §8.1; default the year's challenge's,
     :attr:`ciberrato_gym.resources.Challenge.loop_order`, else mode 1's in
-    :data:`ciberrato_gym.scoring.modes.MODES`: never guessed from a path). ``scoring=4`` or ``7`` works with any lab; one without a loop
+    :data:`ciberrato_gym.scoring.modes.MODES`: never guessed from a path).
+    ``scoring=4`` or ``7`` works with any lab; one without a loop
     of the mode fails at ``reset`` with :class:`~ciberrato_gym.scoring.line_control.NoLoopError`
     naming the lab file.
     ## Registered configurations

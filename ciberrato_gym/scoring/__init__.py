@@ -7,7 +7,8 @@
   in every version (:mod:`.scripts`), on gawk's value rules (:mod:`.awk`);
 * :mod:`.control` — the C1 loop and its live score (a :class:`~ciberrato_gym.physics.simulator.Scorer`);
 * :mod:`.competitive` / :mod:`.line_control` — the live scores of modes 0, 2, 3 and 4–7;
-* :mod:`.live` — ``make_scorer(mode, …)``, the one factory for every ``--scoring`` mode 0–7;
+* :mod:`.modes` — the one table of the ``--scoring`` modes 0–7 (scorer, reference file, map kind,
+  loop rule, default script); :mod:`.live` — ``make_scorer(mode, …)``, which builds a row's scorer;
 * :mod:`.cli` — ``ciberrato-gym reference`` and ``ciberrato-gym score``.
 """
 

@@ -23,8 +23,8 @@ from ..formats.lab import parse_lab
 from ..formats.xmlio import load_source as load_bytes
 from .awk import to_string
 from .mapscore import score_map
-from .pathscore import score_path
 from .modes import reference_file, writing_modes
+from .pathscore import score_path
 from .scripts import SCRIPTS
 
 EXIT_BAD_INPUT = 2

@@ -94,19 +94,18 @@ def _line_away(lab: Lab, params: SimParams, world: World | None, loop_order: str
 
 
 _CELL, _LINE = DEFAULT_CELL_SCRIPT, DEFAULT_LINE_SCRIPT
-MODES: dict[int, ScoringMode] = {
-    row.mode: row
-    for row in (
-        ScoringMode(0, "competitive, from 100 + 100·nTargets (§8.6)", _competitive, None, None, CELLS, None, None, _CELL),
-        ScoringMode(1, "control: cells along the loop (§8.1)", _control, None, None, CELLS, "cells", "2425", _CELL),
-        ScoringMode(2, "competitive, from 0 (§8.2)", _competitive_from_zero, MAPPING, mapping_out, CELLS, None, None, _CELL),
-        ScoringMode(3, "competitive, from 0 (§8.3)", _competitive_from_zero, PLANNING, planning_out, CELLS, None, None, _CELL),
-        ScoringMode(4, "line control 2022 (§8.5.3)", _line_2022, None, None, LINES, "lines-2022", None, _LINE),
-        ScoringMode(5, "+10 per cycle away from the lines (§8.5.7)", _line_away, MAPPING, line_mapping_out, LINES, None, None, _LINE),
-        ScoringMode(6, "+10 per cycle away from the lines (§8.5.7)", _line_away, PLANNING, line_planning_out, LINES, None, None, _LINE),
-        ScoringMode(7, "line control 2023, 45° lines (§8.5.4)", _line_2023, None, None, LINES, "lines-2023", None, _LINE),
-    )
-}  # fmt: skip
+# mode, live score, scorer, reference file and its writer, map kind, loop rule, loop order, script
+_ROWS = (
+    (0, "competitive, from 100 + 100·nTargets (§8.6)", _competitive, None, None, CELLS, None, None, _CELL),
+    (1, "control: cells along the loop (§8.1)", _control, None, None, CELLS, "cells", "2425", _CELL),
+    (2, "competitive, from 0 (§8.2)", _competitive_from_zero, MAPPING, mapping_out, CELLS, None, None, _CELL),
+    (3, "competitive, from 0 (§8.3)", _competitive_from_zero, PLANNING, planning_out, CELLS, None, None, _CELL),
+    (4, "line control 2022 (§8.5.3)", _line_2022, None, None, LINES, "lines-2022", None, _LINE),
+    (5, "+10 per cycle off the lines (§8.5.7)", _line_away, MAPPING, line_mapping_out, LINES, None, None, _LINE),
+    (6, "+10 per cycle off the lines (§8.5.7)", _line_away, PLANNING, line_planning_out, LINES, None, None, _LINE),
+    (7, "line control 2023, 45° lines (§8.5.4)", _line_2023, None, None, LINES, "lines-2023", None, _LINE),
+)  # fmt: skip
+MODES: dict[int, ScoringMode] = {row[0]: ScoringMode(*row) for row in _ROWS}  # type: ignore[arg-type]
 SCORING_MODES = tuple(MODES)
 
 
