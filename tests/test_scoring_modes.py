@@ -54,7 +54,8 @@ def _lab_files(mode: int) -> tuple[Path, Path, Path]:
 
 @pytest.fixture
 def recorded(monkeypatch: pytest.MonkeyPatch) -> dict[int, list[object]]:
-    """Every row's factory wrapped to note the scorers it builds, and every writer to write a marker."""
+    """Every row's factory wrapped to note the scorers it builds, every writer to write a marker,
+    and every default script a version no year uses by default (2309)."""
     made: dict[int, list[object]] = {m: [] for m in modes.MODES}
     for mode, row in list(modes.MODES.items()):
 
@@ -64,7 +65,7 @@ def recorded(monkeypatch: pytest.MonkeyPatch) -> dict[int, list[object]]:
             return scorer
 
         writer = None if row.writer is None else (lambda lab, start, _m=mode: f"from the table, mode {_m}\n")
-        monkeypatch.setitem(modes.MODES, mode, replace(row, scorer=factory, writer=writer))
+        monkeypatch.setitem(modes.MODES, mode, replace(row, scorer=factory, writer=writer, script="2309"))
     return made
 
 
@@ -83,6 +84,8 @@ def test_server_tasks_and_reference_read_the_table(mode: int, recorded, tmp_path
     env = gym.make(f"ciberrato_gym:CiberRato-{ENV_FOR_MODE[mode]}-v0", year=YEAR_FOR_MODE[mode], scoring=mode)
     env.reset(seed=0)
     assert env.unwrapped.sim.scorer is recorded[mode][-1]
+    if YEAR_FOR_MODE[mode] == "rmi-2425":  # a year with no script of its own grades with the row's
+        assert env.unwrapped.script == "2309"
     if mode in (2, 5):  # the tasks' reference files are the table's too
         assert env.unwrapped.reference_map == marker
     env.close()

@@ -61,8 +61,8 @@ class ChallengeEnv(CiberRatoEnv):
     itself), ``scoring`` (the live scoring mode 0–7 of §8, a row of
     :data:`ciberrato_gym.scoring.modes.MODES`: its scorer and its map kind; default the mode that year's challenge used,
     :func:`ciberrato_gym.resources.challenge`), ``script`` (the scoring-script version that grades
-    the files, :data:`ciberrato_gym.scoring.scripts.SCRIPTS`; default the year's in the line
-    modes, :func:`ciberrato_gym.scoring.grading.year_script`) and ``reward_weights`` (overrides
+    the files, :data:`ciberrato_gym.scoring.scripts.SCRIPTS`; default the year's,
+    :func:`ciberrato_gym.scoring.grading.year_script`, else the mode's row) and ``reward_weights`` (overrides
     of :meth:`default_config`). ``info["score"]`` is the live score.
     """
 
@@ -105,7 +105,8 @@ class ChallengeEnv(CiberRatoEnv):
         self.year, self.variant = year, variant
         self.scoring = self._official_scoring(year, variant) if checked_scoring is None else checked_scoring
         self.maps = MODES[self.scoring].maps if self.scoring is not None else MODES[0].maps  # cells or lines
-        self.script = script if script is not None else year_script(year)
+        mode_script = MODES[self.scoring].script if self.scoring is not None else None
+        self.script = script if script is not None else year_script(year) or mode_script
         weights = {**defaults, **overrides}
         self.reward_weights = weights
         self.config.update(
