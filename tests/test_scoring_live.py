@@ -192,3 +192,20 @@ def test_the_log_prints_the_score_unsigned_and_the_reader_takes_it_back(tmp_path
     bad.write_text("<Log><LogInfo Time='0'>")
     with pytest.raises(FormatError, match="broken.log"):
         read_log(bad)
+
+
+def test_modes_5_and_6_measure_the_walls_above_minus_one() -> None:
+    # §8.5.7: the distance is to the edges of walls of height > −1 (every line, and the border);
+    # a wall of height −2 is not one of them.
+    from ciberrato_gym.formats import Lab, Wall
+    from ciberrato_gym.scoring.line_control import LineAwayScorer
+
+    deep = Wall(((10.0, 6.0), (12.0, 6.0), (12.0, 6.2), (10.0, 6.2)), -2.0)
+    line = Wall(((10.0, 9.0), (12.0, 9.0), (12.0, 9.2), (10.0, 9.2)), 0.0)
+    lab = Lab("away", 28.0, 14.0, (), (), (deep, line))
+    for world in (None, World(lab)):
+        scorer = LineAwayScorer(lab, quiet(), world)
+        assert scorer.away(11.0, 6.5)  # 0.3 from the −2 wall only
+        assert not scorer.away(11.0, 9.5)  # 0.3 from the line
+        assert not scorer.away(0.3, 7.0)  # 0.3 from the border
+        assert scorer.away(11.0, 7.6)
