@@ -12,7 +12,6 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Generic, TypeVar
 
-import numpy as np
 
 from ..constants import (
     IR_APERTURE,
@@ -63,28 +62,21 @@ def ir_distances(
     angles: Sequence[float],
     others: Sequence[tuple[float, float]] = (),
 ) -> list[float]:
-    """The cone distance d of each IR sensor: min of 3 rays, cone vertices and other robots."""
-    n = len(angles)
-    geometry = np.empty((4, n))  # rows: sensor x, sensor y, cos φ, sin φ
-    dists = [0.0] * n
+    """The cone distance d of each IR sensor: min of 3 rays, cone vertices and other robots.
+
+    Polygon vertices count when their bearing from the sensor lies inside the ±30° cone (no
+    occlusion test, as in the original): cos(bearing − φ) ≥ cos 30° ⇔ dot ≥ |v|·cos 30°. The
+    rays go first, so the vertex index only has to look within the distance they found.
+    """
+    dists = [0.0] * len(angles)
     cone_rays = world.cone_ray_distance
+    nearest_vertex = world.vertex_index.nearest_in_cone
     for k, alpha in enumerate(angles):
         phi = theta + alpha
         c, s = math.cos(phi), math.sin(phi)
         px, py = x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s
-        geometry[:, k] = (px, py, c, s)
-        dists[k] = cone_rays(px, py, phi, IR_APERTURE)
-    # Polygon vertices whose bearing from the sensor lies inside the ±30° cone (no occlusion
-    # test, as in the original): cos(bearing − φ) ≥ cos 30° ⇔ dot ≥ |v|·cos 30°.
-    rel = world.vertex_rows[None, :, :] - geometry[:2, :].T[:, :, None]  # n × 2 × vertices
-    dist = np.sqrt((rel * rel).sum(axis=1))
-    dot = np.einsum("kj,kjv->kv", geometry[2:, :].T, rel)
-    dist[dot < dist * _COS_APERTURE] = np.inf
-    vertex = dist.min(axis=1).tolist()
-    for k in range(n):
-        d = min(dists[k], vertex[k])
+        d = nearest_vertex(px, py, c, s, _COS_APERTURE, cone_rays(px, py, phi, IR_APERTURE))
         if others:
-            px, py, c, s = geometry[:, k].tolist()
             d = min([d] + [_robot_in_cone(px, py, c, s, ox, oy) for ox, oy in others])
         dists[k] = d
     return dists

@@ -19,6 +19,8 @@ import pymunk
 
 from ..constants import BORDER_HEIGHT
 from ..formats.lab import Lab, Point, Wall
+from .polygon_index import PolygonIndex
+from .vertex_index import VertexIndex
 
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _MAX_CATEGORIES = 31  # pymunk has 32 category bits; one height class per bit
@@ -108,8 +110,10 @@ class World:
         # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
         self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
         self.vertex_rows = np.ascontiguousarray(self.vertices.T)  # 2×n, for broadcasting
+        self.vertex_index = VertexIndex(self.vertices)
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
+        self.polygon_index = PolygonIndex([w.corners for w in self.polygons], point_in_polygon)
         self.outline_space = pymunk.Space()
         for wall in self.polygons:
             self._add_polygon(self.outline_space, wall.corners, wall.height)
@@ -175,7 +179,7 @@ class World:
 
     def inside_any_polygon(self, x: float, y: float) -> bool:
         """Even-odd point-in-polygon over every wall but the border (the line sensor's test)."""
-        return any(point_in_polygon(x, y, wall.corners) for wall in self.polygons)
+        return self.polygon_index.inside_any(x, y)
 
 
 def point_in_polygon(x: float, y: float, corners: tuple[Point, ...]) -> bool:

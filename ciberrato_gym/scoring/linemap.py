@@ -34,10 +34,10 @@ import itertools
 import math
 from collections.abc import Iterator
 
-import numpy as np
 
 from ..constants import LINE_MAP_COLUMNS, LINE_MAP_LINES
 from ..formats.lab import Lab
+from ..physics.polygon_index import PolygonIndex
 from ..physics.world import point_in_polygon
 
 LINE_START = "I"
@@ -57,16 +57,11 @@ class LineNetwork:
 
     def __init__(self, lab: Lab) -> None:
         self.lab = lab
-        self._polygons = [w.corners for w in lab.walls]
-        boxes = [(min(x for x, _ in c), min(y for _, y in c), max(x for x, _ in c), max(y for _, y in c))
-                 for c in self._polygons]  # fmt: skip
-        self._boxes = np.array(boxes, dtype=float).reshape(-1, 4)
+        self._index = PolygonIndex([w.corners for w in lab.walls], point_in_polygon)
 
     def inside(self, x: float, y: float) -> bool:
         """Inside any line polygon (even-odd rule per polygon)."""
-        b = self._boxes
-        near = np.nonzero((b[:, 0] <= x) & (x <= b[:, 2]) & (b[:, 1] <= y) & (y <= b[:, 3]))[0]
-        return any(point_in_polygon(x, y, self._polygons[i]) for i in near)
+        return self._index.inside_any(x, y)
 
 
 def map_size(lab: Lab) -> tuple[int, int]:
