@@ -25,7 +25,6 @@ from ..constants import (
 )
 from .world import World
 
-_COS_APERTURE = math.cos(IR_APERTURE)
 _TWO_PI = 2 * math.pi
 _DEG = 180.0 / math.pi
 T = TypeVar("T")
@@ -75,7 +74,7 @@ def ir_distances(
         phi = theta + alpha
         c, s = math.cos(phi), math.sin(phi)
         px, py = x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s
-        d = nearest_vertex(px, py, c, s, _COS_APERTURE, cone_rays(px, py, phi, IR_APERTURE))
+        d = nearest_vertex(px, py, c, s, cone_rays(px, py, phi, IR_APERTURE))
         if others:
             d = min([d] + [_robot_in_cone(px, py, c, s, ox, oy) for ox, oy in others])
         dists[k] = d
