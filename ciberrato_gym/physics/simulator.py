@@ -22,6 +22,7 @@ from .robot import Action, Measures, Robot, RobotState, default_ir_angles, noise
 from .world import World
 
 _BLOCK = 256  # cycles of noise drawn at once: one Generator call per 256 cycles, not per cycle
+_CHUNK = 16  # rows of a block made Python floats at once (divides _BLOCK)
 
 
 class SimState(str, Enum):
@@ -54,19 +55,27 @@ class Scorer(Protocol):
 
 class _Noise:
     """Per-robot standard-normal and uniform draws, taken from the simulator's Generator in
-    blocks so that the number of draws per cycle is fixed and cheap."""
+    blocks so that the number of draws per cycle is fixed and cheap.
+
+    The block is turned into Python floats a chunk of rows at a time: a short episode (a reset
+    every few cycles) then pays for the rows it uses, not for all 256.
+    """
 
     def __init__(self, rng: np.random.Generator, n_normal: int) -> None:
         self.rng, self.n_normal, self.i = rng, n_normal, _BLOCK
 
     def next(self) -> tuple[list[float], list[float]]:
         if self.i == _BLOCK:
-            self.z = self.rng.standard_normal((_BLOCK, self.n_normal)).tolist()
-            self.u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS)).tolist()
+            self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
+            self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
             self.i = 0
         i = self.i
+        k = i % _CHUNK
+        if k == 0:
+            self.z = self._z[i : i + _CHUNK].tolist()
+            self.u = self._u[i : i + _CHUNK].tolist()
         self.i += 1
-        return self.z[i], self.u[i]
+        return self.z[k], self.u[k]
 
 
 class Simulator:
