@@ -82,10 +82,13 @@ def _fmt(s: dict[str, float], form: str) -> str:
 
 def print_table(result: dict[str, Any], steps: int, cartpole_steps: int, repeats: int) -> None:
     """One line per env: steps/s, ratio to CartPole, reset time (each min / median / max)."""
-    print(f"{repeats} repeats; {steps:,} steps per CiberRato env, {cartpole_steps:,} for {CARTPOLE}; min / median / max")
+    print(
+        f"{repeats} repeats; {steps:,} steps per CiberRato env, {cartpole_steps:,} for {CARTPOLE}; min / median / max"
+    )
     print(f"{'env':24} {'steps/s':>26} {'× CartPole':>22} {'reset ms':>24}")
     for env_id, r in result["envs"].items():
-        print(f"{env_id:24} {_fmt(r['steps_per_s'], ',.0f'):>26} {_fmt(r['ratio'], '.3f'):>22} {_fmt(r['reset_ms'], '.3f'):>24}")
+        rate, ratio, reset = _fmt(r["steps_per_s"], ",.0f"), _fmt(r["ratio"], ".3f"), _fmt(r["reset_ms"], ".3f")
+        print(f"{env_id:24} {rate:>26} {ratio:>22} {reset:>24}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -103,7 +103,10 @@ def _points(world: World, rng: np.random.Generator, n: int) -> list[tuple[float,
     points = [(float(x), float(y)) for x, y in corners]
     for w in lab.walls:
         k = len(w.corners)
-        points += [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in ((w.corners[i], w.corners[(i + 1) % k]) for i in range(k))]
+        points += [
+            ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+            for a, b in ((w.corners[i], w.corners[(i + 1) % k]) for i in range(k))
+        ]
     for i in range(n):
         if i % 2 and corners:
             cx, cy = corners[rng.integers(len(corners))]

@@ -208,12 +208,15 @@ class Robot:
         self.theta = self.ntheta
 
     def update_sensors(self, z: Sequence[float], u: Sequence[float], gps_offset: tuple[float, float],
-                       others: Sequence[tuple[float, float]], compute_line: bool) -> None:  # fmt: skip
-        """Recompute every sensor from the committed pose (§5). ``z``: this cycle's normals."""
+                       others: Sequence[tuple[float, float]], compute_line: bool,
+                       dists: list[float] | None = None) -> None:  # fmt: skip
+        """Recompute every sensor from the committed pose (§5). ``z``: this cycle's normals;
+        ``dists``: the IR cone distances of this pose if the caller already has them."""
         p = self.params
         x, y, theta = self.x, self.y, self.theta
         n_ir = len(self.ir_angles)
-        dists = S.ir_distances(self.world, x, y, theta, self.ir_angles, others)
+        if dists is None:
+            dists = S.ir_distances(self.world, x, y, theta, self.ir_angles, others)
         self.ir_distance = dists
         ir = [S.ir_value(d, p.obstacle_noise * z[2 + k]) for k, d in enumerate(dists)]
         rad = math.pi / 180.0

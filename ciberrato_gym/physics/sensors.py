@@ -12,7 +12,6 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Generic, TypeVar
 
-
 from ..constants import (
     IR_APERTURE,
     IR_SATURATION_DISTANCE,

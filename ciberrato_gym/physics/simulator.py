@@ -19,6 +19,7 @@ from ..formats.grid import Grid
 from ..formats.lab import Lab
 from ..formats.params import SimParams
 from .robot import Action, Measures, Robot, RobotState, default_ir_angles, noise_draws
+from .sensors import ir_distances
 from .world import World
 
 _BLOCK = 256  # cycles of noise drawn at once: one Generator call per 256 cycles, not per cycle
@@ -103,6 +104,9 @@ class Simulator:
         # caller that never reads it (the env in a lab without lines) may switch it off.
         self.line_sensor = line_sensor
         self._fixed_gps_offset = gps_offset
+        # IR distances at the grid's start poses: every reset senses there again, and the
+        # distances are a pure function of (world, pose, mounting angles) when alone.
+        self._start_ir: dict[tuple[object, ...], tuple[float, ...]] = {}
         self.reset(seed)
 
     # --- lifecycle -------------------------------------------------------------------------------
@@ -145,7 +149,7 @@ class Simulator:
         self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)))
         if self.state is SimState.INIT:
             self.state = SimState.STOPPED
-        self._sense(robot, self._noise[robot_id].next())
+        self._sense(robot, self._noise[robot_id].next(), start=True)
         return robot
 
     def remove_robot(self, robot_id: int) -> None:
@@ -220,11 +224,20 @@ class Simulator:
                 robot.score.collision = robot.collided
         self._update_state(robots)
 
-    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]]) -> None:
+    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]], start: bool = False) -> None:
         """Update one robot's sensors with this cycle's noise draws (also at registration, so
         the Time 0 Measures are as noisy as every later one)."""
         others = [(o.x, o.y) for o in self.active_robots() if o is not robot] if len(self.robots) > 1 else ()
-        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor)
+        dists = None
+        if start and not others:
+            key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
+            cached = self._start_ir.get(key)
+            if cached is None:
+                cached = self._start_ir[key] = tuple(
+                    ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
+                )
+            dists = list(cached)
+        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists)
 
     def _check_collisions(self, robots: list[Robot]) -> None:
         edge_distance = self.world.edge_distance

@@ -87,7 +87,9 @@ class VertexIndex:
         return _scan(entries, px, py, c, s, self.cos_aperture, best)
 
 
-def _scan(entries: tuple[Entry, ...], px: float, py: float, c: float, s: float, cos_aperture: float, best: float) -> float:
+def _scan(
+    entries: tuple[Entry, ...], px: float, py: float, c: float, s: float, cos_aperture: float, best: float
+) -> float:
     """The all-vertex rule over ``entries`` (sorted by bound), stopping where no bound beats best."""
     sqrt = math.sqrt
     for bound, vx, vy in entries:

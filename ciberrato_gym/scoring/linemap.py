@@ -34,7 +34,6 @@ import itertools
 import math
 from collections.abc import Iterator
 
-
 from ..constants import LINE_MAP_COLUMNS, LINE_MAP_LINES
 from ..formats.lab import Lab
 from ..physics.polygon_index import PolygonIndex
