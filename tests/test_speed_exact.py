@@ -9,6 +9,7 @@ here only as the reference the index is checked against.
 from __future__ import annotations
 
 import math
+import pickle
 from collections.abc import Sequence
 from functools import cache
 
@@ -142,3 +143,11 @@ def test_line_labs_have_lines_inside() -> None:
 
 def _centroid(corners: Sequence[tuple[float, float]]) -> tuple[float, float]:
     return sum(x for x, _ in corners) / len(corners), sum(y for _, y in corners) / len(corners)
+
+
+def test_worlds_of_one_lab_share_one_vertex_index() -> None:
+    # N envs of one lab hold the lazily built cell lists once; a pickled world finds them too.
+    lab = parse_lab(labs_dir() / "rmi-2425/C4-lab.xml")
+    a, b = World(lab), World(lab)
+    assert a.vertex_index is b.vertex_index is pickle.loads(pickle.dumps(a)).vertex_index
+    assert _world("rmi-2324/C1-lab.xml").vertex_index is not a.vertex_index

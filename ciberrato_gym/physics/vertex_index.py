@@ -6,7 +6,9 @@ rays already found, so the sensors cast their rays first and then ask this index
 cell of the arena keeps the vertices sorted by a lower bound of their distance from any point
 of the cell, and a query walks its cell's list up to the first bound that cannot beat the best
 distance so far (usually after a few vertices). Cell lists are built the first time a sensor
-is in the cell, so building a world stays cheap.
+is in the cell, so building a world stays cheap, and worlds of the same lab share one index
+(:func:`shared_vertex_index`), so N envs of one lab hold the lists once (≈6 MB for every
+cell of the 2024/25 C4 lab).
 
 The distance and cone test are the same float operations, in the same order, as the
 all-vertex rule, so the result is identical bit for bit (tests/test_speed_exact.py); the
@@ -17,6 +19,7 @@ direction sector as well was measured: no faster on robot trajectories, so not d
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -100,3 +103,13 @@ def _scan(
         if d < best and c * rx + s * ry >= d * cos_aperture:
             best = d
     return best
+
+
+@lru_cache(maxsize=32)
+def _shared(key: bytes) -> VertexIndex:
+    return VertexIndex(np.frombuffer(key, dtype=float).reshape(-1, 2))
+
+
+def shared_vertex_index(vertices: np.ndarray) -> VertexIndex:
+    """The index of these vertices, one per distinct vertex set in the process (read-only once built)."""
+    return _shared(np.ascontiguousarray(vertices, dtype=float).reshape(-1, 2).tobytes())

@@ -20,7 +20,7 @@ import pymunk
 from ..constants import BORDER_HEIGHT
 from ..formats.lab import Lab, Point, Wall
 from .polygon_index import PolygonIndex
-from .vertex_index import VertexIndex
+from .vertex_index import shared_vertex_index
 
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _MAX_CATEGORIES = 31  # pymunk has 32 category bits; one height class per bit
@@ -110,7 +110,7 @@ class World:
         # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
         self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
         self.vertex_rows = np.ascontiguousarray(self.vertices.T)  # 2×n, for broadcasting
-        self.vertex_index = VertexIndex(self.vertices)
+        self.vertex_index = shared_vertex_index(self.vertices)
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
         self.polygon_index = PolygonIndex([w.corners for w in self.polygons], point_in_polygon)
