@@ -19,6 +19,8 @@ import pymunk
 
 from ..constants import BORDER_HEIGHT
 from ..formats.lab import Lab, Point, Wall
+from .polygon_index import PolygonIndex
+from .vertex_index import shared_vertex_index
 
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _MAX_CATEGORIES = 31  # pymunk has 32 category bits; one height class per bit
@@ -108,8 +110,10 @@ class World:
         # Coincident corners of touching walls are one vertex for the IR cone rule (§5.2).
         self.vertices = np.unique(np.array(corners, dtype=float).reshape(-1, 2), axis=0)
         self.vertex_rows = np.ascontiguousarray(self.vertices.T)  # 2×n, for broadcasting
+        self.vertex_index = shared_vertex_index(self.vertices)
         # Every polygon but the border (lines included), for the line sensor's inside test.
         self.polygons: tuple[Wall, ...] = lab.walls
+        self.polygon_index = PolygonIndex([w.corners for w in self.polygons], point_in_polygon)
         self.ray_length = math.hypot(lab.width, lab.height) + 1.0
         self._solid = _RawQueries(self.space, raw_queries)
         self._outline: _RawQueries | None = None  # built on first use: only the line sensor needs it
@@ -198,7 +202,7 @@ class World:
 
     def inside_any_polygon(self, x: float, y: float) -> bool:
         """Even-odd point-in-polygon over every wall but the border (the line sensor's test)."""
-        return any(point_in_polygon(x, y, wall.corners) for wall in self.polygons)
+        return self.polygon_index.inside_any(x, y)
 
 
 def point_in_polygon(x: float, y: float, corners: tuple[Point, ...]) -> bool:
