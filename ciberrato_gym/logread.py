@@ -1,10 +1,10 @@
 """Read the simulator's ``--log`` file (spec §10): the header and the ``<LogInfo>`` entries.
 
-The one reader of the layout the official simulator and ``ciberrato-gym serve --log``
+The one reader of the file's layout the official simulator and ``ciberrato-gym serve --log``
 (:mod:`ciberrato_gym.server.log`) write. It serves the log replay
 (:func:`ciberrato_gym.replay.replay_log`) and the browser viewer (:mod:`ciberrato_gym.web.logfile`).
-Pose and score are kept as the log prints them (the pose as ``%g`` strings, the unsigned score
-as an int, §8.1) so that a comparison can be exact.
+Each robot record is read by the one codec of the wire format (:mod:`ciberrato_gym.protocol`,
+which keeps pose and score as printed so that a comparison can be exact).
 
 The file is parsed incrementally: a truncated or damaged log still yields every entry before
 the fault, and :attr:`SimLog.error` says where it broke. A file without a readable header
@@ -19,47 +19,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import cast
 
+from . import protocol
 from .formats import FormatError, parse_grid, parse_lab, parse_params
 from .formats.grid import Grid
 from .formats.lab import Lab
 from .formats.params import SimParams
-from .formats.xmlio import get_float, get_int
-from .physics.robot import Action, signed_score
+from .formats.xmlio import get_int
+from .protocol import LogRobot
 
 CHUNK_BYTES = 1 << 16
-LED_ATTRS = ("EndLed", "ReturningLed", "VisitingLed")  # the order of LogRobot.leds
-_ON_OFF = {"On": True, "Off": False}
-
-
-@dataclass(frozen=True)
-class LogRobot:
-    """One robot's record in one ``<LogInfo>`` (or one viewer datagram, §9.5)."""
-
-    name: str
-    id: int
-    state: str
-    pos: tuple[str, str, str]  # X, Y, Dir as printed (%g)
-    score: int  # unsigned, as printed
-    arrival_time: int
-    returning_time: int
-    collisions: int
-    collision: bool
-    visited_mask: str
-    action: Action | None = None  # the inputs read at the start of the next step, merged (§10)
-    line: str | None = None  # the logged Measures' LineSensor value
-    ir: tuple[float | None, ...] | None = None  # the logged Measures' IR values by sensor Id
-    leds: tuple[bool, bool, bool] | None = None  # the logged Measures' LEDs, in LED_ATTRS order
-
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """X, Y (robot diameters) and Dir (degrees) as numbers."""
-        x, y, d = self.pos
-        return float(x), float(y), float(d)
-
-    @property
-    def signed_score(self) -> int:
-        """The score as Measures print it: the log's 4294967196 is −100 (§8.1)."""
-        return signed_score(self.score)
 
 
 @dataclass
@@ -74,68 +42,13 @@ class SimLog:
     error: str | None = None  # set when only the entries before a truncated/damaged tail were read
 
 
-def _action(el: ET.Element | None, label: str) -> Action | None:
-    if el is None:
-        return None
-
-    def motor(name: str) -> float | None:
-        return None if el.get(name) is None else get_float(el, name, None, label)
-
-    def led(name: str) -> bool | None:
-        value = el.get(name)
-        return None if value is None else _ON_OFF.get(value, False)
-
-    return Action(
-        left=motor("LeftMotor"),
-        right=motor("RightMotor"),
-        end_led=led("EndLed"),
-        returning_led=led("ReturningLed"),
-        visiting_led=led("VisitingLed"),
-    )
-
-
-def _ir(measures: ET.Element, label: str) -> tuple[float | None, ...] | None:
-    values = {get_int(el, "Id", None, label): get_float(el, "Value", None, label) for el in measures.iter("IRSensor")}
-    return tuple(values.get(k) for k in range(max(values) + 1)) if values else None
-
-
-def _leds(measures: ET.Element) -> tuple[bool, bool, bool] | None:
-    leds = measures.find("Leds")
-    if leds is None:
-        return None
-    end, returning, visiting = LED_ATTRS
-    return leds.get(end) == "On", leds.get(returning) == "On", leds.get(visiting) == "On"
-
-
-def _numeral(el: ET.Element, name: str, label: str) -> str:
-    """A required number attribute, checked but kept as printed."""
-    get_float(el, name, None, label)
-    return el.attrib[name]
-
-
 def read_robot(robot: ET.Element, pos: ET.Element | None, scores: ET.Element, label: str = "record") -> LogRobot:
-    """One robot from a log record (``<Robot>`` with ``<Pos>``, ``<Scores>``, ``<Action>``,
-    ``<Measures>``) or a viewer datagram (``<Robot …score attributes…>`` with ``<Position>``, §9.5)."""
-    if pos is None:
-        raise FormatError(label, "a robot record without a position", "Robot")
-    measures = robot.find("Measures")
-    line = robot.find("Measures/Sensors/LineSensor")
-    return LogRobot(
-        name=robot.get("Name", ""),
-        id=get_int(robot, "Id", 0, label),
-        state=robot.get("State", ""),
-        pos=(_numeral(pos, "X", label), _numeral(pos, "Y", label), _numeral(pos, "Dir", label)),
-        score=get_int(scores, "Score", 0, label),
-        arrival_time=get_int(scores, "ArrivalTime", 0, label),
-        returning_time=get_int(scores, "ReturningTime", 0, label),
-        collisions=get_int(scores, "Collisions", 0, label),
-        collision=scores.get("Collision") == "True",
-        visited_mask=scores.get("VisitedMask", ""),
-        action=_action(robot.find("Action"), label),
-        line=None if line is None else line.get("Value"),
-        ir=None if measures is None else _ir(measures, label),
-        leds=None if measures is None else _leds(measures),
-    )
+    """One robot from a log record or a viewer datagram (:func:`ciberrato_gym.protocol.read_robot`);
+    a fault raises :class:`FormatError` naming ``label``."""
+    try:
+        return protocol.read_robot(robot, pos, scores)
+    except protocol.ProtocolError as err:
+        raise FormatError(label, str(err), "Robot") from None
 
 
 def _entry(info: ET.Element, label: str) -> tuple[int, list[LogRobot]]:

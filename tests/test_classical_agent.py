@@ -13,7 +13,7 @@ import ciberrato_gym  # noqa: F401
 from baselines.classical import ClassicalAgent
 from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode, summarise
 from ciberrato_gym.mazegen import named_mazes
-from ciberrato_gym.server.protocol import parse_actions
+from ciberrato_gym.protocol import parse_actions
 
 CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "udp" / "client.py"
 
@@ -69,7 +69,7 @@ def test_maze_resolution_and_summary() -> None:
 
 def test_client_converts_measures_like_the_env() -> None:
     """The server's own Measures formatter → the client's parser gives the env's observation."""
-    from ciberrato_gym.server.protocol import format_measures
+    from ciberrato_gym.protocol import format_measures
 
     client = _client()
     env = gym.make("ciberrato_gym:CiberRato-v0", ir_angles=ClassicalAgent.ir_angles)

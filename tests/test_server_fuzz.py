@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from ciberrato_gym.physics.robot import Action
 from ciberrato_gym.server import Server
-from ciberrato_gym.server import protocol as P
+from ciberrato_gym import protocol as P
 
 TAGS = ["Robot", "View", "Actions", "Start", "Stop", "LabReq", "GridReq", "Reset", "IRSensor", "Say",
         "SensorRequests", "RobotBeacon", "Panel", "Foo"]  # fmt: skip

@@ -23,7 +23,8 @@ from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server
 from ciberrato_gym.server import server as server_module
 from ciberrato_gym.server.listen import reach_warning
-from ciberrato_gym.server.protocol import format_reply, xml_attr
+from ciberrato_gym.formats.xmlio import xml_attr
+from ciberrato_gym.protocol import format_reply
 
 SIM_TIME = 40
 

@@ -23,7 +23,7 @@ from ciberrato_gym.formats import grid_to_xml, lab_to_xml
 from ciberrato_gym.formats.xmlio import fmt_g
 from ciberrato_gym.physics import Action, Simulator
 from ciberrato_gym.physics.robot import RobotState
-from ciberrato_gym.server.protocol import REPLY_REFUSED
+from ciberrato_gym.protocol import REPLY_REFUSED
 
 ROOT = Path(__file__).resolve().parents[1]
 

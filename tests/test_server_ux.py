@@ -18,7 +18,7 @@ from clients.harness import c4_config, serving, wait_until
 
 from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server
-from ciberrato_gym.server.protocol import REPLY_REFUSED
+from ciberrato_gym.protocol import REPLY_REFUSED
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))

@@ -18,6 +18,7 @@ from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
 from ..physics.simulator import Scorer
+from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
 from ..scoring.grading import grade_episode
 from . import validation as check
@@ -301,22 +302,12 @@ class CiberRatoEnv(gym.Env):
         }
 
     def _obs(self) -> dict[str, Any]:
-        r, p = self.robot, self.params
-        obs: dict[str, Any] = {
-            "ir": np.array(r.ir, dtype=np.float32),
-            "ground": r.ground + 1,
-            "collision": int(r.collision_reading),
-        }
-        if p.compass_sensor:
-            obs["compass"] = np.array([r.compass], dtype=np.float32)
-        if self._has_beacons:
-            obs["beacons"] = np.array([0.0 if b is None else b for b in r.beacons], dtype=np.float32)
-            obs["beacon_visible"] = np.array([b is not None for b in r.beacons], dtype=np.int8)
-        if p.gps:
-            obs["gps"] = np.array(r.gps, dtype=np.float32)
-        if self.sim.line_sensor:
-            obs["line"] = np.array([c == "1" for c in r.line], dtype=np.int8)
-        return obs
+        """What the server would send this robot now, as the observation space lays it out:
+        the Measures of this cycle through the one builder the UDP clients use too."""
+        layout = self.__dict__.get("_obs_layout")
+        if layout is None:  # built once: the space does not change during the env's life
+            layout = self._obs_layout = ObsLayout.from_spaces(self.observation_space.spaces)
+        return measures_to_obs(self.sim.measures(self.robot.id), layout)
 
     def _info(self) -> dict[str, Any]:
         r = self.robot

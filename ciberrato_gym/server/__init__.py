@@ -1,6 +1,6 @@
 """A drop-in CiberRato simulator over UDP (spec §9–§10): ``ciberrato-gym serve``.
 
-``protocol`` turns datagrams into core objects and back, ``log`` writes the ``--log`` file,
+The wire format is :mod:`ciberrato_gym.protocol`'s; ``log`` writes the ``--log`` file,
 ``server`` runs the cycle loop over the :class:`~ciberrato_gym.physics.simulator.Simulator`
 core, ``answers`` decides when a robot has finished answering (sync mode), ``listen`` binds
 the public port before anything slow is built, ``agents`` runs ``--agent`` commands, ``cli``

@@ -13,9 +13,9 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TextIO
 
-from ..formats.xmlio import fmt_g
-from ..physics.robot import Measures, Robot, RobotState
-from .protocol import LED_FIELDS, format_measures, on_off, pose_attrs, robot_head, score_attrs, xml_attr
+from ..formats.xmlio import xml_attr
+from ..physics.robot import Action, Measures, Robot, RobotState
+from ..protocol import LED_FIELDS, format_action_record, format_measures, pose_attrs, robot_head, score_attrs
 
 
 def record_head(robot: Robot, state: RobotState | None = None) -> str:
@@ -38,8 +38,8 @@ def record_body(measures: Measures | None, compass: int, robot: Robot) -> str:
 
 def action_line(robot: Robot, leds: Iterable[str]) -> str:
     """``<Action>`` with the motor inputs and the LEDs that this cycle's datagrams set."""
-    extra = "".join(f' {a}="{on_off(getattr(robot, f))}"' for f, a in LED_FIELDS if a in leds)
-    return f'\t\t<Action LeftMotor="{fmt_g(robot.left.input)}" RightMotor="{fmt_g(robot.right.input)}"{extra} />\n'
+    set_leds = {f: getattr(robot, f) for f, a in LED_FIELDS if a in leds}
+    return "\t\t" + format_action_record(Action(robot.left.input, robot.right.input, **set_leds)) + "\n"
 
 
 class LogWriter:

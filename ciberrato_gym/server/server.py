@@ -31,7 +31,7 @@ from ..physics.robot import Action, Measures, Robot, RobotState
 from ..physics.simulator import RegistrationError, SimState, Simulator
 from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
-from . import protocol as P
+from .. import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
 from .listen import bind_public
 from .log import LogWriter, action_line, record_body, record_head

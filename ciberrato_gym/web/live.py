@@ -34,12 +34,13 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from .. import protocol as P
 from ..constants import DEFAULT_PORT, IR_DEFAULT_ANGLES_DEG, IR_SATURATION_DISTANCE, IR_SATURATION_VALUE
-from ..formats import FormatError, parse_grid, parse_lab, parse_params
+from ..formats import FormatError, parse_grid, parse_lab
 from ..formats.params import SimParams
 from ..physics.sensors import ir_distances
 from ..physics.world import World
-from .scene import grid_json, lab_json, robot_state
+from .scene import grid_json, lab_json, robot_json
 
 MAX_FPS = 30.0  # pushes per second to one page when the simulator runs faster (sync mode)
 RETRY_S = 1.0  # re-send <View/> (or the Lab/Grid requests) this often until answered
@@ -47,7 +48,10 @@ PROBE_S = 2.0  # no datagram for this long: ask for the grid, to learn whether t
 LOST_S = 6.0  # no datagram for this long, probes included: the link is gone, register again
 KEEPALIVE_S = 10.0  # send something this often, so a server that drops silent viewers keeps us
 MAX_TRAIL = 200_000  # points kept per robot
-RECV_LIMIT = 65_535
+RECV_LIMIT = 65_535  # the largest datagram read
+_VIEW = P.format_registration(P.Registration("view"))
+_LAB_REQ = P.format_viewer_command(P.ViewerCommand("LabReq"))
+_GRID_REQ = P.format_viewer_command(P.ViewerCommand("GridReq"))
 RECV_BUFFER = 4 << 20  # bytes asked for (the kernel caps it at net.core.rmem_max)
 
 
@@ -159,27 +163,27 @@ class LiveHub:
                 self.set_status("the simulator stopped answering; waiting for it to come back", connected=False)
             if self.peer is None:
                 self.registrations += 1
-                self._send("<View/>", self.target)
+                self._send(_VIEW, self.target)
             elif "Lab" in self._awaiting:
-                self._send("<LabReq/>", self.peer)
+                self._send(_LAB_REQ, self.peer)
             elif "Grid" in self._awaiting or quiet > PROBE_S or now - self._last_sent > KEEPALIVE_S:
-                self._send("<GridReq/>", self.peer)  # the grid, or proof that the link still works
+                self._send(_GRID_REQ, self.peer)  # the grid, or proof that the link still works
             await asyncio.sleep(RETRY_S if self.peer is None or self._awaiting else 0.5)
 
     def _send(self, text: str, addr: tuple[str, int]) -> None:
         if self._transport is not None:
             self._last_sent = time.monotonic()
             with contextlib.suppress(OSError):
-                self._transport.sendto(text.encode() + b"\0", addr)
+                self._transport.sendto(P.encode(text), addr)
 
     def command(self, kind: str) -> str | None:
         """Send the page's ``start`` or ``stop``; returns why it could not be sent."""
-        tags = {"start": "<Start/>", "stop": "<Stop/>"}
+        tags = {"start": "Start", "stop": "Stop"}
         if kind not in tags:
             return f"unknown command {kind!r}"
         if self.peer is None:
             return "not connected to a simulator"
-        self._send(tags[kind], self.peer)
+        self._send(P.format_viewer_command(P.ViewerCommand(tags[kind])), self.peer)
         return None
 
     def _trusted(self, addr: tuple[str, int]) -> bool:
@@ -193,8 +197,8 @@ class LiveHub:
             self.ignored += 1
             return
         try:
-            root = ET.fromstring(data.rstrip(b"\0")[:RECV_LIMIT])
-        except (ET.ParseError, LookupError):  # LookupError: an unknown declared encoding
+            root = P.decode(data, RECV_LIMIT)
+        except P.ProtocolError:
             return  # not ours to judge: a viewer ignores what it cannot read
         handler = self._handlers.get(root.tag)
         if handler is None or (self.peer is None and root.tag != "Reply"):
@@ -208,15 +212,15 @@ class LiveHub:
     def _on_reply(self, root: ET.Element, addr: tuple[str, int]) -> None:
         if self.peer is not None:
             return  # attached already: a late answer to a repeated <View/>
-        if root.get("Status") != "Ok":
+        reply = P.read_reply(root)
+        if not reply.ok:
             self.set_status("the simulator refused the viewer (too many viewers?)", connected=False)
             return
-        params = root.find("Parameters")
-        self.params = parse_params(ET.tostring(params)) if params is not None else SimParams()
+        self.params = reply.params
         self.peer = addr
         self._awaiting = {"Lab", "Grid"}
-        self._send("<LabReq/>", addr)
-        self._send("<GridReq/>", addr)
+        self._send(_LAB_REQ, addr)
+        self._send(_GRID_REQ, addr)
         self.set_status(f"attached to the simulator at {self.target[0]}:{self.target[1]}", connected=True)
 
     def _on_lab(self, root: ET.Element, addr: tuple[str, int]) -> None:
@@ -267,8 +271,8 @@ class LiveHub:
         self._restart()
 
     def _on_robot(self, root: ET.Element, addr: tuple[str, int]) -> None:
-        state = robot_state(root, root.find("Position"), root)
-        self.time = int(root.get("Time", "0"))
+        self.time, record = P.read_viewer_robot(root)
+        state = robot_json(record)
         self.robots[state["id"]] = state
         trail = self.trails.setdefault(state["id"], [])
         point = [state["x"], state["y"]]

@@ -27,7 +27,7 @@ if __package__ in (None, ""):  # run as a script: make ``clients`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ciberrato_gym.physics import Simulator
-from ciberrato_gym.server import protocol as P
+from ciberrato_gym import protocol as P
 from clients.croblink_like import CMeasures, CRobLinkAngs, parse_measures
 
 PATTERNS = ("one", "led", "tworeads", "readonly", "pause", "mixed")

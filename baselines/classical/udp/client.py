@@ -1,8 +1,9 @@
 """UDP client for the official CiberRato simulator (or ``ciberrato-gym serve``) that runs ``ClassicalAgent``.
 
 Spec §9: register ``<Robot Name Id><IRSensor Id Angle/>…</Robot>`` on port 6000; the Reply comes
-from a new port, which receives every later datagram. Each ``<Measures>`` is converted into the
-same observation dict the Gymnasium env produces, so the agent runs unchanged; its action becomes
+from a new port, which receives every later datagram. Every message is read and written by
+:mod:`ciberrato_gym.protocol`, and each ``<Measures>`` becomes the observation the Gymnasium env
+gives (:func:`ciberrato_gym.protocol.measures_to_obs`, shared with the env), so the agent runs unchanged; its action becomes
 ``<Actions LeftMotor RightMotor [EndLed="On"]/>``. At the end ``<base>.map``/``<base>.path`` are written.
 
 Usage (what ``run.sh`` calls): ``client.py -c 4 -p POS -r NAME -h HOST -f BASENAME``.
@@ -13,7 +14,6 @@ from __future__ import annotations
 import argparse
 import socket
 import sys
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +22,8 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 
 from baselines.classical.agent import ClassicalAgent  # noqa: E402
+from ciberrato_gym import protocol as P  # noqa: E402
+from ciberrato_gym.physics import Action  # noqa: E402
 from baselines.classical.config import PARAMETER_SETS  # noqa: E402
 from baselines.classical.control import MAX_POWER  # noqa: E402
 
@@ -30,61 +32,30 @@ TIMEOUT_S = 2.0  # pClient gives up after 2 s without a datagram
 REGISTER_RETRIES = 20  # the simulator needs ~2.5 s to start listening
 
 
-def registration(name: str, robot_id: int, ir_angles: tuple[float, ...]) -> str:
-    sensors = "".join(f'<IRSensor Id="{k}" Angle="{a:g}"/>' for k, a in enumerate(ir_angles))
-    return f'<Robot Name="{name}" Id="{robot_id}">{sensors}</Robot>'
-
-
-def parse_reply(text: str) -> dict[str, str]:
-    """The Reply's parameters (``NBeacons``, ``SimTime`` …); raises ValueError when refused."""
-    root = ET.fromstring(text.rstrip("\0"))
-    if root.tag != "Reply" or root.get("Status") != "Ok":
-        raise ValueError(f"registration refused: {text.strip()}")
-    params = root.find("Parameters")
-    return dict(params.attrib) if params is not None else {}
-
-
-def measures_to_obs(text: str, n_beacons: int) -> tuple[dict[str, np.ndarray], int, bool]:
-    """(observation dict as the env builds it, Time, Start button) from one ``<Measures>`` datagram."""
-    root = ET.fromstring(text.rstrip("\0"))
-    if root.tag != "Measures":
-        raise ValueError(f"not a Measures message: {root.tag}")
-    sensors = root.find("Sensors")
-    if sensors is None:
-        raise ValueError("Measures without Sensors")
-    ir = np.zeros(4, dtype=np.float32)
-    for s in sensors.iter("IRSensor"):
-        ir[int(s.get("Id", 0))] = float(s.get("Value", 0.0))
-    obs: dict[str, np.ndarray] = {
-        "ir": ir,
-        "ground": int(sensors.get("Ground", "-1")) + 1,  # type: ignore[dict-item]
-        "collision": int(sensors.get("Collision", "No") == "Yes"),  # type: ignore[dict-item]
-    }
-    compass = sensors.get("Compass")
-    if compass is not None:
-        obs["compass"] = np.array([float(compass)], dtype=np.float32)
-    beacons = list(sensors.iter("BeaconSensor"))
-    if beacons:
-        values = np.zeros(n_beacons or len(beacons), dtype=np.float32)
-        visible = np.zeros_like(values, dtype=np.int8)
-        for b in beacons:
-            k, v = int(b.get("Id", 0)), b.get("Value", "NotVisible")
-            if v != "NotVisible":
-                values[k], visible[k] = float(v), 1
-        obs["beacons"], obs["beacon_visible"] = values, visible
-    buttons = root.find("Buttons")
-    start = buttons is not None and buttons.get("Start") == "On"
-    return obs, int(float(root.get("Time", 0))), start
-
-
 def actions_xml(action: np.ndarray) -> str:
     """``<Actions>`` from the env-scale action [left, right, finish]."""
-    from ciberrato_gym.physics import Action
-    from ciberrato_gym.server.protocol import format_actions
-
     left, right = (float(np.clip(v, -1.0, 1.0)) * MAX_POWER for v in action[:2])
     finish = len(action) > 2 and bool(action[2] > 0)
-    return format_actions(Action(left=left, right=right, end_led=True if finish else None))
+    return P.format_actions(Action(left=left, right=right, end_led=True if finish else None))
+
+
+def register(
+    sock: socket.socket, host: str, port: int, name: str, pos: int, agent: ClassicalAgent
+) -> tuple[P.Reply, tuple[str, int]] | None:
+    """Send the registration until a Reply comes; (the Reply, its sender) or ``None`` when none does."""
+    message = P.format_registration(P.Registration("robot", name, pos, agent.ir_angles)).encode()
+    for _ in range(REGISTER_RETRIES):
+        sock.sendto(message, (host, port))
+        try:
+            data, server = sock.recvfrom(65536)
+            return P.parse_reply(data), server
+        except TimeoutError:
+            continue
+        except P.ProtocolError as err:
+            print(f"not a Reply from {host}:{port}: {err}", file=sys.stderr)
+            return None
+    print(f"no reply from {host}:{port}", file=sys.stderr)
+    return None
 
 
 def run(host: str, pos: int, name: str, base: str, port: int = PORT, gains: str = "hand") -> int:
@@ -92,33 +63,30 @@ def run(host: str, pos: int, name: str, base: str, port: int = PORT, gains: str 
     agent = ClassicalAgent(gain_set, config=config)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.settimeout(TIMEOUT_S)
-    message = registration(name, pos, agent.ir_angles).encode()
-    for _ in range(REGISTER_RETRIES):
-        sock.sendto(message, (host, port))
-        try:
-            data, server = sock.recvfrom(4096)
-            break
-        except TimeoutError:
-            continue
-    else:
-        print(f"no reply from {host}:{port}", file=sys.stderr)
+    answer = register(sock, host, port, name, pos, agent)
+    if answer is None:
         return 1
-    params = parse_reply(data.decode())
-    n_beacons = int(float(params.get("NBeacons", 0)))
-    agent.sim_time = int(float(params.get("SimTime", agent.sim_time)))
-    agent.reset(n_targets=n_beacons or None)
+    reply, server = answer
+    if not reply.ok or reply.params is None:
+        print(f"registration refused by {host}:{port}", file=sys.stderr)
+        return 1
+    agent.sim_time = reply.params.sim_time
+    agent.reset(n_targets=reply.n_beacons or None)
+    # The observation the env would give for these parameters: one builder for both paths.
+    layout = P.ObsLayout.from_params(reply.params, len(agent.ir_angles), reply.n_beacons)
     finished = False
     while True:
         try:
-            data, _ = sock.recvfrom(16384)
+            measures = P.parse_measures(sock.recvfrom(65536)[0])
         except TimeoutError:
             break  # the simulator is gone
-        obs, time, start = measures_to_obs(data.decode(), n_beacons)
-        if not start or finished:
-            if time >= agent.sim_time or finished:
+        except P.ProtocolError:
+            continue  # not a Measures: ignored, as the official clients do
+        if not measures.start or finished:
+            if measures.time >= agent.sim_time or finished:
                 break
             continue  # before Start: wait (time does not advance)
-        action = agent.act(obs, time)
+        action = agent.act(P.measures_to_obs(measures, layout), measures.time)
         finished = bool(action[2] > 0)
         sock.sendto(actions_xml(action).encode(), server)
     agent.write_files(base)
