@@ -1,4 +1,4 @@
-"""The classical agent end to end: seeded noisy C4 episodes, the UDP client's XML conversion."""
+"""The classical agent end to end: seeded noisy C4 episodes, the UDP client's observations and actions."""
 
 from __future__ import annotations
 
@@ -68,30 +68,27 @@ def test_maze_resolution_and_summary() -> None:
 
 
 def test_client_converts_measures_like_the_env() -> None:
-    """The server's own Measures formatter → the client's parser gives the env's observation."""
-    from ciberrato_gym.protocol import format_measures
+    """The server's Measures, through the wire format and the layout the client derives from the
+    Reply, give the env's observation (the client and the env share ``measures_to_obs``)."""
+    from ciberrato_gym.protocol import ObsLayout, encode, format_measures, format_reply, measures_to_obs
+    from ciberrato_gym.protocol import parse_measures, parse_reply
 
-    client = _client()
     env = gym.make("ciberrato_gym:CiberRato-v0", ir_angles=ClassicalAgent.ir_angles)
-    obs, _ = env.reset(seed=1)
+    obs, info = env.reset(seed=1)
     for _ in range(12):
         obs, *_ = env.step(np.array([0.8, 1.0]))
-    text = format_measures(env.unwrapped.sim.measures(1))
-    got, time, _ = client.measures_to_obs(text, n_beacons=len(obs["beacons"]))
-    assert time == 12
+    reply = parse_reply(encode(format_reply(env.unwrapped.params, info["n_beacons"])))
+    layout = ObsLayout.from_params(reply.params, len(ClassicalAgent.ir_angles), reply.n_beacons)
+    measures = parse_measures(encode(format_measures(env.unwrapped.sim.measures(1))))
+    got = measures_to_obs(measures, layout)
+    assert measures.time == 12
     assert set(got) == set(obs)
     for key in obs:
         np.testing.assert_array_equal(np.asarray(got[key]), np.asarray(obs[key]), err_msg=key)
 
 
-def test_client_registration_reply_and_actions() -> None:
+def test_client_actions() -> None:
     client = _client()
-    reg = client.registration("rob", 1, (0.0, 90.0, -90.0, 180.0))
-    assert reg.startswith('<Robot Name="rob" Id="1">') and '<IRSensor Id="1" Angle="90"/>' in reg
-    params = client.parse_reply('<Reply Status="Ok">\n\t<Parameters SimTime="5000" NBeacons="4"/></Reply>\n\0')
-    assert params["NBeacons"] == "4"
-    with pytest.raises(ValueError):
-        client.parse_reply('<Reply Status="Refused"></Reply>')
     action = parse_actions(client.actions_xml(np.array([1.0, -0.5, 1.0])).encode())
     assert action.left == pytest.approx(0.15) and action.right == pytest.approx(-0.075) and action.end_led
     assert parse_actions(client.actions_xml(np.array([0.0, 0.0, -1.0])).encode()).end_led is None

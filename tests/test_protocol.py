@@ -1,4 +1,4 @@
-"""The server's message formats (spec §9): parsing client datagrams, exact layouts sent back."""
+"""The wire format (spec §9, §10): parsing client datagrams, the exact layouts sent back."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 from ciberrato_gym.formats import SimParams, params_to_xml
 from ciberrato_gym.physics.robot import Action, Measures, ScoreInfo
-from ciberrato_gym.server import protocol as P
+from ciberrato_gym import protocol as P
 from ciberrato_gym.server.server import Complaints
 
 
