@@ -79,6 +79,7 @@ nav:
   - Performance: performance.md
   - Limits: limits.md
   - Design: design.md
+  - Architecture: architecture.md
   - Specification: spec.md
   - API reference:
       - ciberrato_gym: api/index.md

@@ -70,8 +70,15 @@ def test_maze_resolution_and_summary() -> None:
 def test_client_converts_measures_like_the_env() -> None:
     """The server's Measures, through the wire format and the layout the client derives from the
     Reply, give the env's observation (the client and the env share ``measures_to_obs``)."""
-    from ciberrato_gym.protocol import ObsLayout, encode, format_measures, format_reply, measures_to_obs
-    from ciberrato_gym.protocol import parse_measures, parse_reply
+    from ciberrato_gym.protocol import (
+        ObsLayout,
+        encode,
+        format_measures,
+        format_reply,
+        measures_to_obs,
+        parse_measures,
+        parse_reply,
+    )
 
     env = gym.make("ciberrato_gym:CiberRato-v0", ir_angles=ClassicalAgent.ir_angles)
     obs, info = env.reset(seed=1)

@@ -6,9 +6,9 @@ import io
 
 import pytest
 
+from ciberrato_gym import protocol as P
 from ciberrato_gym.formats import SimParams, params_to_xml
 from ciberrato_gym.physics.robot import Action, Measures, ScoreInfo
-from ciberrato_gym import protocol as P
 from ciberrato_gym.server.server import Complaints
 
 

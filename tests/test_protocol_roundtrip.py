@@ -27,7 +27,13 @@ NAMES = st.text(_XML_CHARS | st.sampled_from('\t\n\r&<>"'), max_size=20)  # attr
 TEXTS = st.text(_XML_CHARS | st.sampled_from("\t\n]]>&<"), max_size=60)  # CDATA (an XML parser turns \r into \n)
 G = st.floats(-1e5, 1e5, allow_nan=False).map(lambda v: float(fmt_g(v)))  # a number as %g prints it
 IDS = st.integers(0, 10**6)
-SENSOR_NAMES = ["Compass", "Ground", "Collision", *(f"IRSensor{k}" for k in range(4)), *(f"Beacon{b}" for b in range(3))]
+SENSOR_NAMES = [
+    "Compass",
+    "Ground",
+    "Collision",
+    *(f"IRSensor{k}" for k in range(4)),
+    *(f"Beacon{b}" for b in range(3)),
+]
 SCORES = st.builds(
     ScoreInfo, st.integers(-(2**31), 2**31 - 1), st.integers(0, 10**6), st.integers(0, 10**6),
     st.integers(0, 10**4), st.booleans(), st.text("01", max_size=8),

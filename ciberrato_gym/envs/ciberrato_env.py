@@ -306,7 +306,9 @@ class CiberRatoEnv(gym.Env):
         the Measures of this cycle through the one builder the UDP clients use too."""
         layout = self.__dict__.get("_obs_layout")
         if layout is None:  # built once: the space does not change during the env's life
-            layout = self._obs_layout = ObsLayout.from_spaces(self.observation_space.spaces)
+            space = self.observation_space
+            assert isinstance(space, spaces.Dict)
+            layout = self._obs_layout = ObsLayout.from_spaces(space.spaces)
         return measures_to_obs(self.sim.measures(self.robot.id), layout)
 
     def _info(self) -> dict[str, Any]:

@@ -21,7 +21,15 @@ from .fields import LED_ATTRS, LED_FIELDS, is_on, on_off
 from .framing import ProtocolError, decode, encode, parse_xml
 from .measures import format_measures, parse_measures, read_measures, read_score, score_attrs
 from .observation import ObsLayout, measures_to_obs
-from .records import LogRobot, format_viewer_robot, parse_viewer_robot, pose_attrs, read_robot, read_viewer_robot, robot_head
+from .records import (
+    LogRobot,
+    format_viewer_robot,
+    parse_viewer_robot,
+    pose_attrs,
+    read_robot,
+    read_viewer_robot,
+    robot_head,
+)
 from .registration import (
     REPLY_REFUSED,
     Registration,
@@ -40,6 +48,6 @@ __all__ = [
     "format_actions", "format_measures", "format_registration", "format_reply", "format_viewer_command",
     "format_viewer_robot", "is_on", "measures_to_obs", "on_off", "parse_actions", "parse_measures",
     "parse_registration", "parse_reply", "parse_viewer_command", "parse_viewer_robot", "parse_xml",
-    "pose_attrs", "read_actions", "read_measures", "read_reply", "read_robot", "read_score", "read_viewer_robot", "robot_head",
-    "score_attrs",
+    "pose_attrs", "read_actions", "read_measures", "read_reply", "read_robot", "read_score", "read_viewer_robot",
+    "robot_head", "score_attrs",
 ]  # fmt: skip

@@ -19,6 +19,7 @@ from ..constants import LINE_SENSOR_ELEMENTS
 from ..formats.params import SimParams
 from ..physics.robot import Measures
 
+
 @dataclass(frozen=True)
 class ObsLayout:
     """Which keys an observation has and their lengths (what the env's observation space says)."""
@@ -64,12 +65,15 @@ def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     if layout.gps:
         obs["gps"] = np.array(m.gps or (0.0, 0.0), dtype=np.float32)
     if layout.line:
-        obs["line"] = np.array([c == "1" for c in m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]], dtype=np.int8)
+        obs["line"] = np.array(
+            [c == "1" for c in m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]], dtype=np.int8
+        )
     return obs
 
 
 def _beacons(m: Measures, n: int) -> tuple[np.ndarray, np.ndarray]:
-    values, sent = [None] * n, [False] * n
+    values: list[int | None] = [None] * n
+    sent = [False] * n
     for b, v in enumerate((m.beacons or ())[:n]):
         values[b] = v
         sent[b] = m.beacon_sent is None or (b < len(m.beacon_sent) and m.beacon_sent[b])

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from .. import protocol as P
 from ..constants import DEFAULT_PORT
 from ..formats.grid import Grid, grid_to_xml
 from ..formats.lab import Lab, lab_to_xml
@@ -31,7 +32,6 @@ from ..physics.robot import Action, Measures, Robot, RobotState
 from ..physics.simulator import RegistrationError, SimState, Simulator
 from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
-from .. import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
 from .listen import bind_public
 from .log import LogWriter, action_line, record_body, record_head

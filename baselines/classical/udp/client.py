@@ -3,7 +3,8 @@
 Spec §9: register ``<Robot Name Id><IRSensor Id Angle/>…</Robot>`` on port 6000; the Reply comes
 from a new port, which receives every later datagram. Every message is read and written by
 :mod:`ciberrato_gym.protocol`, and each ``<Measures>`` becomes the observation the Gymnasium env
-gives (:func:`ciberrato_gym.protocol.measures_to_obs`, shared with the env), so the agent runs unchanged; its action becomes
+gives (:func:`ciberrato_gym.protocol.measures_to_obs`, shared with the env), so the agent runs
+unchanged; its action becomes
 ``<Actions LeftMotor RightMotor [EndLed="On"]/>``. At the end ``<base>.map``/``<base>.path`` are written.
 
 Usage (what ``run.sh`` calls): ``client.py -c 4 -p POS -r NAME -h HOST -f BASENAME``.
@@ -22,10 +23,10 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 
 from baselines.classical.agent import ClassicalAgent  # noqa: E402
-from ciberrato_gym import protocol as P  # noqa: E402
-from ciberrato_gym.physics import Action  # noqa: E402
 from baselines.classical.config import PARAMETER_SETS  # noqa: E402
 from baselines.classical.control import MAX_POWER  # noqa: E402
+from ciberrato_gym import protocol as P  # noqa: E402
+from ciberrato_gym.physics import Action  # noqa: E402
 
 PORT = 6000
 TIMEOUT_S = 2.0  # pClient gives up after 2 s without a datagram
