@@ -42,3 +42,23 @@ def test_observation_is_the_measures_the_server_sends(env_id: str) -> None:
         if terminated or truncated:
             break
     env.close()
+
+
+def test_sensors_not_sent_read_as_nothing() -> None:
+    """A requestable sensor not requested is absent from the Measures (§5.1): the observation
+    holds the value of "nothing" there (IR 0, beacon not visible, no target, no collision)."""
+    from ciberrato_gym.physics.robot import Measures
+
+    m = Measures(
+        time=3, collision=None, compass=None, ground=None, ir=(None, 1.5), beacons=(40, 12, None),
+        beacon_sent=(True, False, True), gps=None, line="0100000", end_led=False, returning_led=False,
+        visiting_led=False, start=True, stop=False,
+    )  # fmt: skip
+    layout = P.ObsLayout(n_ir=4, n_beacons=4, compass=True, gps=True, line=True)
+    obs = P.measures_to_obs(m, layout)
+    np.testing.assert_array_equal(obs["ir"], np.array([0.0, 1.5, 0.0, 0.0], dtype=np.float32))
+    np.testing.assert_array_equal(obs["beacons"], np.array([40.0, 0.0, 0.0, 0.0], dtype=np.float32))
+    np.testing.assert_array_equal(obs["beacon_visible"], np.array([1, 0, 0, 0], dtype=np.int8))
+    assert obs["ground"] == 0 and obs["collision"] == 0 and obs["compass"][0] == 0.0
+    np.testing.assert_array_equal(obs["line"], np.array([0, 1, 0, 0, 0, 0, 0], dtype=np.int8))
+    np.testing.assert_array_equal(obs["gps"], np.zeros(2, dtype=np.float32))

@@ -264,11 +264,17 @@ class Simulator:
         def sent(requestable: bool, name: str) -> bool:
             return not requestable or name in req
 
-        ir = tuple(v if sent(p.obstacle_requestable, f"IRSensor{k}") else None for k, v in enumerate(robot.ir))
+        # Not requestable: every reading is sent, without a request check per sensor (the env
+        # builds its observation from this each step).
+        ir = tuple(robot.ir)
+        if p.obstacle_requestable:
+            ir = tuple(v if f"IRSensor{k}" in req else None for k, v in enumerate(ir))
         beacons = beacon_sent = None
         if p.beacon_sensor:
-            beacon_sent = tuple(sent(p.beacon_requestable, f"Beacon{b}") for b in range(len(robot.beacons)))
             beacons = tuple(robot.beacons)
+            beacon_sent = (True,) * len(beacons)
+            if p.beacon_requestable:
+                beacon_sent = tuple(f"Beacon{b}" in req for b in range(len(beacons)))
         return Measures(
             time=self.time,
             collision=robot.collision_reading if sent(p.collision_requestable, "Collision") else None,

@@ -48,15 +48,17 @@ class ObsLayout:
 
 
 def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
-    """The observation dict of one Measures: float32/int8 arrays, ``ground`` and ``collision`` ints."""
-    ir = [0.0] * layout.n_ir
-    for k, v in enumerate(m.ir[: layout.n_ir]):
-        if v is not None:
-            ir[k] = v
+    """The observation dict of one Measures: float32/int8 arrays, ``ground`` and ``collision`` ints.
+
+    Called once per env step: the common case (every sensor sent) takes no per-element loop.
+    """
+    ir = m.ir
+    if len(ir) != layout.n_ir or None in ir:
+        ir = tuple(0.0 if v is None else v for v in (*ir[: layout.n_ir], *(None,) * (layout.n_ir - len(ir))))
     obs: dict[str, Any] = {
         "ir": np.array(ir, dtype=np.float32),
         "ground": (-1 if m.ground is None else m.ground) + 1,
-        "collision": int(bool(m.collision)),
+        "collision": 1 if m.collision else 0,
     }
     if layout.compass:
         obs["compass"] = np.array([0 if m.compass is None else m.compass], dtype=np.float32)
@@ -65,18 +67,22 @@ def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     if layout.gps:
         obs["gps"] = np.array(m.gps or (0.0, 0.0), dtype=np.float32)
     if layout.line:
-        obs["line"] = np.array(
-            [c == "1" for c in m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]], dtype=np.int8
+        line = (
+            m.line
+            if len(m.line) == LINE_SENSOR_ELEMENTS
+            else m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]
         )
+        obs["line"] = np.array([c == "1" for c in line], dtype=np.int8)
     return obs
 
 
 def _beacons(m: Measures, n: int) -> tuple[np.ndarray, np.ndarray]:
-    values: list[int | None] = [None] * n
-    sent = [False] * n
-    for b, v in enumerate((m.beacons or ())[:n]):
-        values[b] = v
-        sent[b] = m.beacon_sent is None or (b < len(m.beacon_sent) and m.beacon_sent[b])
-    seen = [v is not None and ok for v, ok in zip(values, sent)]
-    readings = [float(v) if ok else 0.0 for v, ok in zip(values, seen)]  # type: ignore[arg-type]
-    return np.array(readings, dtype=np.float32), np.array(seen, dtype=np.int8)
+    """Readings (0 when not visible or not sent) and visibility flags of ``n`` beacons."""
+    values = m.beacons or ()
+    sent = m.beacon_sent
+    if len(values) != n or (sent is not None and False in sent):
+        flags = sent or (True,) * len(values)
+        padded = [v if k < len(flags) and flags[k] else None for k, v in enumerate(values[:n])]
+        values = (*padded, *(None,) * (n - len(padded)))
+    readings = [0.0 if v is None else v for v in values]
+    return np.array(readings, dtype=np.float32), np.array([v is not None for v in values], dtype=np.int8)
