@@ -7,14 +7,13 @@ spec's (robot diameters, y up, §1); headings are in degrees as the files carry 
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..constants import DEFAULT_CYCLE_TIME_MS, DEFAULT_SIM_TIME, IR_DEFAULT_ANGLES_DEG
 from ..formats.grid import Grid
 from ..formats.lab import Lab
-from ..logread import LogRobot, read_robot
+from ..logread import LogRobot
 
 
 @dataclass
@@ -94,8 +93,3 @@ def robot_json(robot: LogRobot) -> dict[str, Any]:
         "ir": None if robot.ir is None else list(robot.ir),
         "leds": None if robot.leds is None else list(robot.leds),
     }
-
-
-def robot_state(robot: ET.Element, pose: ET.Element | None, scores: ET.Element) -> dict[str, Any]:
-    """A viewer datagram's robot (``<Robot …score attributes…>`` with ``<Position>``, §9.5)."""
-    return robot_json(read_robot(robot, pose, scores, "the simulator's <Robot>"))
