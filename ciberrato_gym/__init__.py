@@ -14,9 +14,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from gymnasium.envs.registration import register, registry
-
 __version__ = "0.1.0"
+
+# ``ciberrato-gym serve`` binds its port first, before the imports below (stdlib only; a no-op
+# for every other import of the package).
+from .launch import bind_if_serving  # noqa: E402
+
+bind_if_serving()
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
 
 _TASKS = "ciberrato_gym.envs.tasks"
 

@@ -139,10 +139,18 @@ def launch_once(command: list[str], timeout: float = 10.0) -> tuple[float, float
     return bound, reply, (heard[0] - began) if heard else float("nan")
 
 
+def bare_interpreter() -> float:
+    """Seconds from launching ``python -c pass`` to its exit: the floor of any launch."""
+    began = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "pass"], check=True, timeout=30)
+    return time.perf_counter() - began
+
+
 def bench_launch(runs: int, command: list[str]) -> list[tuple[str, float, float, float]]:
-    """(what, min, median, max) in ms over ``runs`` launches."""
-    rows = [launch_once(command) for _ in range(runs)]
-    names = ("port bound", "Reply to a registration", "'listening' line")
+    """(what, min, median, max) in ms over ``runs`` launches, each after a bare ``python -c pass``
+    (interleaved, so both see the same load)."""
+    rows = [(bare_interpreter(), *launch_once(command)) for _ in range(runs)]
+    names = ("python -c pass (baseline)", "port bound", "Reply to a registration", "'listening' line")
     out = []
     for k, name in enumerate(names):
         ms = [r[k] * 1e3 for r in rows]

@@ -1,10 +1,11 @@
 """``ciberrato-gym serve``: the official simulator's flags (§12) plus sync/autostart, into a Server.
 
-The order of ``main`` is what makes the start race-free: the flags are checked (one line,
-exit 2), the public port is bound, ``--agent`` commands are started, and only then is the
-slow part built (the core's imports, the lab, the scorer). A registration sent meanwhile
-waits in the kernel's queue and is answered in the first cycle. Heavy modules are imported
-inside functions for that reason.
+The order is what makes the start race-free: the flags are checked (one line, exit 2) and the
+public port is bound (``bind``; run as the ``ciberrato-gym`` command, by the launcher
+:mod:`ciberrato_gym.launch`, before the package imports Gymnasium); then the slow part is built
+(the core's imports, the lab, the scorer), ``listening`` is printed, and only then are the
+``--agent`` commands started. A registration sent meanwhile waits in the kernel's queue and is
+answered in the first cycle. Heavy modules are imported inside functions for that reason.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import argparse
 import errno
 import math
 import signal
+import socket
 import sys
 import threading
 import time
@@ -23,13 +25,11 @@ from typing import TYPE_CHECKING
 
 from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
-from .agents import Agents
 from .listen import bind_public, reach_warning
 
 if TYPE_CHECKING:
-    import socket
-
     from ..formats import SimParams
+    from .agents import Agents
     from .server import Server, ServerConfig
 
 MAX_PORT = 65535
@@ -322,7 +322,22 @@ def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = 
     return 2
 
 
-def main(argv: list[str] | None = None) -> int:
+@dataclass
+class Bound:
+    """The checked flags, the files and mode, and the public port bound: all that comes before
+    the slow imports."""
+
+    argv: list[str]
+    args: argparse.Namespace
+    setup: Setup
+    sock: socket.socket
+
+
+_early: Bound | None = None  # bound by the launcher (bind_early), adopted by main
+
+
+def bind(argv: list[str]) -> Bound | int:
+    """Check the flags and bind the public port; or the exit status (2) after one line."""
     args = build_parser().parse_args(argv)
     problem = check_flags(args) or _log_problem(args.log)
     if problem:
@@ -335,9 +350,39 @@ def main(argv: list[str] | None = None) -> int:
         sock = bind_public(args.host, args.port)  # first: registrations queue from now on
     except OSError as err:
         return _fail(_bind_problem(args.host, args.port, err))
+    return Bound(list(argv), args, setup, sock)
+
+
+def bind_early(argv: list[str]) -> None:
+    """The launcher's step (:mod:`ciberrato_gym.launch`), before the package's heavy imports:
+    ``bind``, kept for ``main`` with the same arguments. Bad flags end the process here."""
+    global _early
+    bound = bind(argv)
+    if isinstance(bound, int):
+        raise SystemExit(bound)
+    _early = bound
+
+
+def _adopt_early(argv: list[str]) -> Bound | None:
+    """The port the launcher bound for these arguments, if any (taken once)."""
+    global _early
+    bound, _early = _early, None
+    if bound is not None and bound.argv != argv:
+        bound.sock.close()  # bound for another command line: not this run's
+        return None
+    return bound
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    bound = _adopt_early(argv) or bind(argv)
+    if isinstance(bound, int):
+        return bound
+    from .agents import Agents  # after the bind: it imports subprocess
+
     agents = Agents()
     try:
-        return _start_and_serve(args, setup, sock, agents)
+        return _start_and_serve(bound.args, bound.setup, bound.sock, agents)
     finally:
         agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
 
