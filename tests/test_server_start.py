@@ -25,6 +25,7 @@ from clients.croblink_like import CRobLink, register_viewer
 from clients.harness import c4_config, serving, wait_until
 
 from ciberrato_gym.logread import read_log
+from ciberrato_gym.physics.simulator import SimState
 from ciberrato_gym.resources import official_challenges, preset
 from ciberrato_gym.server import Server
 from ciberrato_gym.server import cli as serve_cli
@@ -255,10 +256,9 @@ def test_an_unknown_challenge_is_a_one_line_error(tmp_path: Path) -> None:
 # --- item 4: a Start before any robot -------------------------------------------------------------
 
 
-@pytest.mark.parametrize("sync", [True, False])
-def test_a_start_before_any_robot_starts_the_run_when_the_first_registers(tmp_path: Path, sync: bool) -> None:
+def test_a_start_before_any_robot_starts_the_sync_run_when_the_first_registers(tmp_path: Path) -> None:
     err = io.StringIO()
-    cfg = c4_config(tmp_path, quiet=False, sync=sync, exit_on_finish=False)
+    cfg = c4_config(tmp_path, quiet=False, sync=True, exit_on_finish=False)
     cfg = replace(cfg, params=cfg.params.replace(cycle_time=5))
     server = Server(cfg, stderr=err)
     thread = threading.Thread(target=server.run, daemon=True)
@@ -278,6 +278,24 @@ def test_a_start_before_any_robot_starts_the_run_when_the_first_registers(tmp_pa
         thread.join(10)
     assert times[0] == 0 and times[-1] > 0 and times == sorted(times)
     assert err.getvalue().count("Start before any robot") == 1
+
+
+def test_a_viewer_takes_the_server_out_of_init_and_its_realtime_start_runs_as_the_original(tmp_path: Path) -> None:
+    """§2.3: INIT -> STOPPED when the first robot *or viewer* registers, and Start is accepted
+    from STOPPED; in real time the run then starts with no robot, and one that registers later
+    is refused, as registrations are while running (the hold is sync mode's only)."""
+    cfg = c4_config(tmp_path, exit_on_finish=False)
+    cfg = replace(cfg, params=cfg.params.replace(cycle_time=5))
+    with serving(cfg) as (server, _):
+        assert server.sim.state is SimState.INIT
+        viewer, addr, _ = register_viewer("127.0.0.1", server.port)
+        assert wait_until(lambda: server.sim.state is SimState.STOPPED)
+        viewer.sendto(b"<Start/>", addr)
+        assert wait_until(lambda: server.sim.time > 0)
+        late = CRobLink("late", 0, port=server.port, timeout=5.0)
+        viewer.close()
+    assert late.status != 0
+    late.close()
 
 
 # --- item 5: SIGTERM and SIGHUP as Ctrl-C; the log flushed each cycle -----------------------------

@@ -270,7 +270,6 @@ def test_a_server_with_no_robot_keeps_one_viewer_link(tmp_path: Path) -> None:
     assert hub.lab is not None and hub.lab["name"] == "RMI-2425 C4 Lab"
 
 
-@pytest.mark.xfail(reason="the server's: a viewer's registration must take it from INIT to STOPPED (§2.3)")
 def test_start_works_against_a_server_with_no_robot(tmp_path: Path) -> None:
     """§2.3: INIT -> STOPPED when the first robot or viewer registers; Start then runs."""
     with serving(c4_config(tmp_path)) as (server, _):

@@ -75,7 +75,7 @@ class ServerConfig:
     gps_offset: tuple[float, float] | None = None  # None: drawn per run, as the original
     workdir: Path = field(default_factory=Path.cwd)
     quiet: bool = False
-    hold_start: bool = True  # a Start before any robot is kept until the first one registers
+    hold_start: bool = True  # sync mode: a Start before any robot is kept until the first one registers
 
 
 class Complaints:
@@ -507,6 +507,8 @@ class Server:
             self.viewers.append(link)
         link.last_heard = time.monotonic()  # a registration is a sign of life
         link.send(P.format_reply(self.sim.params, len(self.sim.lab.beacons)))
+        if self.sim.state is SimState.INIT:
+            self.sim.state = SimState.STOPPED  # §2.3: the first robot or viewer; a Start is accepted now
         self._open_log()
 
     def _free_gone_viewers(self) -> None:
@@ -563,9 +565,10 @@ class Server:
 
     def _view_command(self, link: _Link, cmd: P.ViewerCommand) -> None:
         if cmd.kind == "Start":
-            self._start_pending = True
-            if self.config.hold_start and not self.robots and self.sim.time == 0:
+            if self.config.sync and self.config.hold_start and not self.robots and self.sim.time == 0:
                 self._hold_start()
+            else:
+                self._start_pending = True
         elif cmd.kind == "Stop":
             self._stop_pending = True
         elif cmd.kind == "LabReq":
@@ -578,8 +581,9 @@ class Server:
             self._reset()
 
     def _hold_start(self) -> None:
-        """A Start before any robot: kept until the first robot registers, so the clock does not
-        run (and, in sync mode, race through the run) with nobody to drive (issue 19)."""
+        """Sync mode, a Start before any robot: kept until the first robot registers, so the clock
+        does not race through the run with nobody to drive (issue 19). In real time the run starts,
+        as in the original, and a robot that registers later is refused."""
         if not self._held_start:
             self._held_start = True
             self.complain.say("Start before any robot registered: the run starts when the first robot registers")
