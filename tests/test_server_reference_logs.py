@@ -79,11 +79,5 @@ def test_serve_sync_rewrites_the_official_log(path: Path, tmp_path: Path) -> Non
     assert differences == []
     # Every sensor, LED and button but the line sensor: nonoise_600.xml leaves LineSensorTrueProb
     # at its default 0.98 (§5.7), so the official bits were flipped by a rand() seeded by its pid.
-    # The LEDs of a Finished robot are left out too: --sync does not wait for the answers of a
-    # robot that has finished, so whether its LED datagram lands in the logged cycle is a race.
-    finished = {t for t, robots in official.entries if robots[0].state == "Finished"}
-    assert [
-        d
-        for d in measure_differences(path, tmp_path / "ours.log")
-        if d[2] != NOISY_MEASURE and not (d[0] in finished and d[2].startswith("Leds."))
-    ] == []
+    # The LEDs of a Finished robot too: --sync waits for a Finished robot that still answers.
+    assert [d for d in measure_differences(path, tmp_path / "ours.log") if d[2] != NOISY_MEASURE] == []

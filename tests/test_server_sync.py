@@ -14,13 +14,16 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from clients.croblink_like import CRobLink
 from clients.harness import TracingServer, c4_config, serving, two_slot_grid, wait_until
 from clients.patterns import PATTERNS, Pose, run_in_process, run_udp, sleeper_thread
 
+from ciberrato_gym.logread import read_log
 from ciberrato_gym.physics import Simulator
 from ciberrato_gym.scoring.live import make_scorer
 from ciberrato_gym.server import ServerConfig
@@ -170,3 +173,32 @@ def test_two_robots_in_one_process_give_the_in_process_run(tmp_path: Path) -> No
     assert results == {"led": SIM_TIME, "pause": SIM_TIME}
     expected = _expected(cfg, "led", "pause")
     assert server.trace == expected, _first_difference(server.trace, expected)
+
+
+def _finished_then_led_each_cycle(port: int, pause_s: float, cycles: int) -> None:
+    """EndLed at Time 0 (Finished in mode 0, §2.4); then, to every Measures t, after a pause,
+    VisitingLed On for odd t and Off for even t."""
+    client = CRobLink("done", 1, port=port, timeout=10.0)
+    client.send('<Actions LeftMotor="0" RightMotor="0" EndLed="On"/>')
+    while (t := client.readSensors().time) < cycles:
+        if t:
+            time.sleep(pause_s)  # it thinks: the server must wait, Finished or not
+            client.send(f'<Actions VisitingLed="{"On" if t % 2 else "Off"}"/>')
+    client.close()
+
+
+@pytest.mark.parametrize("proc", [True, False], ids=["proc-rule", "clock-rule"])
+def test_a_finished_robot_that_still_answers_is_waited_for(tmp_path: Path, proc: bool) -> None:
+    """A Finished robot's datagrams move nothing, but its LEDs are logged (§10): each answer
+    lands in the cycle it answers, however late it comes within the timeout."""
+    cycles = 12
+    cfg = _config(tmp_path, scoring=0, sync_proc=proc, log_path=str(tmp_path / "x.log"))
+    cfg = replace(cfg, params=cfg.params.replace(sim_time=cycles))
+    with serving(cfg) as (server, thread):
+        _finished_then_led_each_cycle(server.port, 0.03, cycles)
+        thread.join(20)
+    entries = dict(read_log(tmp_path / "x.log").entries)
+    finished = [t for t, robots in entries.items() if t and robots[0].state == "Finished" and t < cycles]
+    assert len(finished) >= cycles - 2
+    led = {t: entries[t][0].action.visiting_led if entries[t][0].action else None for t in finished}
+    assert led == {t: t % 2 == 1 for t in finished}

@@ -43,7 +43,7 @@ MAX_VIEWERS = 8
 NO_ROBOT_NOTICE_S = 5.0  # --autostart and still no robot after this long: say what is awaited
 VIEWER_IDLE_S = 10.0  # a viewer silent this long gives its link to a new one when all are taken
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
-ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
+ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)  # must answer each Measures
 SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
 POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
 LOOPBACK_PREFIX = "127."
@@ -122,6 +122,7 @@ class _Link:
         self.sock.setblocking(False)
         self.inbox: deque[Any] = deque(maxlen=PENDING_CAP)
         self.answers = 0  # valid datagrams since the last Measures
+        self.answered_last = False  # it answered the Measures before the last one
         self.last_heard = time.monotonic()
         self.dropped = 0
         self.watch: ProcessWatch | None = None
@@ -323,12 +324,22 @@ class Server:
         wake: float | None = None
         for rid, link in self.robots.items():
             robot = self.sim.robots.get(rid)
-            if robot is None or robot.state not in ANSWERING_STATES:
+            if robot is None or not self._waited_for(robot, link):
                 continue
             until = self._answer_owed(link, now)
             if until is not None:
                 wake = until if wake is None else min(wake, until)
         return wake
+
+    @staticmethod
+    def _waited_for(robot: Robot, link: _Link) -> bool:
+        """Sync mode waits for the answers of a robot that must answer (Running, Returning,
+        Waiting), and of a Finished one that still answers: its datagrams no longer move it, but
+        its LEDs are logged (§10), so they must land in the cycle they answer. A Finished robot
+        that sent nothing in answer to the Measures before is not waited for (its agent is done)."""
+        if robot.state in ANSWERING_STATES:
+            return True
+        return robot.state is RobotState.FINISHED and link.answered_last
 
     def _answer_owed(self, link: _Link, now: float) -> float | None:
         """None if ``link`` has answered its last Measures, else when to look again (§2.2)."""
@@ -678,7 +689,7 @@ class Server:
         for rid, link in self.robots.items():
             m = self.sim.measures(rid)
             self._last_measures[rid] = m
-            link.answers = 0
+            link.answered_last, link.answers = link.answers > 0, 0
             link.send(P.format_measures(m))
 
     def _send_views(self) -> None:
