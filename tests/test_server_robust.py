@@ -174,8 +174,7 @@ def test_a_robot_name_that_needs_escaping_round_trips_through_viewer_and_log(tmp
 
 def test_a_reply_with_a_lab_path_that_needs_escaping_parses_as_pclient_reads_it() -> None:
     params = parse_params(preset()[2]).replace(lab="R&D/C4-lab.xml", grid='g "1".xml')
-    if "&amp;" not in params_to_xml(params, 1):
-        pytest.skip("params_to_xml (formats, another helper's) does not escape Lab/Grid yet")
+    assert 'Lab="R&amp;D/C4-lab.xml"' in params_to_xml(params, 1)  # the log header's Parameters too
     data = (format_reply(params, 1) + "\0").encode()
     reply = ET.fromstring(data[:-1])  # pClient drops the last byte
     assert reply.find("Parameters").get("Lab") == "R&D/C4-lab.xml"  # type: ignore[union-attr]
@@ -225,3 +224,21 @@ def test_autostart_without_a_robot_says_once_what_it_waits_for(tmp_path: Path, m
         server.shutdown()
         loop.join(10)
     assert err.getvalue().count("0 of 1 robot(s) registered") == 1
+
+
+def test_a_served_reply_and_log_carry_a_lab_path_with_an_ampersand(tmp_path: Path) -> None:
+    """Issue 24 major 3 end to end: the Reply a robot gets and the log's header parse, and say
+    the path as given."""
+    log = tmp_path / "amp.log"
+    cfg = _short(tmp_path, sync=True, autostart=True, exit_on_finish=True, grace_s=0.0, log_path=str(log))
+    cfg = replace(cfg, params=cfg.params.replace(lab="R&D/C4-lab.xml"))
+    with serving(cfg) as (server, thread):
+        client = CRobLink("amp", 0, port=server.port)  # parses the Reply as pClient does
+        assert client.status == 0
+        reply = ET.fromstring(client.raw_reply[:-1])
+        assert reply.find("Parameters").get("Lab") == "R&D/C4-lab.xml"  # type: ignore[union-attr]
+        while client.readSensors().time < SIM_TIME:
+            client.driveMotors(0.1, 0.1)
+        thread.join(20)
+        client.close()
+    assert read_log(log).params.lab == "R&D/C4-lab.xml"

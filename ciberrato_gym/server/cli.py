@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 
 from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
+from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S, WEB_PORT
 from .listen import bind_public, reach_warning
 
 if TYPE_CHECKING:
@@ -38,6 +39,7 @@ AGENT_POLL_S = 0.1
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """serve's flags; every help text states the default (plain text: argparse prints it as is)."""
     ap = argparse.ArgumentParser(
         prog="ciberrato-gym serve",
         description="A drop-in CiberRato simulator over UDP (default: the RMI 2024/25 C4 preset, scoring 3).",
@@ -47,68 +49,129 @@ def build_parser() -> argparse.ArgumentParser:
     official.add_argument("--lab", help="Lab XML (default: the param file's Lab, else the preset's)")
     official.add_argument("--grid", help="Grid XML (default: the param file's Grid, else the preset's)")
     official.add_argument("--param", help="Parameters XML (default: the preset's config)")
-    official.add_argument("--log", help="write the log file (§10)")
-    official.add_argument("--port", type=int, default=DEFAULT_PORT, help="registration port (0 = any free port)")
+    official.add_argument("--log", help="write the log file (§10; default: no log)")
     official.add_argument(
-        "--scoring", type=int, choices=range(8), help="scoring mode (§8; default: the preset's official mode, else 0)"
+        "--port", type=int, default=DEFAULT_PORT, help=f"registration port, 0 = any free port (default {DEFAULT_PORT})"
     )
-    official.add_argument("--gps", action="store_true", help="switch the GPS on")
-    official.add_argument("--beacon", action="store_true", help="switch the beacon sensor on")
-    official.add_argument("--compass", action="store_true", help="switch the compass on")
-    official.add_argument("--showactions", action="store_true", help="ShowActions in the written parameters")
-    official.add_argument("--showgraph", type=int, metavar="ID", help="accepted and ignored (no GUI)")
+    official.add_argument(
+        "--scoring",
+        type=int,
+        choices=range(8),
+        help="scoring mode 0-7 (default: a preset's official mode, e.g. 3 for C4; with your own files 0)",
+    )
+    official.add_argument("--gps", action="store_true", help="switch the GPS on (default: as the param file)")
+    official.add_argument(
+        "--beacon", action="store_true", help="switch the beacon sensor on (default: as the param file)"
+    )
+    official.add_argument("--compass", action="store_true", help="switch the compass on (default: as the param file)")
+    official.add_argument(
+        "--showactions", action="store_true", help="ShowActions in the written parameters (default: as the param file)"
+    )
+    official.add_argument(
+        "--showgraph", type=int, metavar="ID", help="accepted and ignored, there is no GUI (default: none)"
+    )
     ours = ap.add_argument_group("ciberrato-gym additions")
     ours.add_argument(
-        "--challenge", metavar="NAME", help=f"an official challenge's files and mode ({DEFAULT_CHALLENGE})"
+        "--challenge", metavar="NAME", help=f"an official challenge's files and mode (default {DEFAULT_CHALLENGE})"
     )
-    ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge ({DEFAULT_YEAR})")
+    ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge (default {DEFAULT_YEAR})")
     ours.add_argument(
         "--agent",
         action="append",
         metavar="CMD",
         help="start this agent command once listening (shell-split; {pos}, {port} are replaced); implies "
-        "--autostart; repeat it, or give --robots N, for several robots",
+        "--autostart; repeat it, or give --robots N, for several robots (default: none, start your agent yourself)",
     )
     ours.add_argument(
         "--background",
         action="store_true",
-        help="return once the port is bound and serve on in the background (serve --background && agent)",
+        help="return once listening and serve on in the background: serve --background && agent (default: off)",
     )
     mode = ours.add_mutually_exclusive_group()
-    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
+    mode.add_argument(
+        "--sync", action="store_true", help="step as soon as every running robot has answered (default: off)"
+    )
     mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
-    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most MS for an answer (1000)")
     ours.add_argument(
-        "--sync-silence", type=float, default=2.0, metavar="S", help="stop waiting for a robot silent S s (2)"
+        "--sync-timeout",
+        type=float,
+        metavar="MS",
+        help=f"sync: wait at most MS ms for an answer (default {SYNC_ANSWER_TIMEOUT_MS:g})",
     )
     ours.add_argument(
-        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: answered = MS without a datagram (auto)"
+        "--sync-silence",
+        type=float,
+        default=SYNC_SILENCE_S,
+        metavar="S",
+        help=f"sync: stop waiting for a robot that has sent nothing for S s (default {SYNC_SILENCE_S:g})",
+    )
+    ours.add_argument(
+        "--sync-settle",
+        type=float,
+        default=0.0,
+        metavar="MS",
+        help="sync: a robot has answered after a datagram and then MS ms without one (default 0: the /proc or "
+        "clock rule instead)",
     )
     ours.add_argument(
         "--sync-proc",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="sync: ask /proc whether a local agent has finished answering (default on)",
+        help="sync: ask /proc whether a local agent has finished answering (default: on)",
     )
-    ours.add_argument("--autostart", action="store_true", help="start the run when the robots have registered")
-    ours.add_argument("--robots", type=int, metavar="N", help="--autostart waits for N robots (1)")
+    ours.add_argument(
+        "--autostart", action="store_true", help="start the run when the robots have registered (default: off)"
+    )
+    ours.add_argument(
+        "--robots",
+        type=int,
+        metavar="N",
+        help=f"robots --autostart waits for (default: one per --agent command, else {AUTOSTART_ROBOTS})",
+    )
     ours.add_argument(
         "--exit-on-finish",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="exit when the run has finished (default: on with --sync, --autostart or --agent)",
+        help="exit when the run has finished (default: on with --sync, --autostart or --agent, else off)",
     )
-    ours.add_argument("--grace", type=float, default=1.0, metavar="S", help="seconds served after the finish (1)")
-    ours.add_argument("--max-seconds", type=float, metavar="S", help="exit after this wall time in any case")
-    ours.add_argument("--host", default="127.0.0.1", help="address to bind (the original binds 0.0.0.0)")
-    ours.add_argument("--seed", type=int, help="seed of every random draw (noise, GPS offset)")
-    ours.add_argument("--gps-offset", type=float, nargs=2, metavar=("X", "Y"), help="fix the GPS offset")
     ours.add_argument(
-        "--glibc-gps", action="store_true", help="the offset a fresh glibc simulator draws (840.188, 394.383)"
+        "--grace",
+        type=float,
+        default=GRACE_S,
+        metavar="S",
+        help=f"seconds served after the finish (default {GRACE_S:g})",
     )
-    ours.add_argument("--quiet", action="store_true", help="no warnings on stderr")
     ours.add_argument(
-        "--web", type=int, nargs="?", const=8000, metavar="PORT", help="watch the run in a browser (8000; web extra)"
+        "--max-seconds", type=float, metavar="S", help="exit after this wall time in any case (default: no limit)"
+    )
+    ours.add_argument(
+        "--host",
+        default=DEFAULT_HOST,
+        help=f"address to bind; the original binds 0.0.0.0 (default {DEFAULT_HOST})",
+    )
+    ours.add_argument(
+        "--seed", type=int, help="seed of every random draw, noise and GPS offset (default: a fresh one per run)"
+    )
+    ours.add_argument(
+        "--gps-offset",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help="fix the GPS offset (default: drawn in [0, 1000) per run, as the original)",
+    )
+    ours.add_argument(
+        "--glibc-gps",
+        action="store_true",
+        help="the offset a fresh glibc simulator draws, {:g} {:g} (default: off)".format(*GLIBC_DEFAULT_GPS_OFFSET),
+    )
+    ours.add_argument("--quiet", action="store_true", help="no warnings on stderr (default: off)")
+    ours.add_argument(
+        "--web",
+        type=int,
+        nargs="?",
+        const=WEB_PORT,
+        metavar="PORT",
+        help=f"watch the run in a browser on PORT (default: off; PORT default {WEB_PORT}; the web extra)",
     )
     return ap
 
@@ -432,6 +495,9 @@ def _build(args: argparse.Namespace, setup: Setup, sock: socket.socket) -> tuple
         problem = check(config)
         if problem:
             return problem
+        unviewable = _lab_unviewable(config) if args.web is not None else None
+        if unviewable:  # the browser viewer asked for could never draw the lab
+            return f"--web: {unviewable}"
         return Server(config, sock=sock), config
     except (FormatError, FileNotFoundError) as err:
         return str(err)
@@ -451,6 +517,22 @@ def _announce(args: argparse.Namespace, setup: Setup, config: ServerConfig, serv
     warning = reach_warning(config.host)
     if warning:
         _say(f"warning: {warning}")
+    unviewable = None if args.web is not None or args.quiet else _lab_unviewable(config)
+    if unviewable:
+        _say(f"warning: {unviewable}; viewers get no lab (agents and the log are not affected)")
+
+
+def _lab_unviewable(config: ServerConfig) -> str | None:
+    """Why a viewer cannot get the lab (its walls written out exceed one datagram), or None. Not
+    an error without --web: the run, its agents and its log work without viewers."""
+    from ..formats import FormatError
+    from ..formats.lab import check_lab_fits_datagram
+
+    try:
+        check_lab_fits_datagram(config.lab, config.params.lab or "the lab")
+    except FormatError as err:
+        return str(err)
+    return None
 
 
 def _start_web(args: argparse.Namespace, config: ServerConfig, server: Server) -> str | None:

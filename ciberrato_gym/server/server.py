@@ -33,6 +33,7 @@ from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
 from . import protocol as P
 from .answers import ProcessWatch, QuietPeriod, Verdict
+from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S
 from .listen import bind_public
 from .log import LogWriter, action_line, record_body, record_head
 
@@ -44,7 +45,6 @@ NO_ROBOT_NOTICE_S = 5.0  # --autostart and still no robot after this long: say w
 VIEWER_IDLE_S = 10.0  # a viewer silent this long gives its link to a new one when all are taken
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
 ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)  # must answer each Measures
-SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
 POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
 LOOPBACK_PREFIX = "127."
 YIELDS_AFTER_DATAGRAM = 20  # /proc checks right after a datagram, each after a sched_yield
@@ -57,19 +57,19 @@ class ServerConfig:
     lab: Lab
     grid: Grid
     params: SimParams
-    host: str = "127.0.0.1"
+    host: str = DEFAULT_HOST
     port: int = DEFAULT_PORT
     scoring: int = 0
     log_path: str | None = None
     sync: bool = False
     sync_timeout_ms: float | None = None  # None: SYNC_ANSWER_TIMEOUT_MS
-    silent_after_s: float = 2.0  # sync mode stops waiting for a robot silent this long
+    silent_after_s: float = SYNC_SILENCE_S  # sync mode stops waiting for a robot silent this long
     sync_settle_ms: float = 0.0  # > 0: a fixed quiet period after the last datagram replaces the rule
     sync_proc: bool = True  # ask /proc whether a local agent has finished answering
     autostart: bool = False
-    autostart_robots: int = 1
+    autostart_robots: int = AUTOSTART_ROBOTS
     exit_on_finish: bool = False
-    grace_s: float = 1.0
+    grace_s: float = GRACE_S
     max_seconds: float | None = None
     seed: int | None = None
     gps_offset: tuple[float, float] | None = None  # None: drawn per run, as the original
