@@ -4,7 +4,10 @@
 ``server`` runs the cycle loop over the :class:`~ciberrato_gym.physics.simulator.Simulator`
 core, ``answers`` decides when a robot has finished answering (sync mode), ``listen`` binds
 the public port before anything slow is built, ``agents`` runs ``--agent`` commands, ``cli``
-parses the official simulator's flags and ``bench`` measures sync-mode speed.
+parses the official simulator's flags (``defaults`` holds the server's defaults, for
+``ServerConfig`` and ``--help``) and ``bench`` measures sync-mode speed and how soon a launched
+``serve`` listens. Run as the ``ciberrato-gym`` command, ``serve`` binds its port from
+:mod:`ciberrato_gym.launch`, before the package imports Gymnasium.
 
 ``Server`` and ``ServerConfig`` are imported on first use, so that ``serve`` can bind its port
 before the core is imported.

@@ -1,5 +1,6 @@
 """``python -m ciberrato_gym.server.bench``: sync-mode cycles/s with a Python agent over UDP loopback,
-and (``--launch N``) how soon a freshly launched ``serve`` listens and answers a registration.
+and (``--launch N``) how soon a freshly launched ``serve`` binds its port, answers a
+registration and says it listens, beside a bare ``python -c pass`` launched just before each.
 
 The server runs in this process (a thread); the agent, a small reactive wanderer that parses
 every Measures with ElementTree as pClient does, runs in a child process so the two do not
