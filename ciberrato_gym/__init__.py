@@ -12,15 +12,15 @@ configurations"). Keyword arguments given to ``gym.make`` override the registere
 
 from __future__ import annotations
 
-from typing import Any
-
 __version__ = "0.1.0"
 
 # ``ciberrato-gym serve`` binds its port first, before the imports below (stdlib only; a no-op
 # for every other import of the package).
-from .launch import bind_if_serving  # noqa: E402
+from .launch import bind_if_serving
 
 bind_if_serving()
+
+from typing import Any  # noqa: E402
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 

@@ -7,7 +7,7 @@ imports take most of a second on a loaded machine; a registration sent once the 
 waits in the kernel's queue and is answered in the first cycle. The process is the command when
 it runs the console script ``ciberrato-gym`` or ``python -m ciberrato_gym`` with ``serve`` as
 the first argument; ``serve``'s ``main`` then adopts the bound socket
-(:func:`ciberrato_gym.server.cli.bind_early`). Every other import of the package does nothing
+(:func:`ciberrato_gym.server.flags.bind_early`). Every other import of the package does nothing
 here.
 """
 
@@ -58,6 +58,6 @@ def bind_if_serving() -> None:
     args = serve_args()
     if args is None:
         return
-    from .server.cli import bind_early  # stdlib-only imports up to the bind
+    from .server.flags import bind_early  # stdlib only, up to the bind
 
     bind_early(args)

@@ -16,8 +16,9 @@ import pytest
 
 from ciberrato_gym import errors, launch
 from ciberrato_gym.bench_build import rows_lab
-from ciberrato_gym.resources import preset
+from ciberrato_gym.resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, preset
 from ciberrato_gym.server import cli as serve_cli
+from ciberrato_gym.server import flags
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -74,11 +75,34 @@ def test_the_launcher_knows_the_command_and_nothing_else() -> None:
 
 
 def test_a_port_bound_for_other_arguments_is_closed_not_adopted() -> None:
-    args = serve_cli.build_parser().parse_args(["--port", "0"])
+    args = flags.build_parser().parse_args(["--port", "0"])
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    serve_cli._early = serve_cli.Bound(["--port", "0"], args, serve_cli.choose_setup(args), sock)
-    assert serve_cli._adopt_early(["--port", "0", "--sync"]) is None
-    assert sock.fileno() == -1 and serve_cli._early is None
+    flags._early = flags.Bound(["--port", "0"], args, sock)
+    assert flags.adopt_early(["--port", "0", "--sync"]) is None
+    assert sock.fileno() == -1 and flags._early is None
+
+
+def test_nothing_slow_is_imported_before_the_bind() -> None:
+    """The launcher's path to the bind imports the standard library and the package's
+    import-free modules only: no Gymnasium, NumPy, pymunk, and no dataclasses (resources')."""
+    code = (
+        "import sys\n"
+        "sys.argv = ['ciberrato-gym', 'serve', '--help']\n"  # bind_early parses, prints the help, exits 0
+        "try:\n"
+        "    import ciberrato_gym\n"
+        "except SystemExit as end:\n"
+        "    assert end.code == 0\n"
+        "slow = {'gymnasium', 'numpy', 'pymunk', 'dataclasses', 'ciberrato_gym.resources'} & set(sys.modules)\n"
+        "print(sorted(slow), file=sys.stderr)\n"
+    )
+    run = subprocess.run([sys.executable, "-S", "-c", code], capture_output=True, text=True, env=ENV, timeout=TIMEOUT)
+    assert run.returncode == 0 and "usage: ciberrato-gym serve" in run.stdout
+    assert run.stderr.strip() == "[]"
+
+
+def test_the_help_names_the_presets_challenge_and_year() -> None:
+    helps = {a.option_strings[0]: a.help or "" for a in flags.build_parser()._actions if a.option_strings}
+    assert f"default {DEFAULT_CHALLENGE}" in helps["--challenge"] and f"default {DEFAULT_YEAR}" in helps["--year"]
 
 
 # --- the port is bound before Gymnasium is imported ------------------------------------------------

@@ -15,9 +15,10 @@ before the core is imported.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
-
+TYPE_CHECKING = False  # not typing's: ``serve`` imports this package before its bind, and typing costs ms
 if TYPE_CHECKING:
+    from typing import Any
+
     from .server import Server, ServerConfig
 
 __all__ = ["Server", "ServerConfig"]

@@ -1,8 +1,9 @@
 """``ciberrato-gym serve``: the official simulator's flags (§12) plus sync/autostart, into a Server.
 
 The order is what makes the start race-free: the flags are checked (one line, exit 2) and the
-public port is bound (``bind``; run as the ``ciberrato-gym`` command, by the launcher
-:mod:`ciberrato_gym.launch`, before the package imports Gymnasium); then the slow part is built
+public port is bound (:mod:`.flags`; run as the ``ciberrato-gym`` command, by the launcher
+:mod:`ciberrato_gym.launch`, before the package imports Gymnasium); then the files and the mode
+are chosen (an unknown ``--challenge`` closes the port again) and the slow part is built
 (the core's imports, the lab, the scorer), ``listening`` is printed, and only then are the
 ``--agent`` commands started. A registration sent meanwhile waits in the kernel's queue and is
 answered in the first cycle. Heavy modules are imported inside functions for that reason.
@@ -11,8 +12,6 @@ answered in the first cycle. Heavy modules are imported inside functions for tha
 from __future__ import annotations
 
 import argparse
-import errno
-import math
 import signal
 import socket
 import sys
@@ -23,199 +22,20 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
+from ..constants import GLIBC_DEFAULT_GPS_OFFSET
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
-from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S, WEB_PORT
-from .listen import bind_public, reach_warning
+from .flags import MAX_PORT, adopt_early, bind, build_parser, check_flags, log_problem, say
+from .listen import reach_warning
+
+# build_parser and check_flags live in flags.py (imported before the bind); named here for callers of cli
+__all__ = ["build_parser", "check_flags", "choose_setup", "config_from_args", "main"]
 
 if TYPE_CHECKING:
     from ..formats import SimParams
     from .agents import Agents
     from .server import Server, ServerConfig
 
-MAX_PORT = 65535
-PREFIX = "ciberrato-gym serve"
 AGENT_POLL_S = 0.1
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """serve's flags; every help text states the default (plain text: argparse prints it as is)."""
-    ap = argparse.ArgumentParser(
-        prog="ciberrato-gym serve",
-        description="A drop-in CiberRato simulator over UDP (default: the RMI 2024/25 C4 preset, scoring 3).",
-        allow_abbrev=False,
-    )
-    official = ap.add_argument_group("flags of the official simulator")
-    official.add_argument("--lab", help="Lab XML (default: the param file's Lab, else the preset's)")
-    official.add_argument("--grid", help="Grid XML (default: the param file's Grid, else the preset's)")
-    official.add_argument("--param", help="Parameters XML (default: the preset's config)")
-    official.add_argument("--log", help="write the log file (§10; default: no log)")
-    official.add_argument(
-        "--port", type=int, default=DEFAULT_PORT, help=f"registration port, 0 = any free port (default {DEFAULT_PORT})"
-    )
-    official.add_argument(
-        "--scoring",
-        type=int,
-        choices=range(8),
-        help="scoring mode 0-7 (default: a preset's official mode, e.g. 3 for C4; with your own files 0)",
-    )
-    official.add_argument("--gps", action="store_true", help="switch the GPS on (default: as the param file)")
-    official.add_argument(
-        "--beacon", action="store_true", help="switch the beacon sensor on (default: as the param file)"
-    )
-    official.add_argument("--compass", action="store_true", help="switch the compass on (default: as the param file)")
-    official.add_argument(
-        "--showactions", action="store_true", help="ShowActions in the written parameters (default: as the param file)"
-    )
-    official.add_argument(
-        "--showgraph", type=int, metavar="ID", help="accepted and ignored, there is no GUI (default: none)"
-    )
-    ours = ap.add_argument_group("ciberrato-gym additions")
-    ours.add_argument(
-        "--challenge", metavar="NAME", help=f"an official challenge's files and mode (default {DEFAULT_CHALLENGE})"
-    )
-    ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge (default {DEFAULT_YEAR})")
-    ours.add_argument(
-        "--agent",
-        action="append",
-        metavar="CMD",
-        help="start this agent command once listening (shell-split; {pos}, {port} are replaced); implies "
-        "--autostart; repeat it, or give --robots N, for several robots (default: none, start your agent yourself)",
-    )
-    ours.add_argument(
-        "--background",
-        action="store_true",
-        help="return once listening and serve on in the background: serve --background && agent (default: off)",
-    )
-    mode = ours.add_mutually_exclusive_group()
-    mode.add_argument(
-        "--sync", action="store_true", help="step as soon as every running robot has answered (default: off)"
-    )
-    mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
-    ours.add_argument(
-        "--sync-timeout",
-        type=float,
-        metavar="MS",
-        help=f"sync: wait at most MS ms for an answer (default {SYNC_ANSWER_TIMEOUT_MS:g})",
-    )
-    ours.add_argument(
-        "--sync-silence",
-        type=float,
-        default=SYNC_SILENCE_S,
-        metavar="S",
-        help=f"sync: stop waiting for a robot that has sent nothing for S s (default {SYNC_SILENCE_S:g})",
-    )
-    ours.add_argument(
-        "--sync-settle",
-        type=float,
-        default=0.0,
-        metavar="MS",
-        help="sync: a robot has answered after a datagram and then MS ms without one (default 0: the /proc or "
-        "clock rule instead)",
-    )
-    ours.add_argument(
-        "--sync-proc",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="sync: ask /proc whether a local agent has finished answering (default: on)",
-    )
-    ours.add_argument(
-        "--autostart", action="store_true", help="start the run when the robots have registered (default: off)"
-    )
-    ours.add_argument(
-        "--robots",
-        type=int,
-        metavar="N",
-        help=f"robots --autostart waits for (default: one per --agent command, else {AUTOSTART_ROBOTS})",
-    )
-    ours.add_argument(
-        "--exit-on-finish",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="exit when the run has finished (default: on with --sync, --autostart or --agent, else off)",
-    )
-    ours.add_argument(
-        "--grace",
-        type=float,
-        default=GRACE_S,
-        metavar="S",
-        help=f"seconds served after the finish (default {GRACE_S:g})",
-    )
-    ours.add_argument(
-        "--max-seconds", type=float, metavar="S", help="exit after this wall time in any case (default: no limit)"
-    )
-    ours.add_argument(
-        "--host",
-        default=DEFAULT_HOST,
-        help=f"address to bind; the original binds 0.0.0.0 (default {DEFAULT_HOST})",
-    )
-    ours.add_argument(
-        "--seed", type=int, help="seed of every random draw, noise and GPS offset (default: a fresh one per run)"
-    )
-    ours.add_argument(
-        "--gps-offset",
-        type=float,
-        nargs=2,
-        metavar=("X", "Y"),
-        help="fix the GPS offset (default: drawn in [0, 1000) per run, as the original)",
-    )
-    ours.add_argument(
-        "--glibc-gps",
-        action="store_true",
-        help="the offset a fresh glibc simulator draws, {:g} {:g} (default: off)".format(*GLIBC_DEFAULT_GPS_OFFSET),
-    )
-    ours.add_argument("--quiet", action="store_true", help="no warnings on stderr (default: off)")
-    ours.add_argument(
-        "--web",
-        type=int,
-        nargs="?",
-        const=WEB_PORT,
-        metavar="PORT",
-        help=f"watch the run in a browser on PORT (default: off; PORT default {WEB_PORT}; the web extra)",
-    )
-    return ap
-
-
-# --- checking the flags (before binding anything) ------------------------------------------------
-
-
-def _numbers(args: argparse.Namespace) -> list[tuple[str, float | None, str]]:
-    """(flag, value, rule) of every numeric flag; rule is one of ``>0``, ``>=0``, ``port``, ``any``."""
-    offset = args.gps_offset or (None, None)
-    return [
-        ("--port", args.port, "port"),
-        ("--web", args.web, "port"),
-        ("--robots", args.robots, ">0"),
-        ("--sync-timeout", args.sync_timeout, ">0"),
-        ("--sync-silence", args.sync_silence, ">0"),
-        ("--sync-settle", args.sync_settle, ">=0"),
-        ("--grace", args.grace, ">=0"),
-        ("--max-seconds", args.max_seconds, ">0"),
-        ("--seed", args.seed, ">=0"),
-        ("--gps-offset", offset[0], "any"),
-        ("--gps-offset", offset[1], "any"),
-    ]
-
-
-def check_flags(args: argparse.Namespace) -> str | None:
-    """The first numeric flag out of its range, as one line; None if all are fine."""
-    for flag, value, rule in _numbers(args):
-        if value is None:
-            continue
-        if not math.isfinite(value):
-            return f"{flag} {value}: not a finite number"
-        if rule == "port" and not 0 <= value <= MAX_PORT:
-            return f"{flag} {value:g}: a port is 0..{MAX_PORT}"
-        if rule == ">0" and value <= 0:
-            return f"{flag} {value:g}: must be greater than 0"
-        if rule == ">=0" and value < 0:
-            return f"{flag} {value:g}: must be 0 or more"
-    agents = args.agent or []
-    if len(agents) > 1 and args.robots is not None and args.robots != len(agents):
-        return f"--robots {args.robots} with {len(agents)} --agent commands: give one command, or one per robot"
-    if args.year is not None and args.challenge is None:
-        return "--year needs --challenge (e.g. --challenge C1 --year rmi-2425)"
-    return None
 
 
 # --- which files, which mode ---------------------------------------------------------------------
@@ -360,20 +180,10 @@ def check(config: ServerConfig) -> str | None:
     slots = len(config.grid.positions)
     if config.autostart and config.autostart_robots > slots:
         return f"--robots {config.autostart_robots}: the grid has only {slots} slot(s)"
-    return _log_problem(config.log_path)
-
-
-def _log_problem(log: str | None) -> str | None:
-    if log is not None and not Path(log).resolve().parent.is_dir():
-        return f"--log {log}: the folder does not exist"
-    return None
+    return log_problem(config.log_path)
 
 
 # --- running ---------------------------------------------------------------------------------
-
-
-def _say(text: str) -> None:
-    print(f"{PREFIX}: {text}", file=sys.stderr, flush=True)
 
 
 def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = None) -> int:
@@ -381,71 +191,24 @@ def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = 
         agents.stop(wait=0.5)
     if sock is not None:
         sock.close()
-    _say(text)
+    say(text)
     return 2
-
-
-@dataclass
-class Bound:
-    """The checked flags, the files and mode, and the public port bound: all that comes before
-    the slow imports."""
-
-    argv: list[str]
-    args: argparse.Namespace
-    setup: Setup
-    sock: socket.socket
-
-
-_early: Bound | None = None  # bound by the launcher (bind_early), adopted by main
-
-
-def bind(argv: list[str]) -> Bound | int:
-    """Check the flags and bind the public port; or the exit status (2) after one line."""
-    args = build_parser().parse_args(argv)
-    problem = check_flags(args) or _log_problem(args.log)
-    if problem:
-        return _fail(problem)
-    try:
-        setup = choose_setup(args)
-    except FileNotFoundError as err:
-        return _fail(str(err))
-    try:
-        sock = bind_public(args.host, args.port)  # first: registrations queue from now on
-    except OSError as err:
-        return _fail(_bind_problem(args.host, args.port, err))
-    return Bound(list(argv), args, setup, sock)
-
-
-def bind_early(argv: list[str]) -> None:
-    """The launcher's step (:mod:`ciberrato_gym.launch`), before the package's heavy imports:
-    ``bind``, kept for ``main`` with the same arguments. Bad flags end the process here."""
-    global _early
-    bound = bind(argv)
-    if isinstance(bound, int):
-        raise SystemExit(bound)
-    _early = bound
-
-
-def _adopt_early(argv: list[str]) -> Bound | None:
-    """The port the launcher bound for these arguments, if any (taken once)."""
-    global _early
-    bound, _early = _early, None
-    if bound is not None and bound.argv != argv:
-        bound.sock.close()  # bound for another command line: not this run's
-        return None
-    return bound
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    bound = _adopt_early(argv) or bind(argv)
+    bound = adopt_early(argv) or bind(argv)  # the flags checked, the port bound (flags.py)
     if isinstance(bound, int):
         return bound
+    try:
+        setup = choose_setup(bound.args)
+    except FileNotFoundError as err:  # an unknown --challenge
+        return _fail(str(err), sock=bound.sock)
     from .agents import Agents  # after the bind: it imports subprocess
 
     agents = Agents()
     try:
-        return _start_and_serve(bound.args, bound.setup, bound.sock, agents)
+        return _start_and_serve(bound.args, setup, bound.sock, agents)
     finally:
         agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
 
@@ -459,7 +222,7 @@ def _detach(server: Server) -> None:
     pid = os.fork()
     if pid == 0:
         return
-    _say(f"serving in the background (pid {pid}) on {server.config.host}:{server.port}")
+    say(f"serving in the background (pid {pid}) on {server.config.host}:{server.port}")
     os._exit(0)  # the sockets, the log and the loop are the child's now
 
 
@@ -510,16 +273,16 @@ def _announce(args: argparse.Namespace, setup: Setup, config: ServerConfig, serv
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     if args.agent:
         start = f"autostart, starting {len(agent_commands(args))} agent(s)"
-    _say(f"listening on {config.host}:{server.port} ({how}, {start})")
+    say(f"listening on {config.host}:{server.port} ({how}, {start})")
     p = config.params
     mode = setup.mode_note if setup.mode_note.startswith("mode 0,") else f"mode {setup.scoring}, {setup.mode_note}"
-    _say(f"lab {p.lab}, grid {p.grid}, params {_written_name(setup.param)}; {mode}")
+    say(f"lab {p.lab}, grid {p.grid}, params {_written_name(setup.param)}; {mode}")
     warning = reach_warning(config.host)
     if warning:
-        _say(f"warning: {warning}")
+        say(f"warning: {warning}")
     unviewable = None if args.web is not None or args.quiet else _lab_unviewable(config)
     if unviewable:
-        _say(f"warning: {unviewable}; viewers get no lab (agents and the log are not affected)")
+        say(f"warning: {unviewable}; viewers get no lab (agents and the log are not affected)")
 
 
 def _lab_unviewable(config: ServerConfig) -> str | None:
@@ -544,7 +307,7 @@ def _start_web(args: argparse.Namespace, config: ServerConfig, server: Server) -
         url = ViewerProcess(config.host, server.port, args.web).url
     except (RuntimeError, OSError) as err:
         return f"--web {args.web}: {err}"
-    _say(f"viewer at {url}")
+    say(f"viewer at {url}")
     return None
 
 
@@ -588,20 +351,14 @@ def _serve(server: Server, agents: Agents, config: ServerConfig) -> int:
         status = 130
     except ValueError as err:  # a lab the scoring mode cannot score (e.g. --scoring 1 without a loop)
         server.close()
-        _say(f"--scoring {config.scoring}: {err}")
+        say(f"--scoring {config.scoring}: {err}")
         status = 2
     finally:
         signals.restore()
     if signals.received:
         status = 128 + signals.received
-        _say(f"stopped by {signal.Signals(signals.received).name}")
+        say(f"stopped by {signal.Signals(signals.received).name}")
     agents.stop()
     for line in server.summary() + agents.summary():
-        _say(line)
+        say(line)
     return status
-
-
-def _bind_problem(host: str, port: int, err: OSError) -> str:
-    if err.errno == errno.EADDRINUSE:
-        return f"port {port} on {host} is taken (another simulator or server is running?); give another --port"
-    return f"cannot bind {host}:{port}: {err.strerror or err}"

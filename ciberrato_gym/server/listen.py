@@ -7,7 +7,6 @@ sends its registration once and gives up after 2 s (spec §9.2).
 
 from __future__ import annotations
 
-import ipaddress
 import socket
 
 
@@ -25,6 +24,8 @@ def bind_public(host: str, port: int) -> socket.socket:
 
 def reach_warning(host: str) -> str | None:
     """Who besides this machine can reach a server bound to ``host``; None for a loopback address."""
+    import ipaddress  # after the bind: this module is imported before it
+
     try:
         address = ipaddress.ip_address(socket.gethostbyname(host))
     except (OSError, ValueError):
