@@ -1,5 +1,6 @@
 """``python -m ciberrato_gym.server.bench``: sync-mode cycles/s with a Python agent over UDP loopback,
-and (``--launch N``) how soon a freshly launched ``serve`` listens and answers a registration.
+and (``--launch N``) how soon a freshly launched ``serve`` binds its port, answers a
+registration and says it listens, beside a bare ``python -c pass`` launched just before each.
 
 The server runs in this process (a thread); the agent, a small reactive wanderer that parses
 every Measures with ElementTree as pClient does, runs in a child process so the two do not
@@ -139,10 +140,18 @@ def launch_once(command: list[str], timeout: float = 10.0) -> tuple[float, float
     return bound, reply, (heard[0] - began) if heard else float("nan")
 
 
+def bare_interpreter() -> float:
+    """Seconds from launching ``python -c pass`` to its exit: the floor of any launch."""
+    began = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "pass"], check=True, timeout=30)
+    return time.perf_counter() - began
+
+
 def bench_launch(runs: int, command: list[str]) -> list[tuple[str, float, float, float]]:
-    """(what, min, median, max) in ms over ``runs`` launches."""
-    rows = [launch_once(command) for _ in range(runs)]
-    names = ("port bound", "Reply to a registration", "'listening' line")
+    """(what, min, median, max) in ms over ``runs`` launches, each after a bare ``python -c pass``
+    (interleaved, so both see the same load)."""
+    rows = [(bare_interpreter(), *launch_once(command)) for _ in range(runs)]
+    names = ("python -c pass (baseline)", "port bound", "Reply to a registration", "'listening' line")
     out = []
     for k, name in enumerate(names):
         ms = [r[k] * 1e3 for r in rows]

@@ -1,18 +1,19 @@
 """``ciberrato-gym serve``: the official simulator's flags (§12) plus sync/autostart, into a Server.
 
-The order of ``main`` is what makes the start race-free: the flags are checked (one line,
-exit 2), the public port is bound, ``--agent`` commands are started, and only then is the
-slow part built (the core's imports, the lab, the scorer). A registration sent meanwhile
-waits in the kernel's queue and is answered in the first cycle. Heavy modules are imported
-inside functions for that reason.
+The order is what makes the start race-free: the flags are checked (one line, exit 2) and the
+public port is bound (:mod:`.flags`; run as the ``ciberrato-gym`` command, by the launcher
+:mod:`ciberrato_gym.launch`, before the package imports Gymnasium); then the files and the mode
+are chosen (an unknown ``--challenge`` closes the port again) and the slow part is built
+(the core's imports, the lab, the scorer), ``listening`` is printed, and only then are the
+``--agent`` commands started. A registration sent meanwhile waits in the kernel's queue and is
+answered in the first cycle. Heavy modules are imported inside functions for that reason.
 """
 
 from __future__ import annotations
 
 import argparse
-import errno
-import math
 import signal
+import socket
 import sys
 import threading
 import time
@@ -21,144 +22,20 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
+from ..constants import GLIBC_DEFAULT_GPS_OFFSET
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, labs_dir, official_challenges
-from ..scoring.control import TURN_ORDERS
-from .agents import Agents
-from .listen import bind_public, reach_warning
+from .flags import MAX_PORT, adopt_early, bind, build_parser, check_flags, log_problem, say
+from .listen import reach_warning
+
+# build_parser and check_flags live in flags.py (imported before the bind); named here for callers of cli
+__all__ = ["build_parser", "check_flags", "choose_setup", "config_from_args", "main"]
 
 if TYPE_CHECKING:
-    import socket
-
     from ..formats import SimParams
+    from .agents import Agents
     from .server import Server, ServerConfig
 
-MAX_PORT = 65535
-PREFIX = "ciberrato-gym serve"
 AGENT_POLL_S = 0.1
-
-
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="ciberrato-gym serve",
-        description="A drop-in CiberRato simulator over UDP (default: the RMI 2024/25 C4 preset, scoring 3).",
-        allow_abbrev=False,
-    )
-    official = ap.add_argument_group("flags of the official simulator")
-    official.add_argument("--lab", help="Lab XML (default: the param file's Lab, else the preset's)")
-    official.add_argument("--grid", help="Grid XML (default: the param file's Grid, else the preset's)")
-    official.add_argument("--param", help="Parameters XML (default: the preset's config)")
-    official.add_argument("--log", help="write the log file (§10)")
-    official.add_argument("--port", type=int, default=DEFAULT_PORT, help="registration port (0 = any free port)")
-    official.add_argument(
-        "--scoring", type=int, choices=range(8), help="scoring mode (§8; default: the preset's official mode, else 0)"
-    )
-    official.add_argument("--gps", action="store_true", help="switch the GPS on")
-    official.add_argument("--beacon", action="store_true", help="switch the beacon sensor on")
-    official.add_argument("--compass", action="store_true", help="switch the compass on")
-    official.add_argument("--showactions", action="store_true", help="ShowActions in the written parameters")
-    official.add_argument("--showgraph", type=int, metavar="ID", help="accepted and ignored (no GUI)")
-    ours = ap.add_argument_group("ciberrato-gym additions")
-    ours.add_argument(
-        "--challenge", metavar="NAME", help=f"an official challenge's files and mode ({DEFAULT_CHALLENGE})"
-    )
-    ours.add_argument("--year", metavar="YEAR", help=f"the year of --challenge ({DEFAULT_YEAR})")
-    ours.add_argument(
-        "--loop-order",
-        choices=tuple(TURN_ORDERS),
-        help="--scoring 1's turn order (§8.1; default: the challenge's, else 2425: straight, right, left)",
-    )
-    ours.add_argument(
-        "--agent",
-        action="append",
-        metavar="CMD",
-        help="start this agent command once listening (shell-split; {pos}, {port} are replaced); implies "
-        "--autostart; repeat it, or give --robots N, for several robots",
-    )
-    ours.add_argument(
-        "--background",
-        action="store_true",
-        help="return once the port is bound and serve on in the background (serve --background && agent)",
-    )
-    mode = ours.add_mutually_exclusive_group()
-    mode.add_argument("--sync", action="store_true", help="step as soon as every running robot has answered")
-    mode.add_argument("--realtime", action="store_true", help="one cycle per CycleTime ms (the default)")
-    ours.add_argument("--sync-timeout", type=float, metavar="MS", help="sync: wait at most MS for an answer (1000)")
-    ours.add_argument(
-        "--sync-silence", type=float, default=2.0, metavar="S", help="stop waiting for a robot silent S s (2)"
-    )
-    ours.add_argument(
-        "--sync-settle", type=float, default=0.0, metavar="MS", help="sync: answered = MS without a datagram (auto)"
-    )
-    ours.add_argument(
-        "--sync-proc",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="sync: ask /proc whether a local agent has finished answering (default on)",
-    )
-    ours.add_argument("--autostart", action="store_true", help="start the run when the robots have registered")
-    ours.add_argument("--robots", type=int, metavar="N", help="--autostart waits for N robots (1)")
-    ours.add_argument(
-        "--exit-on-finish",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="exit when the run has finished (default: on with --sync, --autostart or --agent)",
-    )
-    ours.add_argument("--grace", type=float, default=1.0, metavar="S", help="seconds served after the finish (1)")
-    ours.add_argument("--max-seconds", type=float, metavar="S", help="exit after this wall time in any case")
-    ours.add_argument("--host", default="127.0.0.1", help="address to bind (the original binds 0.0.0.0)")
-    ours.add_argument("--seed", type=int, help="seed of every random draw (noise, GPS offset)")
-    ours.add_argument("--gps-offset", type=float, nargs=2, metavar=("X", "Y"), help="fix the GPS offset")
-    ours.add_argument(
-        "--glibc-gps", action="store_true", help="the offset a fresh glibc simulator draws (840.188, 394.383)"
-    )
-    ours.add_argument("--quiet", action="store_true", help="no warnings on stderr")
-    ours.add_argument(
-        "--web", type=int, nargs="?", const=8000, metavar="PORT", help="watch the run in a browser (8000; web extra)"
-    )
-    return ap
-
-
-# --- checking the flags (before binding anything) ------------------------------------------------
-
-
-def _numbers(args: argparse.Namespace) -> list[tuple[str, float | None, str]]:
-    """(flag, value, rule) of every numeric flag; rule is one of ``>0``, ``>=0``, ``port``, ``any``."""
-    offset = args.gps_offset or (None, None)
-    return [
-        ("--port", args.port, "port"),
-        ("--web", args.web, "port"),
-        ("--robots", args.robots, ">0"),
-        ("--sync-timeout", args.sync_timeout, ">0"),
-        ("--sync-silence", args.sync_silence, ">0"),
-        ("--sync-settle", args.sync_settle, ">=0"),
-        ("--grace", args.grace, ">=0"),
-        ("--max-seconds", args.max_seconds, ">0"),
-        ("--seed", args.seed, ">=0"),
-        ("--gps-offset", offset[0], "any"),
-        ("--gps-offset", offset[1], "any"),
-    ]
-
-
-def check_flags(args: argparse.Namespace) -> str | None:
-    """The first numeric flag out of its range, as one line; None if all are fine."""
-    for flag, value, rule in _numbers(args):
-        if value is None:
-            continue
-        if not math.isfinite(value):
-            return f"{flag} {value}: not a finite number"
-        if rule == "port" and not 0 <= value <= MAX_PORT:
-            return f"{flag} {value:g}: a port is 0..{MAX_PORT}"
-        if rule == ">0" and value <= 0:
-            return f"{flag} {value:g}: must be greater than 0"
-        if rule == ">=0" and value < 0:
-            return f"{flag} {value:g}: must be 0 or more"
-    agents = args.agent or []
-    if len(agents) > 1 and args.robots is not None and args.robots != len(agents):
-        return f"--robots {args.robots} with {len(agents)} --agent commands: give one command, or one per robot"
-    if args.year is not None and args.challenge is None:
-        return "--year needs --challenge (e.g. --challenge C1 --year rmi-2425)"
-    return None
 
 
 # --- which files, which mode ---------------------------------------------------------------------
@@ -304,20 +181,10 @@ def check(config: ServerConfig) -> str | None:
     slots = len(config.grid.positions)
     if config.autostart and config.autostart_robots > slots:
         return f"--robots {config.autostart_robots}: the grid has only {slots} slot(s)"
-    return _log_problem(config.log_path)
-
-
-def _log_problem(log: str | None) -> str | None:
-    if log is not None and not Path(log).resolve().parent.is_dir():
-        return f"--log {log}: the folder does not exist"
-    return None
+    return log_problem(config.log_path)
 
 
 # --- running ---------------------------------------------------------------------------------
-
-
-def _say(text: str) -> None:
-    print(f"{PREFIX}: {text}", file=sys.stderr, flush=True)
 
 
 def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = None) -> int:
@@ -325,26 +192,36 @@ def _fail(text: str, agents: Agents | None = None, sock: socket.socket | None = 
         agents.stop(wait=0.5)
     if sock is not None:
         sock.close()
-    _say(text)
+    say(text)
     return 2
 
 
+def _loop_order_problem(order: str | None) -> str | None:
+    """Checked after the bind: the turn orders live with the C1 scorer, too heavy to import before it."""
+    from ..scoring.control import TURN_ORDERS
+
+    if order is None or order in TURN_ORDERS:
+        return None
+    return f"--loop-order {order}: one of {', '.join(TURN_ORDERS)}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    problem = check_flags(args) or _log_problem(args.log)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    bound = adopt_early(argv) or bind(argv)  # the flags checked, the port bound (flags.py)
+    if isinstance(bound, int):
+        return bound
+    try:
+        setup = choose_setup(bound.args)
+    except FileNotFoundError as err:  # an unknown --challenge
+        return _fail(str(err), sock=bound.sock)
+    problem = _loop_order_problem(bound.args.loop_order)
     if problem:
-        return _fail(problem)
-    try:
-        setup = choose_setup(args)
-    except FileNotFoundError as err:
-        return _fail(str(err))
-    try:
-        sock = bind_public(args.host, args.port)  # first: registrations queue from now on
-    except OSError as err:
-        return _fail(_bind_problem(args.host, args.port, err))
+        return _fail(problem, sock=bound.sock)
+    from .agents import Agents  # after the bind: it imports subprocess
+
     agents = Agents()
     try:
-        return _start_and_serve(args, setup, sock, agents)
+        return _start_and_serve(bound.args, setup, bound.sock, agents)
     finally:
         agents.stop(wait=0.5)  # also on Ctrl-C during the build, or any error: no agent is left behind
 
@@ -358,7 +235,7 @@ def _detach(server: Server) -> None:
     pid = os.fork()
     if pid == 0:
         return
-    _say(f"serving in the background (pid {pid}) on {server.config.host}:{server.port}")
+    say(f"serving in the background (pid {pid}) on {server.config.host}:{server.port}")
     os._exit(0)  # the sockets, the log and the loop are the child's now
 
 
@@ -394,6 +271,9 @@ def _build(args: argparse.Namespace, setup: Setup, sock: socket.socket) -> tuple
         problem = check(config)
         if problem:
             return problem
+        unviewable = _lab_unviewable(config) if args.web is not None else None
+        if unviewable:  # the browser viewer asked for could never draw the lab
+            return f"--web: {unviewable}"
         return Server(config, sock=sock), config
     except (FormatError, FileNotFoundError) as err:
         return str(err)
@@ -406,13 +286,29 @@ def _announce(args: argparse.Namespace, setup: Setup, config: ServerConfig, serv
     start = "autostart" if config.autostart else "waiting for a viewer's Start"
     if args.agent:
         start = f"autostart, starting {len(agent_commands(args))} agent(s)"
-    _say(f"listening on {config.host}:{server.port} ({how}, {start})")
+    say(f"listening on {config.host}:{server.port} ({how}, {start})")
     p = config.params
     mode = setup.mode_note if setup.mode_note.startswith("mode 0,") else f"mode {setup.scoring}, {setup.mode_note}"
-    _say(f"lab {p.lab}, grid {p.grid}, params {_written_name(setup.param)}; {mode}")
+    say(f"lab {p.lab}, grid {p.grid}, params {_written_name(setup.param)}; {mode}")
     warning = reach_warning(config.host)
     if warning:
-        _say(f"warning: {warning}")
+        say(f"warning: {warning}")
+    unviewable = None if args.web is not None or args.quiet else _lab_unviewable(config)
+    if unviewable:
+        say(f"warning: {unviewable}; viewers get no lab (agents and the log are not affected)")
+
+
+def _lab_unviewable(config: ServerConfig) -> str | None:
+    """Why a viewer cannot get the lab (its walls written out exceed one datagram), or None. Not
+    an error without --web: the run, its agents and its log work without viewers."""
+    from ..formats import FormatError
+    from ..formats.lab import check_lab_fits_datagram
+
+    try:
+        check_lab_fits_datagram(config.lab, config.params.lab or "the lab")
+    except FormatError as err:
+        return str(err)
+    return None
 
 
 def _start_web(args: argparse.Namespace, config: ServerConfig, server: Server) -> str | None:
@@ -424,7 +320,7 @@ def _start_web(args: argparse.Namespace, config: ServerConfig, server: Server) -
         url = ViewerProcess(config.host, server.port, args.web).url
     except (RuntimeError, OSError) as err:
         return f"--web {args.web}: {err}"
-    _say(f"viewer at {url}")
+    say(f"viewer at {url}")
     return None
 
 
@@ -468,20 +364,14 @@ def _serve(server: Server, agents: Agents, config: ServerConfig) -> int:
         status = 130
     except ValueError as err:  # a lab the scoring mode cannot score (e.g. --scoring 1 without a loop)
         server.close()
-        _say(f"--scoring {config.scoring}: {err}")
+        say(f"--scoring {config.scoring}: {err}")
         status = 2
     finally:
         signals.restore()
     if signals.received:
         status = 128 + signals.received
-        _say(f"stopped by {signal.Signals(signals.received).name}")
+        say(f"stopped by {signal.Signals(signals.received).name}")
     agents.stop()
     for line in server.summary() + agents.summary():
-        _say(line)
+        say(line)
     return status
-
-
-def _bind_problem(host: str, port: int, err: OSError) -> str:
-    if err.errno == errno.EADDRINUSE:
-        return f"port {port} on {host} is taken (another simulator or server is running?); give another --port"
-    return f"cannot bind {host}:{port}: {err.strerror or err}"

@@ -33,6 +33,7 @@ from ..physics.simulator import RegistrationError, SimState, Simulator
 from ..scoring.live import make_scorer
 from ..scoring.reference import reference_file
 from .answers import ProcessWatch, QuietPeriod, Verdict
+from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S
 from .listen import bind_public
 from .log import LogWriter, action_line, record_body, record_head
 
@@ -43,8 +44,7 @@ MAX_VIEWERS = 8
 NO_ROBOT_NOTICE_S = 5.0  # --autostart and still no robot after this long: say what is awaited
 VIEWER_IDLE_S = 10.0  # a viewer silent this long gives its link to a new one when all are taken
 PCLIENT_REPLY_BYTES = 1024  # pClient's recvfrom size for the Reply
-ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)
-SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient's 2 s time-out
+ANSWERING_STATES = (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING)  # must answer each Measures
 POLL_FIRST_S, POLL_MAX_S = 0.00002, 0.004  # how often /proc is asked while an answer is owed
 LOOPBACK_PREFIX = "127."
 YIELDS_AFTER_DATAGRAM = 20  # /proc checks right after a datagram, each after a sched_yield
@@ -57,26 +57,26 @@ class ServerConfig:
     lab: Lab
     grid: Grid
     params: SimParams
-    host: str = "127.0.0.1"
+    host: str = DEFAULT_HOST
     port: int = DEFAULT_PORT
     scoring: int = 0
     loop_order: str | None = None  # the C1 turn order (§8.1); None: the mode's (scoring.modes.MODES)
     log_path: str | None = None
     sync: bool = False
     sync_timeout_ms: float | None = None  # None: SYNC_ANSWER_TIMEOUT_MS
-    silent_after_s: float = 2.0  # sync mode stops waiting for a robot silent this long
+    silent_after_s: float = SYNC_SILENCE_S  # sync mode stops waiting for a robot silent this long
     sync_settle_ms: float = 0.0  # > 0: a fixed quiet period after the last datagram replaces the rule
     sync_proc: bool = True  # ask /proc whether a local agent has finished answering
     autostart: bool = False
-    autostart_robots: int = 1
+    autostart_robots: int = AUTOSTART_ROBOTS
     exit_on_finish: bool = False
-    grace_s: float = 1.0
+    grace_s: float = GRACE_S
     max_seconds: float | None = None
     seed: int | None = None
     gps_offset: tuple[float, float] | None = None  # None: drawn per run, as the original
     workdir: Path = field(default_factory=Path.cwd)
     quiet: bool = False
-    hold_start: bool = True  # a Start before any robot is kept until the first one registers
+    hold_start: bool = True  # sync mode: a Start before any robot is kept until the first one registers
 
 
 class Complaints:
@@ -123,6 +123,7 @@ class _Link:
         self.sock.setblocking(False)
         self.inbox: deque[Any] = deque(maxlen=PENDING_CAP)
         self.answers = 0  # valid datagrams since the last Measures
+        self.answered_last = False  # it answered the Measures before the last one
         self.last_heard = time.monotonic()
         self.dropped = 0
         self.watch: ProcessWatch | None = None
@@ -324,12 +325,22 @@ class Server:
         wake: float | None = None
         for rid, link in self.robots.items():
             robot = self.sim.robots.get(rid)
-            if robot is None or robot.state not in ANSWERING_STATES:
+            if robot is None or not self._waited_for(robot, link):
                 continue
             until = self._answer_owed(link, now)
             if until is not None:
                 wake = until if wake is None else min(wake, until)
         return wake
+
+    @staticmethod
+    def _waited_for(robot: Robot, link: _Link) -> bool:
+        """Sync mode waits for the answers of a robot that must answer (Running, Returning,
+        Waiting), and of a Finished one that still answers: its datagrams no longer move it, but
+        its LEDs are logged (§10), so they must land in the cycle they answer. A Finished robot
+        that sent nothing in answer to the Measures before is not waited for (its agent is done)."""
+        if robot.state in ANSWERING_STATES:
+            return True
+        return robot.state is RobotState.FINISHED and link.answered_last
 
     def _answer_owed(self, link: _Link, now: float) -> float | None:
         """None if ``link`` has answered its last Measures, else when to look again (§2.2)."""
@@ -508,6 +519,8 @@ class Server:
             self.viewers.append(link)
         link.last_heard = time.monotonic()  # a registration is a sign of life
         link.send(P.format_reply(self.sim.params, len(self.sim.lab.beacons)))
+        if self.sim.state is SimState.INIT:
+            self.sim.state = SimState.STOPPED  # §2.3: the first robot or viewer; a Start is accepted now
         self._open_log()
 
     def _free_gone_viewers(self) -> None:
@@ -564,9 +577,10 @@ class Server:
 
     def _view_command(self, link: _Link, cmd: P.ViewerCommand) -> None:
         if cmd.kind == "Start":
-            self._start_pending = True
-            if self.config.hold_start and not self.robots and self.sim.time == 0:
+            if self.config.sync and self.config.hold_start and not self.robots and self.sim.time == 0:
                 self._hold_start()
+            else:
+                self._start_pending = True
         elif cmd.kind == "Stop":
             self._stop_pending = True
         elif cmd.kind == "LabReq":
@@ -579,8 +593,9 @@ class Server:
             self._reset()
 
     def _hold_start(self) -> None:
-        """A Start before any robot: kept until the first robot registers, so the clock does not
-        run (and, in sync mode, race through the run) with nobody to drive (issue 19)."""
+        """Sync mode, a Start before any robot: kept until the first robot registers, so the clock
+        does not race through the run with nobody to drive (issue 19). In real time the run starts,
+        as in the original, and a robot that registers later is refused."""
         if not self._held_start:
             self._held_start = True
             self.complain.say("Start before any robot registered: the run starts when the first robot registers")
@@ -675,7 +690,7 @@ class Server:
         for rid, link in self.robots.items():
             m = self.sim.measures(rid)
             self._last_measures[rid] = m
-            link.answers = 0
+            link.answered_last, link.answers = link.answers > 0, 0
             link.send(P.format_measures(m))
 
     def _send_views(self) -> None:
