@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "generate": ("ciberrato_gym.mazegen", "main", "generate a random 14x7 wall maze or a line lab (lab + grid)"),
     "serve": ("ciberrato_gym.server.cli", "main", "a drop-in CiberRato simulator over UDP"),
     "view": ("ciberrato_gym.web.cli", "main", "replay a log or trace, or watch a live run, in a web browser"),
+    "grade": ("ciberrato_gym.grade.cli", "main", "grade your own agent over many mazes and seeds (JSONL, table, plot)"),
 }
 
 

@@ -1,0 +1,150 @@
+"""A campaign: every run of a plan on ``jobs`` worker processes, each result appended to the JSONL as it ends.
+
+Each worker runs one server at a time (its own loopback address, :func:`.run.prefer_address`)
+with the agent as its subprocess. Workers ignore Ctrl-C (the terminal sends it to the whole
+foreground group); the campaign's process catches it, terminates the workers, whose SIGTERM
+handler kills their agents' process groups, and reports in one line what was kept. The run in
+progress is not recorded, so ``--resume`` runs it again: no run is lost or recorded twice.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import shutil
+import signal
+import statistics
+import sys
+import tempfile
+import traceback
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..formats import FormatError
+from . import result as results
+from .agent import AgentSpec
+from .episode import Episode
+from .result import RunResult
+from .run import kill_running, prefer_address, run_episode
+
+Job = tuple[AgentSpec, Episode, dict[str, str], str, "str | None"]  # agent, episode, values, root, keep
+
+
+@dataclass
+class Outcome:
+    """What a campaign did: the runs recorded (earlier ones too, with ``--resume``) and whether it was cut short."""
+
+    records: list[dict[str, Any]]
+    ran: int
+    planned: int
+    interrupted: bool = False
+
+
+def _worker_init(counter: Any) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_term)
+    with counter.get_lock():
+        index = counter.value
+        counter.value += 1
+    prefer_address(index)
+
+
+def _on_term(signum: int, frame: object) -> None:
+    kill_running()
+    os._exit(128 + signum)
+
+
+def _job(job: Job) -> dict[str, Any]:
+    agent, episode, values, root, keep = job
+    try:
+        return run_episode(agent, episode, values, root=root, keep=keep).as_dict()
+    except Exception as err:  # a run the grader could not do is a recorded result too
+        failed = RunResult(agent.label, episode.maze, episode.lab, episode.seed, episode.pos, episode.challenge,
+                           episode.scoring, "", 0, "error", values=values)  # fmt: skip
+        failed.output_tail = [*traceback.format_exception_only(err)][-3:]
+        return failed.as_dict()
+
+
+def pending(episodes: Sequence[Episode], out: Path, resume: bool) -> tuple[list[dict[str, Any]], list[Episode]]:
+    """(runs already in ``out``, runs still to do). Without ``resume`` an existing non-empty
+    ``out`` is refused, so that two campaigns never mix in one file."""
+    if not out.exists() or out.stat().st_size == 0:
+        return [], list(episodes)
+    if not resume:
+        raise FormatError(str(out), "exists: add --resume to continue that campaign, or give another --out")
+    results.drop_partial_line(out)
+    earlier = results.read(out)
+    done = results.done_keys(earlier)
+    return earlier, [e for e in episodes if e.key not in done]
+
+
+@contextmanager
+def _pool(jobs: int) -> Iterator[Any]:
+    """``jobs`` workers, each with its own loopback address; terminated on any exit (Ctrl-C included)."""
+    counter = mp.Value("i", 0)
+    pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init, initargs=(counter,))
+    try:
+        yield pool
+    finally:
+        pool.terminate()  # SIGTERM: every worker kills its agent's process group, then exits
+        pool.join()
+
+
+def run_campaign(
+    agent: AgentSpec,
+    episodes: Sequence[Episode],
+    out: Path,
+    jobs: int,
+    resume: bool = False,
+    values: Mapping[str, str] | None = None,
+    keep: Path | None = None,
+    progress: bool = True,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+) -> Outcome:
+    """Run every episode not yet in ``out``; append each result to ``out`` as it ends."""
+    earlier, todo = pending(episodes, out, resume)
+    records = list(earlier)
+    outcome = Outcome(records, 0, len(todo))
+    if not todo:
+        return outcome
+    root = tempfile.mkdtemp(prefix="ciberrato-grade-")
+    work: list[Job] = [(agent, e, dict(values or {}), root, str(keep) if keep else None) for e in todo]
+    bar = _progress(len(todo), progress)
+    try:
+        with open(out, "a", encoding="utf-8") as stream, _pool(min(jobs, len(work))) as pool:
+            for record in pool.imap_unordered(_job, work):
+                results.append(stream, record)
+                records.append(record)
+                outcome.ran += 1
+                if on_result is not None:
+                    on_result(record)
+                _advance(bar, records)
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+        shutil.rmtree(root, ignore_errors=True)
+    return outcome
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True)
+
+
+def _advance(bar: Any, records: list[dict[str, Any]]) -> None:
+    """One more run on the bar, with the running median of the finish cycles and the perfect runs."""
+    if bar is None:
+        return
+    cycles = [r["cycles"] for r in records if r.get("finished")]
+    perfect = sum(bool(r.get("perfect")) for r in records)
+    median = f"{statistics.median(cycles):.0f}" if cycles else "-"
+    bar.set_postfix_str(f"median {median} cycles, {perfect}/{len(records)} perfect", refresh=False)
+    bar.update(1)
