@@ -55,19 +55,19 @@ def build_parser() -> argparse.ArgumentParser:
     mazes.add_argument("--pos", type=int, default=1, help="the robot's grid slot, the agent's -p (default 1)")
     agent = ap.add_argument_group("the agent")
     agent.add_argument("--agent", metavar="CMD", help="the agent command as one string (instead of '-- CMD ...')")
-    agent.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="set in the agent's environment")
-    agent.add_argument("--copy", type=Path, metavar="DIR", help="copy DIR into each run's folder and run the agent there")
+    agent.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="an agent variable")
+    agent.add_argument("--copy", type=Path, metavar="DIR", help="run the agent in a copy of DIR per run")
     agent.add_argument("--label", help="the agent's name in the results (default: its program's)")
     agent.add_argument("--name", default="grade", help="robot name, the agent's -r (default grade)")
     agent.add_argument("--port", type=int, default=6000, help="the port the agent registers on (default 6000)")
     agent.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
-                       help=f"wall-time limit of one run, then the agent is killed (default {DEFAULT_TIMEOUT_S:g} s)")  # fmt: skip
+                       help=f"wall-time limit of a run, then the agent is killed ({DEFAULT_TIMEOUT_S:g})")  # fmt: skip
     agent.add_argument("--exit-wait", type=float, default=DEFAULT_EXIT_WAIT_S,
-                       help=f"seconds the agent may take to exit after the run (default {DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
+                       help=f"seconds the agent may take to exit after a run ({DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
     agent.add_argument("--tail", type=int, default=20, help="lines of the agent's output kept per run (default 20)")
     out = ap.add_argument_group("the campaign")
     out.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once (default: the cores)")
-    out.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help=f"results, one JSON line a run ({DEFAULT_OUT})")
+    out.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help=f"results: a JSON line a run ({DEFAULT_OUT})")
     out.add_argument("--resume", action="store_true", help="skip the runs --out already holds")
     out.add_argument("--keep", type=Path, metavar="DIR", help="keep every run's folder (output, map, path) in DIR")
     out.add_argument("--png", type=Path, help="plot the cycles per maze into this PNG")

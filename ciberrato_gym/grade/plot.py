@@ -28,7 +28,9 @@ def plot(groups: Sequence[tuple[str, list[dict[str, Any]]]], path: str | Path) -
     for k, (label, records) in enumerate(groups):
         offset = -WIDTH / 2 + step * (k + 0.5)
         colour = colours[k % len(colours)]
-        data, positions, crosses = [], [], ([], [])
+        data: list[list[int]] = []
+        positions: list[float] = []
+        crosses: tuple[list[float], list[int]] = ([], [])
         for i, maze in enumerate(mazes):
             runs = [r for r in records if r["maze"] == maze]
             finished = [r["cycles"] for r in runs if r.get("finished_at_start")]

@@ -1,9 +1,10 @@
 """What the project's test agents share: the official start-script arguments and the link to the server.
 
 ``-c C -p POS -r NAME -h HOST -f BASE`` (spec §8.4), plus ``--port P`` for a server on another port.
-The link is the pClient-style client of ``tests/clients/croblink_like.py`` (spec §9), imported,
-not rewritten. Each agent's behaviour can be slowed down by ``AGENT_DELAY_S`` (seconds slept
-before registering), so that a test can interrupt a campaign between two runs.
+The link is the pClient-style client of ``tests/clients/croblink_like.py`` (spec §9), and the
+wanderer the policy of ``tests/clients/patterns.py``: imported, not rewritten. Each agent can be
+slowed down by ``AGENT_DELAY_S`` (seconds slept before registering), so that a test can
+interrupt a campaign between two runs.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the clients package
 
 from clients.croblink_like import CRobLinkAngs  # noqa: E402
+from clients.patterns import drive, wander  # noqa: E402, F401 - the wanderer's policy, for wander.py
 
 IR_ANGLES = [0.0, 60.0, -60.0, 180.0]
 

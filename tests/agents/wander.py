@@ -8,9 +8,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from contract import arguments, connect, wait_for_start  # first: it puts tests/ on the path
-
-from clients.patterns import drive, wander
+from contract import arguments, connect, drive, wait_for_start, wander
 
 
 def main() -> None:
