@@ -91,9 +91,12 @@ def check_command(agent: AgentSpec) -> None:
     program = agent.command[0]
     if "{" in program:
         return
-    where = Path(agent.copy) / program if agent.copy is not None and not Path(program).is_absolute() else None
-    if shutil.which(program) is None and not (where is not None and where.exists()):
-        raise ValueError(f"agent command {program!r}: no such program (give a path, or a program on PATH)")
+    where = Path(agent.copy) / program if agent.copy is not None and not Path(program).is_absolute() else Path(program)
+    if shutil.which(program) is not None or (where.is_file() and os.access(where, os.X_OK)):
+        return
+    if where.is_file():
+        raise ValueError(f"agent command {program!r} is not executable (chmod +x it, or start it with its interpreter)")
+    raise ValueError(f"agent command {program!r}: no such program (give a path, or a program on PATH)")
 
 
 def prepare_workdir(agent: AgentSpec, run_dir: Path) -> Path:

@@ -112,9 +112,10 @@ def run_campaign(
         return outcome
     root = tempfile.mkdtemp(prefix="ciberrato-grade-")
     work: list[Job] = [(agent, e, dict(values or {}), root, str(keep) if keep else None) for e in todo]
-    bar = _progress(len(todo), progress)
+    bar = None
     try:
         with open(out, "a", encoding="utf-8") as stream, _pool(min(jobs, len(work))) as pool:
+            bar = _progress(len(todo), progress)  # after the fork: the bar's thread stays in this process
             for record in pool.imap_unordered(_job, work):
                 results.append(stream, record)
                 records.append(record)

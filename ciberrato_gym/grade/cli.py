@@ -96,8 +96,8 @@ def _env(pairs: list[str]) -> dict[str, str]:
 
 
 def _label(command: tuple[str, ...]) -> str:
-    """The agent's default label: its first argument that is a file (``shim.py``), else its program."""
-    named = next((part for part in command if "/" in part and Path(part).is_file()), command[0])
+    """The agent's default label: the first file its program is given (``shim.py``), else the program."""
+    named = next((part for part in command[1:] if Path(part).is_file()), command[0])
     return Path(named).name
 
 
