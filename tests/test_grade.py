@@ -163,7 +163,8 @@ def _grade_command(out: Path, *extra: str) -> list[str]:
             str(AGENTS / "oracle.py")]  # fmt: skip
 
 
-def test_ctrl_c_then_resume_loses_and_repeats_no_run(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("stop", "said"), [(signal.SIGINT, "Ctrl-C"), (signal.SIGTERM, "SIGTERM")])
+def test_an_interrupted_campaign_resumes_without_losing_or_repeating_a_run(tmp_path: Path, stop, said) -> None:
     out = tmp_path / "runs.jsonl"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(_grade_command(out), cwd=tmp_path, env=env, stdout=subprocess.PIPE,
@@ -172,15 +173,16 @@ def test_ctrl_c_then_resume_loses_and_repeats_no_run(tmp_path: Path) -> None:
         end = time.monotonic() + SUBPROCESS_S
         while time.monotonic() < end and proc.poll() is None and not (out.exists() and out.read_text().count("\n")):
             time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop)
         _, err = proc.communicate(timeout=SUBPROCESS_S)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     first = read(out)
-    assert proc.returncode == EXIT_INTERRUPTED
-    assert err.strip().splitlines() == [err.strip()] and err.startswith("interrupted (Ctrl-C)")
+    assert proc.returncode == 128 + stop  # as a shell reports it (EXIT_INTERRUPTED for Ctrl-C)
+    assert stop != signal.SIGINT or proc.returncode == EXIT_INTERRUPTED
+    assert err.strip().splitlines() == [err.strip()] and err.startswith(f"interrupted ({said})")
     assert 1 <= len(first) < 10
     assert no_agent_left("oracle")
     again = subprocess.run(_grade_command(out, "--resume"), cwd=tmp_path, env=env, capture_output=True, text=True,
@@ -249,3 +251,10 @@ def test_a_bad_flag_is_one_line_and_exit_2(capsys: pytest.CaptureFixture) -> Non
     assert stop.value.code == EXIT_USAGE
     err = capsys.readouterr().err
     assert err.startswith("error:") and err.count("\n") == 1
+
+
+def test_grade_is_a_command_of_ciberrato_gym(capsys: pytest.CaptureFixture) -> None:
+    from ciberrato_gym.cli import main as top
+
+    assert top(["--help"]) == 0
+    assert "grade" in capsys.readouterr().out

@@ -2,8 +2,9 @@
 
 Each worker runs one server at a time (its own loopback address, :func:`.run.prefer_address`)
 with the agent as its subprocess. Workers ignore Ctrl-C (the terminal sends it to the whole
-foreground group); the campaign's process catches it, terminates the workers, whose SIGTERM
-handler kills their agents' process groups, and reports in one line what was kept. The run in
+foreground group); the campaign's process catches it (and SIGTERM, SIGHUP), terminates the
+workers, whose SIGTERM handler kills their agents' process groups, and reports in one line what
+was kept. The run in
 progress is not recorded, so ``--resume`` runs it again: no run is lost or recorded twice.
 """
 
@@ -40,11 +41,37 @@ class Outcome:
     records: list[dict[str, Any]]
     ran: int
     planned: int
-    interrupted: bool = False
+    interrupted: str | None = None  # what stopped it: "Ctrl-C", "SIGTERM", "SIGHUP"
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal's number, as a shell reports a process that a signal stopped."""
+        name = "SIGINT" if self.interrupted == "Ctrl-C" else self.interrupted
+        return 128 + signal.Signals[name].value if name else 0
+
+
+class _Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, handled as Ctrl-C is: the workers and their agents are stopped first."""
+
+
+@contextmanager
+def _stop_signals() -> Iterator[None]:
+    """While the campaign runs, SIGTERM and SIGHUP end it as Ctrl-C does (no worker left behind)."""
+
+    def stop(signum: int, frame: object) -> None:
+        raise _Stopped(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _worker_init(counter: Any) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the campaign's process handles them for all
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_term)
     with counter.get_lock():
         index = counter.value
@@ -114,7 +141,7 @@ def run_campaign(
     work: list[Job] = [(agent, e, dict(values or {}), root, str(keep) if keep else None) for e in todo]
     bar = None
     try:
-        with open(out, "a", encoding="utf-8") as stream, _pool(min(jobs, len(work))) as pool:
+        with _stop_signals(), open(out, "a", encoding="utf-8") as stream, _pool(min(jobs, len(work))) as pool:
             bar = _progress(len(todo), progress)  # after the fork: the bar's thread stays in this process
             for record in pool.imap_unordered(_job, work):
                 results.append(stream, record)
@@ -123,8 +150,8 @@ def run_campaign(
                 if on_result is not None:
                     on_result(record)
                 _advance(bar, records)
-    except KeyboardInterrupt:
-        outcome.interrupted = True
+    except KeyboardInterrupt as stop:
+        outcome.interrupted = str(stop) if isinstance(stop, _Stopped) else "Ctrl-C"
     finally:
         if bar is not None:
             bar.close()

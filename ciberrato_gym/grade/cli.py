@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
-from ..errors import EXIT_INTERRUPTED, EXIT_USAGE, check_output_path
+from ..errors import EXIT_USAGE, check_output_path
 from ..formats import FormatError
 from . import result as results
 from .agent import DEFAULT_EXIT_WAIT_S, DEFAULT_TIMEOUT_S, AgentSpec, absolute_paths, check_command
@@ -177,9 +177,9 @@ def main(argv: list[str] | None = None) -> int:
     outcome = run_campaign(agent, episodes, args.out, args.jobs, args.resume, keep=args.keep,
                            progress=not args.no_progress)  # fmt: skip
     if outcome.interrupted:
-        print(f"interrupted (Ctrl-C): {len(outcome.records)} of {len(episodes)} runs are in {args.out}; "
+        print(f"interrupted ({outcome.interrupted}): {len(outcome.records)} of {len(episodes)} runs are in {args.out}; "
               "the same command with --resume runs the rest", file=sys.stderr)  # fmt: skip
-        return EXIT_INTERRUPTED
+        return outcome.exit_status
     records = outcome.records
     print(f"{statuses(records)} (results in {args.out})" if records else "no runs")
     if records:
