@@ -258,3 +258,15 @@ def test_grade_is_a_command_of_ciberrato_gym(capsys: pytest.CaptureFixture) -> N
 
     assert top(["--help"]) == 0
     assert "grade" in capsys.readouterr().out
+
+
+def test_the_median_interval_is_the_order_statistic_one() -> None:
+    """Coverage of [x(j), x(n+1-j)] is 1 - 2 P(Bin(n, 1/2) < j): for n = 10, j = 2 covers 97.9 %,
+    j = 3 only 89 %; below 6 runs even min-max falls short of 95 % (3 runs: 75 %)."""
+    from ciberrato_gym.grade.summary import median_interval
+
+    low, high, coverage = median_interval([float(v) for v in range(10, 0, -1)])
+    assert (low, high) == (2.0, 9.0) and coverage == pytest.approx(1 - 2 * 11 / 1024)
+    assert median_interval([3.0, 1.0, 2.0]) == (1.0, 3.0, 0.75)
+    low, high, _ = median_interval([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, float("inf"), float("inf")])
+    assert (low, high) == (2.0, float("inf"))  # two failures reach the interval's top

@@ -10,6 +10,7 @@ progress is not recorded, so ``--resume`` runs it again: no run is lost or recor
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import os
 import shutil
@@ -30,6 +31,7 @@ from .agent import AgentSpec
 from .episode import Episode
 from .result import RunResult
 from .run import kill_running, prefer_address, run_episode
+from .summary import finish_time
 
 Job = tuple[AgentSpec, Episode, dict[str, str], str, "str | None"]  # agent, episode, values, root, keep
 
@@ -168,11 +170,11 @@ def _progress(total: int, enabled: bool) -> Any:
 
 
 def _advance(bar: Any, records: list[dict[str, Any]]) -> None:
-    """One more run on the bar, with the running median of the finish cycles and the perfect runs."""
+    """One more run on the bar, with the running median of the finish cycles (the table's) and the perfect runs."""
     if bar is None:
         return
-    cycles = [r["cycles"] for r in records if r.get("finished")]
+    median = statistics.median(finish_time(r) for r in records)  # as the table counts: unfinished = +inf
     perfect = sum(bool(r.get("perfect")) for r in records)
-    median = f"{statistics.median(cycles):.0f}" if cycles else "-"
-    bar.set_postfix_str(f"median {median} cycles, {perfect}/{len(records)} perfect", refresh=False)
+    shown = "-" if math.isinf(median) else f"{median:.0f}"
+    bar.set_postfix_str(f"median {shown} cycles, {perfect}/{len(records)} perfect", refresh=False)
     bar.update(1)

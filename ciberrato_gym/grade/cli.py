@@ -26,6 +26,7 @@ from .campaign import run_campaign
 from .episode import plan
 from .summary import statuses, table
 
+DESCRIPTION = "Grade your own agent, unmodified, over many mazes and seeds (docs/grade.md)."
 DEFAULT_MAZE = "rmi-2425-C4"
 DEFAULT_OUT = "grade.jsonl"
 MAX_PORT = 65535
@@ -41,7 +42,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="ciberrato-gym grade", description=__doc__.split("\n")[0], allow_abbrev=False,
+    ap = _Parser(prog="ciberrato-gym grade", description=DESCRIPTION, allow_abbrev=False,
                  usage="%(prog)s [options] -- COMMAND [ARGS...]  |  %(prog)s --report FILE... [--png PNG]")  # fmt: skip
     mazes = ap.add_argument_group("the runs")
     mazes.add_argument("--maze", default=DEFAULT_MAZE,

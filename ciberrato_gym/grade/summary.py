@@ -113,7 +113,7 @@ def _cycles(value: float) -> str:
 
 def _interval(r: Row) -> str:
     if math.isinf(r.low):
-        return "-"  # more than half the runs did not finish: the interval starts beyond any finish
+        return "-"  # even its low end is a run that did not finish
     text = f"{_cycles(r.low)}-{_cycles(r.high)}"
     return text if r.coverage >= LEVEL else f"{text} ({100 * r.coverage:.0f}%)"
 
