@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import os
+import queue
 import shutil
 import signal
 import statistics
@@ -34,6 +35,8 @@ from .run import kill_running, prefer_address, run_episode
 from .summary import finish_time
 
 Job = tuple[AgentSpec, Episode, dict[str, str], str, "str | None"]  # agent, episode, values, root, keep
+POLL_S = 0.5  # how often the campaign looks whether its workers are still alive
+STOP_S = 5.0  # a worker's time to end after SIGTERM (it kills its agent: SIGTERM, 1 s, SIGKILL)
 
 
 @dataclass
@@ -71,14 +74,14 @@ def _stop_signals() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-def _worker_init(counter: Any) -> None:
+def _worker(index: int, tasks: Any, done: Any) -> None:
+    """A worker process: runs the jobs it is handed until it gets ``None``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the campaign's process handles them for all
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_term)
-    with counter.get_lock():
-        index = counter.value
-        counter.value += 1
     prefer_address(index)
+    while (job := tasks.get()) is not None:
+        done.put(_job(job))
 
 
 def _on_term(signum: int, frame: object) -> None:
@@ -110,16 +113,51 @@ def pending(episodes: Sequence[Episode], out: Path, resume: bool) -> tuple[list[
     return earlier, [e for e in episodes if e.key not in done]
 
 
-@contextmanager
-def _pool(jobs: int) -> Iterator[Any]:
-    """``jobs`` workers, each with its own loopback address; terminated on any exit (Ctrl-C included)."""
-    counter = mp.Value("i", 0)
-    pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init, initargs=(counter,))
-    try:
-        yield pool
-    finally:
-        pool.terminate()  # SIGTERM: every worker kills its agent's process group, then exits
-        pool.join()
+class _Workers:
+    """``jobs`` worker processes, each with its own loopback address, fed from one queue.
+
+    Plain processes rather than a ``multiprocessing.Pool``: a Pool replaces a worker that exits and
+    its ``terminate`` can then wait for ever on the replacement; these are started once, stopped by
+    ``None`` when the work is done, and on an interruption SIGTERMed (then SIGKILLed) one by one."""
+
+    def __init__(self, jobs: int, work: list[Job]) -> None:
+        context = mp.get_context("fork")
+        self.tasks, self.done = context.Queue(), context.Queue()
+        for job in work:
+            self.tasks.put(job)
+        for _ in range(jobs):
+            self.tasks.put(None)
+        self.procs = [context.Process(target=_worker, args=(k, self.tasks, self.done), daemon=True)
+                      for k in range(jobs)]  # fmt: skip
+        for proc in self.procs:
+            proc.start()
+
+    def results(self, count: int) -> Iterator[dict[str, Any]]:
+        """The next ``count`` results, as runs end; stops early if every worker died."""
+        while count:
+            try:
+                record = self.done.get(timeout=POLL_S)
+            except queue.Empty:
+                if not any(p.is_alive() for p in self.procs):
+                    return
+                continue
+            count -= 1
+            yield record
+
+    def stop(self, finished: bool) -> None:
+        """Join the workers (they got ``None``); when interrupted, terminate them first (SIGTERM:
+        each kills its agent's process group), and kill any that does not go."""
+        for proc in self.procs:
+            if not finished and proc.is_alive():
+                proc.terminate()
+        for proc in self.procs:
+            proc.join(STOP_S)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(STOP_S)
+        for q in (self.tasks, self.done):
+            q.cancel_join_thread()  # what the workers left unread must not block this process's exit
+            q.close()
 
 
 def run_campaign(
@@ -141,11 +179,12 @@ def run_campaign(
         return outcome
     root = tempfile.mkdtemp(prefix="ciberrato-grade-")
     work: list[Job] = [(agent, e, dict(values or {}), root, str(keep) if keep else None) for e in todo]
-    bar = None
+    bar = workers = None
     try:
-        with _stop_signals(), open(out, "a", encoding="utf-8") as stream, _pool(min(jobs, len(work))) as pool:
+        workers = _Workers(min(jobs, len(work)), work)
+        with _stop_signals(), open(out, "a", encoding="utf-8") as stream:
             bar = _progress(len(todo), progress)  # after the fork: the bar's thread stays in this process
-            for record in pool.imap_unordered(_job, work):
+            for record in workers.results(len(work)):
                 results.append(stream, record)
                 records.append(record)
                 outcome.ran += 1
@@ -155,6 +194,8 @@ def run_campaign(
     except KeyboardInterrupt as stop:
         outcome.interrupted = str(stop) if isinstance(stop, _Stopped) else "Ctrl-C"
     finally:
+        if workers is not None:
+            workers.stop(finished=outcome.interrupted is None and outcome.ran == len(work))
         if bar is not None:
             bar.close()
         shutil.rmtree(root, ignore_errors=True)
