@@ -288,7 +288,7 @@ class Simulator:
 
         # Not requestable: every reading is sent, without a request check per sensor (the env
         # builds its observation from this each step).
-        ir = tuple(robot.ir)
+        ir: tuple[float | None, ...] = tuple(robot.ir)
         if p.obstacle_requestable:
             ir = tuple(v if f"IRSensor{k}" in req else None for k, v in enumerate(ir))
         beacons = beacon_sent = None
