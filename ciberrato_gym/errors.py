@@ -23,6 +23,8 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".webp", ".tif", ".ti
 
 # The top-level module of each optional dependency -> the pyproject extra that installs it.
 OPTIONAL_EXTRAS = {
+    "aiohttp": "web",
+    "psycopg2": "rl",
     "filterpy": "classical",
     "stable_baselines3": "rl",
     "torch": "rl",
@@ -38,13 +40,18 @@ OPTIONAL_EXTRAS = {
 Main = Callable[[list[str]], "int | None"]
 
 
+def install_extra(extra: str) -> str:
+    """How to install an extra: the package is installed from its checkout (it is on no index)."""
+    return f'pip install -e ".[{extra}]" (in the ciberrato-gym checkout)'
+
+
 def missing_extra(err: ImportError) -> str | None:
-    """``pip install "ciberrato-gym[X]"`` advice when ``err`` is a missing optional dependency."""
+    """:func:`install_extra` advice when ``err`` is a missing optional dependency."""
     top = (err.name or "").split(".")[0]
     extra = OPTIONAL_EXTRAS.get(top)
     if extra is None:
         return None
-    return f'{top} is not installed (an optional dependency); install it with: pip install "ciberrato-gym[{extra}]"'
+    return f"{top} is not installed (an optional dependency); install it with: {install_extra(extra)}"
 
 
 def describe(err: BaseException) -> str:

@@ -90,4 +90,4 @@ def test_a_missing_filterpy_names_the_extra_to_install() -> None:
         "runpy.run_module('baselines.classical.run', run_name='__main__')"
     )
     line = one_error_line(run(*SHORT, code=code))
-    assert "filterpy" in line and 'pip install "ciberrato-gym[classical]"' in line
+    assert "filterpy" in line and 'pip install -e ".[classical]"' in line

@@ -274,7 +274,7 @@ def test_a_missing_optional_dependency_says_which_extra_to_install(capsys: pytes
     assert guarded(needs_filterpy, []) == 2
     message = capsys.readouterr().err.strip()
     assert message.startswith("error: filterpy is not installed") and "\n" not in message
-    assert message.endswith('pip install "ciberrato-gym[classical]"')
+    assert message.endswith('pip install -e ".[classical]" (in the ciberrato-gym checkout)')
 
 
 def test_ctrl_c_is_one_line_and_exit_130(capsys: pytest.CaptureFixture) -> None:

@@ -260,4 +260,4 @@ def test_without_the_web_extra_view_names_it() -> None:
     code = "import sys; sys.modules['aiohttp'] = None; from ciberrato_gym.web.cli import main; sys.exit(main(['a']))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert done.returncode == 2
-    assert done.stderr.strip().endswith('needs the web extra: pip install "ciberrato-gym[web]"')
+    assert done.stderr.strip().endswith('needs the web extra: pip install -e ".[web]" (in the ciberrato-gym checkout)')

@@ -17,6 +17,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from ..constants import CELL_SIZE, ROBOT_RADIUS
+from ..errors import install_extra
 from ..physics import Simulator
 
 BACKGROUND = (245, 245, 240)
@@ -156,7 +157,7 @@ class Window:
         try:
             import pygame
         except ImportError as err:  # pragma: no cover - depends on the optional extra
-            raise ImportError('render_mode="human" needs pygame: pip install "ciberrato-gym[render]"') from err
+            raise ImportError(f'render_mode="human" needs pygame: {install_extra("render")}') from err
         self.pygame = pygame
         pygame.init()
         self.screen = pygame.display.set_mode(size)

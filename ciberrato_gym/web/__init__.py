@@ -8,4 +8,6 @@ protocol client of spec §9.5; ``app`` is the aiohttp web application and ``cli`
 optional ``web`` extra (aiohttp); the readers use the standard library only.
 """
 
-EXTRA_MISSING = 'the browser viewer needs the web extra: pip install "ciberrato-gym[web]"'
+from ..errors import install_extra
+
+EXTRA_MISSING = f"the browser viewer needs the web extra: {install_extra('web')}"
