@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from baselines.classical.run import NAMED_C4, perfect, resolve_mazes, run_episode
+from ciberrato_gym.helptext import description
 
 from .episodes import short_name, success
 from .gains import HAND, gains_to_dict
@@ -154,11 +155,11 @@ def markdown(report: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.rl.evaluate", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.evaluate", description=description(__doc__))
     parser.add_argument("gains", nargs="+", help="hand, a best.json, a tune folder or a JSON dict (label=… optional)")
     parser.add_argument("--set", default="test", choices=("test", "train"), help="generated maze split (default test)")
     parser.add_argument("--seeds", type=int, default=10, help="seeds per maze (default 10)")
-    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--first-seed", type=int, default=0, help="the first seed of every maze (default 0)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--no-named", action="store_true", help="only the generated split, not the named C4 mazes")
     parser.add_argument("--out", type=Path, help="write the report as JSON")

@@ -12,6 +12,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ciberrato_gym.helptext import description
+
 
 def heldout_figure(report: dict[str, Any], out: Path, against: str, group: str = "test") -> None:
     import matplotlib
@@ -47,7 +49,7 @@ def heldout_figure(report: dict[str, Any], out: Path, against: str, group: str =
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=description(__doc__))
     parser.add_argument("report", type=Path, help="a baselines.rl.evaluate --out JSON report")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--against", default="tpe-370-s2", help="the set compared per maze (default tpe-370-s2)")

@@ -251,7 +251,7 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--mazes", default="train", help="maze spec of baselines.classical.run (default train)")
     parser.add_argument("--out", type=Path, required=True, help="run folder")
     parser.add_argument("--storage", help="postgresql://…, sqlite:///f.db or journal:///f.log (default DIR/optuna.log)")
-    parser.add_argument("--study", default="ciberrato-racing", help="optuna study name")
+    parser.add_argument("--study", default="ciberrato-racing", help="optuna study name (default ciberrato-racing)")
     parser.add_argument("--only", help="comma-separated parameter names to tune (default all); the rest stay hand")
     parser.add_argument("--radius", type=float, default=1.0, help="search u in [-R, R] per component (default 1)")
     parser.add_argument("--start", type=Path, help="warm starts from a baselines.rl.sensitivity JSON report")

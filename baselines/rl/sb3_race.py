@@ -25,6 +25,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ciberrato_gym.helptext import description
+
 from .episodes import Episode, Runner, short_name, training_mazes
 from .evaluator import episode_cost
 from .racing import race_episodes
@@ -115,12 +117,12 @@ def run(out: Path, budget: int, per_step: int, seed: int, workers: int) -> dict[
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.rl.sb3_race", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.sb3_race", description=description(__doc__))
     parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
     parser.add_argument("--episodes-per-step", type=int, default=3, help="episodes per env step (default 3)")
     parser.add_argument("--workers", type=int, default=2, help="envs in subprocesses (default 2)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the episodes and the learner (default 0)")
+    parser.add_argument("--out", type=Path, required=True, help="run folder (required)")
     args = parser.parse_args(argv)
     if args.budget < args.episodes_per_step or args.episodes_per_step < 1:
         parser.error("--budget must cover at least one step of --episodes-per-step ≥ 1 episodes")

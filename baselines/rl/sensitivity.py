@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.classical.run import perfect
+from ciberrato_gym.helptext import description
 
 from .episodes import training_mazes
 from .racing import race_episodes
@@ -45,12 +46,14 @@ def _row(name: str, u: float, results: list[dict[str, Any]], hand: list[int]) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.rl.sensitivity", description=__doc__.split("\n")[0])
-    parser.add_argument("--step", type=float, default=0.5, help="vector offset either side of the hand set")
-    parser.add_argument("--episodes", type=int, default=3)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--out", type=Path)
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.sensitivity", description=description(__doc__))
+    parser.add_argument(
+        "--step", type=float, default=0.5, help="vector offset either side of the hand set (default 0.5)"
+    )
+    parser.add_argument("--episodes", type=int, default=3, help="episodes per parameter value (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--out", type=Path, help="write the table as JSON (default: print only)")
     args = parser.parse_args(argv)
     episodes = race_episodes(args.seed, training_mazes("train"), args.episodes)
     sides = [("", 0.0)] + [(n, s * args.step) for n in PARAM_NAMES for s in (-1, 1)]

@@ -26,6 +26,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ciberrato_gym.helptext import description
+
 from .config import RunConfig
 from .episodes import CYCLES_SCALE, episode_reward, short_name, success, training_mazes
 from .log import BEST, EVALUATIONS, RunLog, read_jsonl, repair_torn_tail
@@ -61,11 +63,11 @@ def runner(method: str) -> Callable[[RunConfig], dict[str, Any]]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m baselines.rl.tune", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.rl.tune", description=description(__doc__))
     parser.add_argument("--method", choices=METHODS, help="required, except with --resume")
     parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
     parser.add_argument("--workers", type=int, default=2, help="parallel worker processes / envs (default 2)")
-    parser.add_argument("--seed", type=int, help="default 0")
+    parser.add_argument("--seed", type=int, help="seed of the search (default 0)")
     parser.add_argument("--out", type=Path, required=True, help="run folder (rerun with the same one to resume)")
     parser.add_argument("--resume", action="store_true", help="continue the run recorded in --out, with its settings")
     parser.add_argument("--storage", help="optuna: sqlite:///f.db, an RDB URL or journal:///path/f.log")
