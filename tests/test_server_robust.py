@@ -22,6 +22,7 @@ from ciberrato_gym.logread import read_log
 from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server
 from ciberrato_gym.server import server as server_module
+from ciberrato_gym.server.server import PENDING_CAP
 from ciberrato_gym.server.listen import reach_warning
 from ciberrato_gym.formats.xmlio import xml_attr
 from ciberrato_gym.protocol import format_reply
@@ -186,22 +187,21 @@ def test_a_reply_with_a_lab_path_that_needs_escaping_parses_as_pclient_reads_it(
 
 
 def test_a_registration_flood_is_said_once(tmp_path: Path) -> None:
+    """Two floods, each larger than what waits between two cycles, queued in the kernel before
+    the cycle that reads them (so no timing decides whether registrations are dropped)."""
     err = io.StringIO()
     server = Server(c4_config(tmp_path, quiet=False), stderr=err)
-    loop = threading.Thread(target=server.run, daemon=True)
-    loop.start()
     flood = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     flood.bind(("127.0.0.1", 0))
-    flood.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
     try:
         for _ in range(2):
-            for k in range(400):
+            for k in range(4 * PENDING_CAP):
                 flood.sendto(f'<Robot Name="f{k}" Id="99"/>'.encode(), ("127.0.0.1", server.port))
-            assert wait_until(lambda: server.dropped_registrations > 0, timeout=10)
+            server.cycle()
+        assert server.dropped_registrations > 0
     finally:
         flood.close()
-        server.shutdown()
-        loop.join(10)
+        server.close()
     assert err.getvalue().count("registrations came faster than they are answered") == 1
     assert any("got no Reply" in line for line in server.summary())
 
