@@ -10,14 +10,11 @@ quietly, as it ends any Unix tool.
 from __future__ import annotations
 
 import importlib
-import os
 import sys
-from collections.abc import Callable
 
 from . import __version__
-from .errors import guarded, split_debug
-
-EXIT_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a tool whose reader went away
+from .errors import EXIT_PIPE as EXIT_PIPE  # the status a closed pipe ends a command with
+from .errors import guarded, quiet_on_closed_pipe, split_debug
 
 # name -> (module, function, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
@@ -56,22 +53,6 @@ def _usage() -> str:
     return "\n".join(lines)
 
 
-def quiet_on_closed_pipe(entry: Callable[[list[str]], int | None]) -> Callable[[list[str]], int]:
-    """``entry`` that ends with exit 141 and no message when its standard output's reader is gone."""
-
-    def run(argv: list[str]) -> int:
-        try:
-            status = int(entry(argv) or 0)
-            sys.stdout.flush()  # buffered output meets a closed pipe here, not at interpreter exit
-            return status
-        except BrokenPipeError:
-            # Python would report the failed flush again at exit: point stdout at /dev/null first.
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            return EXIT_PIPE
-
-    return run
-
-
 def _top_level(args: list[str]) -> int:
     """``--help`` and ``--version``, which print without running a command."""
     print(f"ciberrato-gym {__version__}" if args[0] in ("-V", "--version") else _usage())
@@ -92,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ImportError, AttributeError) as err:
         print(f"ciberrato-gym: command {name!r} is not available ({err})", file=sys.stderr)
         return 2
-    return guarded(quiet_on_closed_pipe(entry), rest, debug)
+    return guarded(entry, rest, debug)  # guarded also ends quietly on a closed pipe
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@
 ``python -m baselines.…`` entry point run their ``main`` through :func:`guarded`, so a
 :class:`~ciberrato_gym.formats.FormatError`, a ``ValueError`` or ``OSError`` raised for the
 user's input, or a missing optional dependency prints one line instead of a traceback; Ctrl-C
-prints one line and exits 130. ``--debug`` anywhere on the command line shows the traceback too.
+prints one line and exits 130; a reader that stops early (``… | head -1``) ends the command
+quietly with exit 141, as it ends any Unix tool. ``--debug`` anywhere on the command line shows
+the traceback too.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import NoReturn
 
 EXIT_USAGE = 2  # bad input, as argparse uses
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
+EXIT_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a tool whose reader went away
 DEBUG_FLAG = "--debug"
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".webp", ".tif", ".tiff")  # what --png may write
 
@@ -90,10 +93,31 @@ def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
     return args, len(args) != len(argv)
 
 
+def quiet_on_closed_pipe(entry: Main) -> Callable[[list[str]], int]:
+    """``entry`` that ends with exit 141 and no message when its standard output's reader is gone."""
+
+    def run(argv: list[str]) -> int:
+        try:
+            try:
+                status = int(entry(argv) or 0)
+            finally:  # also after argparse's --help exit: buffered output meets a closed pipe here
+                sys.stdout.flush()
+            return status
+        except BrokenPipeError:
+            # Python would report the failed flush again at exit: point stdout at /dev/null first.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_PIPE
+
+    return run
+
+
 def guarded(main: Main, argv: list[str], debug: bool = False) -> int:
-    """Run ``main(argv)``; user-input errors become one ``error:`` line and exit 2, Ctrl-C exit 130."""
+    """Run ``main(argv)``; user-input errors become one ``error:`` line and exit 2, Ctrl-C exit 130.
+
+    A closed standard output (BrokenPipeError, an OSError but not the user's input) exits 141 quietly.
+    """
     try:
-        return int(main(argv) or 0)
+        return quiet_on_closed_pipe(main)(argv)
     except KeyboardInterrupt:
         if debug:
             traceback.print_exc()

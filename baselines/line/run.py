@@ -170,4 +170,6 @@ class _Serial:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from ciberrato_gym.errors import run_cli
+
+    run_cli(main)
