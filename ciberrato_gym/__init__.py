@@ -51,7 +51,6 @@ ENV_SPECS: dict[str, tuple[str, dict[str, Any]]] = {
     "CiberRato-C4XL-2223-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2223", "challenge": "C4XL"}),
     "CiberRato-C4-2324-v0": (f"{_TASKS}:C4Env", {"year": "rmi-2324"}),
 }
-ENV_IDS: dict[str, str] = {env_id: entry for env_id, (entry, _) in ENV_SPECS.items()}
 
 
 def _register() -> None:

@@ -37,7 +37,6 @@ GPS_OFFSET_RANGE = 1000.0  # offsets ~ U[0, GPS_OFFSET_RANGE) per simulator run
 # What a fresh glibc process draws for the offsets (rand() with the default seed): the value
 # the real simulator reports in practice. Used only when a caller asks for it explicitly.
 GLIBC_DEFAULT_GPS_OFFSET = (1000.0 * 1804289383 / 2147483647, 1000.0 * 846930886 / 2147483647)
-BEACON_MAX_DISTANCE = 1e10
 LINE_SENSOR_ELEMENTS = 7
 LINE_SENSOR_AHEAD = 0.438
 LINE_SENSOR_SPACING = 0.08

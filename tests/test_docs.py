@@ -235,4 +235,4 @@ def test_the_api_reference_covers_every_module_of_the_package() -> None:
     named = hooks.documented(DOCS / "api")
     for module in modules:
         assert module in named or module in hooks.undocumented(ROOT), module
-    assert "ciberrato_gym" in named  # the package's own names: ENV_SPECS, ENV_IDS, __version__
+    assert "ciberrato_gym" in named  # the package's own names: ENV_SPECS, __version__

@@ -94,10 +94,6 @@ class Lab:
     def rows(self) -> tuple[Row, ...]:
         return tuple(item for item in self.layout if isinstance(item, Row))
 
-    @property
-    def free_walls(self) -> tuple[Wall, ...]:
-        return tuple(item for item in self.layout if isinstance(item, Wall))
-
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
         """Every wall polygon except the border, in the order the simulator builds them."""

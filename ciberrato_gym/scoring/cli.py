@@ -30,11 +30,6 @@ from .scripts import SCRIPTS
 EXIT_BAD_INPUT = 2
 
 
-def awk_number(value: float) -> str:
-    """A number as awk's ``print`` writes it: integral values bare, others with ``%.6g``."""
-    return to_string(value)
-
-
 def _read_text(path: str) -> str:
     """A text file's content, or :class:`FormatError` naming it (missing, a folder, not UTF-8)."""
     data, label = load_bytes(Path(path), path)  # the formats' one file reader and its messages

@@ -79,9 +79,6 @@ class MapCanvas:
     def cell(self, dx: int, dy: int) -> str:
         return self.get(*self.cell_position(dx, dy))
 
-    def separator(self, a: Offset, b: Offset) -> str:
-        return self.get(*self.separator_position(a, b))
-
     # --- files ----------------------------------------------------------------------------------
 
     def to_text(self) -> str:
