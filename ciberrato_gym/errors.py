@@ -1,7 +1,8 @@
 """How every command ends on bad input: one ``error: …`` line on stderr and exit status 2.
 
 ``ciberrato-gym COMMAND`` (``cli.main``) and every ``python -m ciberrato_gym.X`` /
-``python -m baselines.…`` entry point run their ``main`` through :func:`guarded`, so a
+``python -m baselines.…`` entry point (:func:`run_cli`; ``tests/test_cleanup.py`` checks every
+``__main__``) run their ``main`` through :func:`guarded`, so a
 :class:`~ciberrato_gym.formats.FormatError`, a ``ValueError`` or ``OSError`` raised for the
 user's input, or a missing optional dependency prints one line instead of a traceback; Ctrl-C
 prints one line and exits 130; a reader that stops early (``… | head -1``) ends the command

@@ -2,7 +2,8 @@
 
 Pure functions of the committed pose and the world, so the same code serves the Gymnasium
 env, the UDP server and the trace replay. Noise comes in as standard-normal / uniform draws
-already taken by the caller (a fixed number per cycle, see ``robot.NoiseBlock``).
+already taken by the caller (a fixed number per cycle, ``robot.noise_draws``, drawn in blocks by
+``simulator._Noise``).
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from collections.abc import Sequence
 from typing import Generic, TypeVar
 
 from ..constants import (
+    GPS_QUANTUM,
     IR_APERTURE,
+    IR_QUANTUM,
     IR_SATURATION_DISTANCE,
     IR_SATURATION_VALUE,
     LINE_SENSOR_AHEAD,
@@ -38,9 +41,14 @@ def wrap_once(angle: float) -> float:
     return angle
 
 
-def round_tenth(value: float) -> float:
-    """round_0.1(v) = ⌊10v + 0.5⌋/10, the simulator's rounding of IR and GPS values."""
-    return math.floor(10.0 * value + 0.5) / 10.0
+def quantize(value: float, quantum: float) -> float:
+    """round_q(v), the rounding of IR and GPS values: round_0.1(v) = ⌊10v + 0.5⌋/10 (§5.2, §5.4).
+
+    Computed as ⌊s·v + 0.5⌋/s with s = 1/q (exactly 10.0 for q = 0.1), the spec's multiply then
+    divide; ``·q`` in place of ``/s`` would differ from it in the last bit.
+    """
+    steps = 1.0 / quantum
+    return math.floor(steps * value + 0.5) / steps
 
 
 def round_degrees(angle: float) -> int:
@@ -99,7 +107,7 @@ def _robot_in_cone(px: float, py: float, c: float, s: float, ox: float, oy: floa
 def ir_value(distance: float, noise: float) -> float:
     """Reported IR value: round_0.1(1/d + noise), 100 at saturation; no clamping (§5.2)."""
     ideal = 1.0 / distance if distance > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE
-    return round_tenth(ideal + noise)
+    return quantize(ideal + noise, IR_QUANTUM)
 
 
 # --- compass, GPS, beacons, ground, line --------------------------------------------------------
@@ -112,7 +120,7 @@ def compass_value(theta: float, noise_rad: float) -> int:
 
 def gps_value(coord: float, noise: float, offset: float) -> float:
     """One GPS coordinate: round_0.1(true + noise + offset) (§5.4)."""
-    return round_tenth(coord + noise + offset)
+    return quantize(coord + noise + offset, GPS_QUANTUM)
 
 
 def beacon_bearing(x: float, y: float, bx: float, by: float) -> float:
