@@ -99,7 +99,8 @@ class CiberRatoEnv(gym.Env):
     GPS on or off. ``gps_offset``: fix the GPS offset (default: drawn per episode, as the
     simulator does per run). ``leds``: extra LED action channels. ``render_mode``:
     ``"rgb_array"`` (headless) or ``"human"`` (pygame). ``info`` carries the true pose, the
-    time and the collision count; ``env.unwrapped.config`` gives all settings back.
+    time and the collision count; ``env.unwrapped.config`` gives all settings back, as keyword
+    arguments: ``gym.make(id, **env.unwrapped.config)`` makes the same env.
 
     ## Task hooks
     A task subclass overrides these; ``reset`` and ``step`` call them, never a constructor:
@@ -156,9 +157,11 @@ class CiberRatoEnv(gym.Env):
         self.leds = tuple(leds)
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=1000.0 / p.cycle_time)
+        # What gym.make accepts: gym.make(id, **env.unwrapped.config) builds the same env (the
+        # parsed lab, grid and params; noise, noise_free and gps are folded into the params).
         self.config: dict[str, Any] = {
-            "lab": self.lab.name, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
-            "gps_offset": gps_offset, "render_mode": render_mode, "reward_weights": {},
+            "lab": self.lab, "grid": self.grid, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
+            "gps_offset": gps_offset, "render_mode": render_mode,
         }  # fmt: skip
         # The line observation exists only in labs with painted lines; elsewhere it would be
         # pure noise, so the env does not pay for computing it.
