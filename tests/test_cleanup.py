@@ -49,7 +49,11 @@ def test_run_cli_ends_quietly_on_a_closed_pipe() -> None:
 
 def test_a_module_main_reports_bad_input_in_one_line() -> None:
     """``python -m baselines.line.run --lab NOPE``-style input: one ``error:`` line, exit 2."""
-    code = "from ciberrato_gym.errors import run_cli\ndef main(argv): raise OSError(2, 'No such file', argv[0])\nrun_cli(main, ['nope.xml'])"
+    code = (
+        "from ciberrato_gym.errors import run_cli\n"
+        "def main(argv): raise OSError(2, 'No such file', argv[0])\n"
+        "run_cli(main, ['nope.xml'])"
+    )
     run = _run(code, close_stdout=False)
     assert run.stderr.decode().strip() == "error: nope.xml: No such file"
     assert run.returncode == EXIT_USAGE
