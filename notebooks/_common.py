@@ -37,7 +37,7 @@ from baselines.classical.control import MAX_POWER  # noqa: E402
 from baselines.classical.exploration import worth_visiting  # noqa: E402
 from baselines.classical.mapping import MazeMap  # noqa: E402
 from baselines.classical.odometry import Odometry  # noqa: E402
-from baselines.classical.run import default_params  # noqa: E402
+from ciberrato_gym.mazesets import default_params  # noqa: E402
 from ciberrato_gym.formats import Lab, parse_lab  # noqa: E402
 from ciberrato_gym.mazegen import grid_for, named_mazes  # noqa: E402
 

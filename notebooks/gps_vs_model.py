@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _common import FAST, MAZE, budget, draw_walls, rms, run_traced, save
 
-from baselines.classical.run import NAMED_C4
+from ciberrato_gym.mazesets import NAMED_C4
 
 SEED = 0
 trace = run_traced(MAZE, seed=SEED, max_cycles=600 if FAST else None)

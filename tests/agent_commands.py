@@ -10,7 +10,7 @@ import numpy as np
 
 import ciberrato_gym  # noqa: F401 - registers the envs
 from baselines.classical.agent import ClassicalAgent
-from baselines.classical.run import default_params
+from ciberrato_gym.mazesets import default_params
 from ciberrato_gym.mazegen import grid_for
 
 

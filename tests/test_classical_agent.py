@@ -11,7 +11,8 @@ import pytest
 
 import ciberrato_gym  # noqa: F401
 from baselines.classical import ClassicalAgent
-from baselines.classical.run import NAMED_C4, resolve_mazes, run_episode, summarise
+from baselines.classical.run import run_episode, summarise
+from ciberrato_gym.mazesets import NAMED_C4, resolve_mazes
 from ciberrato_gym.mazegen import named_mazes
 from ciberrato_gym.protocol import parse_actions
 

@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from ciberrato_gym.helptext import description
+from ciberrato_gym.mazesets import default_params, episode_files, resolve_mazes
+from ciberrato_gym.scoring.grading import perfect
 
 from .config import PARAMETER_SETS, AgentConfig
 from .control import Gains
@@ -36,14 +38,6 @@ GRADE_KEYS = (
     "path_score",
     "path_error",
 )
-NAMED_C4 = ("rmi-2425-C4", "rmi-2122-C4", "seed-1", "seed-2", "seed-3", "seed-4")
-DEFAULT_PARAMS = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes" / "rmi-2425" / "C4-config.xml"
-
-
-def default_params(lab_path: Path) -> Path:
-    """The C4 config that goes with a lab: its own ``C4-config.xml`` if shipped, else the 2024/25 one."""
-    own = lab_path.with_name("C4-config.xml")
-    return own if lab_path.name == "C4-lab.xml" and own.exists() else DEFAULT_PARAMS
 
 
 def run_episode(
@@ -90,30 +84,6 @@ def run_episode(
     }
 
 
-def resolve_mazes(spec: str) -> list[Path]:
-    """Lab paths for a file, folder, maze name, ``named``, ``test`` or ``train``."""
-    from ciberrato_gym.formats import FormatError
-    from ciberrato_gym.mazegen import benchmark_set, named_mazes
-
-    names = named_mazes()
-    if spec == "named":
-        return [names[n] for n in NAMED_C4]
-    if spec in ("test", "train"):
-        return benchmark_set(spec)
-    if spec in names:
-        return [names[spec]]
-    path = Path(spec)
-    if path.is_dir():
-        labs = sorted(path.glob("*-lab.xml")) + sorted(path.glob("C4_maze_*.xml"))
-        if not labs:
-            raise FormatError(spec, "no *-lab.xml or C4_maze_*.xml files in this folder")
-        return labs
-    if path.is_file():
-        return [path]
-    choices = ", ".join(sorted(names))
-    raise FormatError(spec, f"not a lab file, folder or maze name ({choices}, named, test, train)")
-
-
 Job = tuple[str, int, str, "str | None", "str | None"]  # (lab, seed, gain set, grid or None, params or None)
 
 
@@ -121,36 +91,6 @@ def _run_job(job: Job) -> dict[str, Any]:
     lab, seed, gains, grid, params = job
     gain_set, config = PARAMETER_SETS[gains]
     return run_episode(lab, seed, gain_set, grid=grid, params=params, config=config)
-
-
-def episode_files(lab: Path, grid: Path | None, params: Path | None) -> tuple[Path, Path, Path]:
-    """The (lab, grid, params) an episode uses, each parsed and cross-checked so that a bad file
-    fails before any episode runs. Without ``grid``/``params``: the lab's own (naming rule)."""
-    from ciberrato_gym.formats import (
-        FormatError,
-        check_grid_in_lab,
-        parse_grid,
-        parse_lab,
-        parse_params,
-        require_finite_run,
-    )
-    from ciberrato_gym.mazegen import grid_for
-
-    parsed_lab = parse_lab(lab)
-    if grid is None:
-        grid = grid_for(lab)
-        if not grid.is_file():
-            raise FormatError(str(grid), f"not found: the grid that goes with {lab} by name; give it with --grid G")
-    check_grid_in_lab(parse_grid(grid), parsed_lab)
-    params = params if params is not None else default_params(lab)
-    require_finite_run(parse_params(params), "the classical agent's C4 episode")
-    return lab, grid, params
-
-
-def perfect(result: dict[str, Any]) -> bool:
-    """Finished at the start with the full map score, path score 1 and no collision (the README's bar)."""
-    full_map = result["map_max"] > 0 and result["map_score"] >= result["map_max"]
-    return bool(result["finished_at_start"] and full_map and result["path_score"] >= 1.0 and result["collisions"] == 0)
 
 
 def summarise(results: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:

@@ -334,7 +334,11 @@ class Worker:
         return n
 
 
+_TERMINATED: list[int] = []  # the signal that asked this worker to stop, once it has
+
+
 def _terminated(signum: int, frame: Any) -> None:
+    _TERMINATED.append(signum)
     raise SystemExit(128 + signum)
 
 
@@ -342,7 +346,15 @@ def _child(target: Callable[..., Any], args: tuple[Any, ...]) -> None:
     """A worker process: Ctrl-C is the main process's to report; SIGTERM unwinds (failing the running trial)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminated)
-    target(*args)
+    try:
+        target(*args)
+    except BaseException:
+        # The SIGTERM can land inside a storage's own clean-up (the journal file's lock release),
+        # which then fails with an error of its own: the stop was asked for, so end as stopped,
+        # without a traceback; a rerun fails the trial this worker left (it has no live owner).
+        if _TERMINATED:
+            sys.exit(128 + _TERMINATED[0])
+        raise
 
 
 def _stop(procs: list[Any]) -> None:

@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from baselines.classical.control import Gains
-from baselines.classical.run import DEFAULT_PARAMS, resolve_mazes, run_episode
+from baselines.classical.run import run_episode
+from ciberrato_gym.mazesets import DEFAULT_PARAMS, resolve_mazes
 
 CYCLES_SCALE = 1000.0
 COLLISION_COST = 0.1
@@ -91,12 +92,6 @@ def evaluate_gains(
         result["reward"] = episode_reward(result)
         results.append(result)
     return Evaluation(statistics.fmean(r["reward"] for r in results), results, round(wall, 3))
-
-
-def short_name(maze: str | Path) -> str:
-    """``folder/stem`` of a lab path, for logs and tables."""
-    maze = Path(maze)
-    return f"{maze.parent.name}/{maze.stem}"
 
 
 def write_config(path: str | Path, sim_time: int) -> str:

@@ -19,10 +19,12 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from baselines.classical.run import NAMED_C4, perfect, resolve_mazes, run_episode
+from baselines.classical.run import run_episode
 from ciberrato_gym.helptext import description
+from ciberrato_gym.mazesets import NAMED_C4, resolve_mazes, short_name
+from ciberrato_gym.scoring.grading import perfect
 
-from .episodes import short_name, success
+from .episodes import success
 from .gains import HAND, gains_to_dict
 from .space import params_from_dict, params_to_dict
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from baselines.classical.run import perfect
+from ciberrato_gym.scoring.grading import perfect
 
 from .param_space import Param
 from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params

@@ -43,9 +43,10 @@ from typing import Any
 import numpy as np
 
 from ciberrato_gym.errors import EXIT_INTERRUPTED
+from ciberrato_gym.mazesets import short_name
 
 from .distributed import JOURNAL_PREFIX, BudgetLock, Worker, make_storage, spawn_workers, spent
-from .episodes import Episode, short_name, training_mazes
+from .episodes import Episode, training_mazes
 from .evaluator import ClassicalEvaluator, EpisodeSpec, Evaluator
 from .log import append_jsonl, repair_torn_tail
 from .param_space import Param, distributions

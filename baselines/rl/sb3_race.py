@@ -26,8 +26,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ciberrato_gym.helptext import description
+from ciberrato_gym.mazesets import short_name
 
-from .episodes import Episode, Runner, short_name, training_mazes
+from .episodes import Episode, Runner, training_mazes
 from .evaluator import episode_cost
 from .racing import race_episodes
 from .space import DIM, params_to_dict, vector_to_params

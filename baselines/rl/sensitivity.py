@@ -16,8 +16,8 @@ from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
-from baselines.classical.run import perfect
 from ciberrato_gym.helptext import description
+from ciberrato_gym.scoring.grading import perfect
 
 from .episodes import training_mazes
 from .racing import race_episodes

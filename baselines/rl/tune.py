@@ -27,9 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from ciberrato_gym.helptext import description
+from ciberrato_gym.mazesets import short_name
 
 from .config import RunConfig
-from .episodes import CYCLES_SCALE, episode_reward, short_name, success, training_mazes
+from .episodes import CYCLES_SCALE, episode_reward, success, training_mazes
 from .log import BEST, EVALUATIONS, RunLog, read_jsonl, repair_torn_tail
 
 METHODS = ("ppo", "sac", "cma", "random", "optuna")

@@ -1,11 +1,11 @@
 """The runs of a campaign: which lab, grid, config and scoring mode, which seed, and how it is graded.
 
 A maze spec is what ``baselines.classical.run --maze`` takes (a lab file, a folder, a maze name,
-``named``, ``test``/``train``: :func:`baselines.classical.run.resolve_mazes`), or the key of any
+``named``, ``test``/``train``: :func:`ciberrato_gym.mazesets.resolve_mazes`), or the key of any
 official challenge (``rmi-2122-C3``, ``rmi-2223-C4XL``: :func:`ciberrato_gym.resources.official_challenges`).
 A lab that is an official challenge's runs with that challenge's config and scoring mode (§8.5.1),
 and is graded as that challenge with its year's scripts; any other lab is a C4 maze, with the C4
-config that goes with it (:func:`baselines.classical.run.default_params`: the official noise) and
+config that goes with it (:func:`ciberrato_gym.mazesets.default_params`: the official noise) and
 the 2024/25 C4 scoring mode.
 """
 
@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..formats import FormatError, parse_grid
 from ..formats.lab import Lab
+from ..mazesets import episode_files, resolve_mazes, short_name
 from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, challenge_base, official_challenges
 from ..scoring.grading import year_script
 from ..scoring.modes import CELLS, LINES, MAPPING, MODES, PLANNING, reference_text
@@ -48,8 +49,6 @@ class Episode:
     @property
     def maze(self) -> str:
         """``folder/stem`` of the lab, for tables and plots."""
-        from baselines.rl.episodes import short_name
-
         return short_name(self.lab)
 
     @property
@@ -80,8 +79,6 @@ def official_for(lab: Path) -> Challenge | None:
 
 def resolve_labs(spec: str) -> list[Path]:
     """Lab paths of a maze spec (see the module docstring)."""
-    from baselines.classical.run import resolve_mazes
-
     known = official_challenges()
     if spec in known:
         return [known[spec].paths()[0]]
@@ -99,8 +96,6 @@ def episode_for(
     """The episode of one lab and seed, every file checked (``grid``/``params``/``scoring``
     override the lab's own, see the module docstring). A tuner maps its (maze, seed) pairs
     through this."""
-    from baselines.classical.run import episode_files
-
     lab = Path(lab)
     official = official_for(lab)
     default = challenge(DEFAULT_YEAR, DEFAULT_CHALLENGE)

@@ -29,7 +29,7 @@ from ..formats import parse_grid, parse_lab, parse_params
 from ..physics.robot import Robot, RobotState
 from ..physics.simulator import SimState
 from ..resources import labs_dir
-from ..scoring.grading import grade_episode
+from ..scoring.grading import grade_episode, perfect
 from ..server import Server, ServerConfig
 from .agent import AgentSpec, kill_group, prepare_workdir, start, tail, wait_exit
 from .episode import Episode
@@ -221,8 +221,6 @@ def _read(path: Path) -> str | None:
 
 def _grade(result: RunResult, server: _GradedServer, episode: Episode, out: Path) -> None:
     """Fill in the official grade: the robot's end and the files it handed in (§8.1–8.4)."""
-    from baselines.classical.run import perfect
-
     robot = _robot(server, episode.pos)
     slot = server.sim.grid.positions[(robot.id if robot else episode.pos) - 1]
     start_xy = (slot.x, slot.y)

@@ -110,3 +110,9 @@ def grade_episode(
 def map_ratio(grade: dict[str, Any]) -> float:
     """map score / maximum of a grade (0 when the reference has nothing to score)."""
     return grade["map_score"] / grade["map_max"] if grade.get("map_max") else 0.0
+
+
+def perfect(result: dict[str, Any]) -> bool:
+    """Finished at the start with the full map score, path score 1 and no collision (the README's bar)."""
+    full_map = result["map_max"] > 0 and result["map_score"] >= result["map_max"]
+    return bool(result["finished_at_start"] and full_map and result["path_score"] >= 1.0 and result["collisions"] == 0)
