@@ -31,6 +31,12 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "serve": ("ciberrato_gym.server.cli", "main", "a drop-in CiberRato simulator over UDP"),
     "view": ("ciberrato_gym.web.cli", "main", "replay a log or trace, or watch a live run, in a web browser"),
     "grade": ("ciberrato_gym.grade.cli", "main", "grade your own agent over many mazes and seeds (JSONL, table, plot)"),
+    # Imported only when run: the race is the baselines' (extra rl), not the core's.
+    "tune-agent": (
+        "baselines.rl.tune_agent",
+        "main",
+        "tune your own agent's parameters (race, validate, held-out test)",
+    ),
 }
 
 # The baselines' runners are modules of the baselines package (installed beside ciberrato_gym,

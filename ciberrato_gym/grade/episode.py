@@ -14,12 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..envs.tasks import CELL_FILES, LINE_FILES, LINE_MODES, challenge_base
 from ..formats import FormatError, parse_grid
 from ..formats.lab import Lab
-from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, official_challenges
+from ..resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, Challenge, challenge, challenge_base, official_challenges
 from ..scoring.grading import year_script
-from ..scoring.reference import reference_file
+from ..scoring.modes import CELLS, LINES, MAPPING, MODES, PLANNING, reference_text
 
 # The files each challenge hands in (§8.2–8.4): C2 a map, C3 a path, C4 both.
 MAP_CHALLENGES, PATH_CHALLENGES = ("C2", "C4"), ("C3", "C4")
@@ -62,16 +61,13 @@ class Episode:
         """(map reference, path reference) the challenge is graded against: ``mapping.out`` for
         C2's map, ``planning.out`` for C3's path and for both of C4's (§8.2–8.4)."""
         base = challenge_base(self.challenge)
-        mapping_mode, planning_mode = LINE_FILES if self.line_files else CELL_FILES
 
-        def text(mode: int) -> str:
-            made = reference_file(mode, lab, start)
-            assert made is not None  # modes 2, 3, 5 and 6 always write one
-            return made[1]
+        def text(name: str) -> str:
+            return reference_text(LINES if self.line_files else CELLS, name, lab, start)
 
-        planning = text(planning_mode) if base in PATH_CHALLENGES else None
+        planning = text(PLANNING) if base in PATH_CHALLENGES else None
         if base == "C2":
-            return text(mapping_mode), None
+            return text(MAPPING), None
         return (planning if base in MAP_CHALLENGES else None), planning
 
 
@@ -127,7 +123,7 @@ def episode_for(
         seed=seed,
         pos=pos,
         challenge=chosen.name,
-        line_files=chosen.scoring in LINE_MODES,
+        line_files=MODES[chosen.scoring].maps == LINES,
         script=year_script(chosen.year),
     )
 
