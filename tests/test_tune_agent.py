@@ -21,14 +21,13 @@ import time
 from pathlib import Path
 
 import pytest
+from test_rl_distributed import postgres_url  # noqa: F401 - the temporary PostgreSQL server fixture
 
 from baselines.rl.agent_evaluator import AgentEvaluator, values_of
 from baselines.rl.evaluator import EpisodeSpec
 from baselines.rl.param_space import Param, load_space
 from ciberrato_gym.grade import AgentSpec
 from ciberrato_gym.mazegen import benchmark_set
-
-from test_rl_distributed import postgres_url  # noqa: F401 - the temporary PostgreSQL server fixture
 
 ROOT = Path(__file__).resolve().parents[1]
 AGENTS = ROOT / "tests" / "agents"
@@ -178,8 +177,9 @@ def test_an_interrupted_tuning_completes_its_budget_without_repeating(tmp_path: 
         time.sleep(0.05)
     assert not agent_processes(str(AGENTS / "waiter.py")), "an agent outlived the interruption"
     storage = make_storage(f"journal://{(out / 'optuna.log').resolve()}")
-    before = {t.number: len(t.intermediate_values) for t in optuna.load_study(study_name="tune-agent",
-              storage=storage).get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.PRUNED)}  # fmt: skip
+    kept = (TrialState.COMPLETE, TrialState.PRUNED)
+    study = optuna.load_study(study_name="tune-agent", storage=storage)
+    before = {t.number: len(t.intermediate_values) for t in study.get_trials(deepcopy=False) if t.state in kept}
     logged_before = len(episodes.read_text().splitlines())
     rerun = run(cmd)
     assert rerun.returncode == 0, rerun.stderr

@@ -27,7 +27,6 @@ import json
 import shlex
 import statistics
 import sys
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -93,9 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
     runs.add_argument("--name", default="tune", help="robot name, the agent's -r (default tune)")
     runs.add_argument("--port", type=int, default=6000, help="the port the agent registers on (default 6000)")
     runs.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
-                      help=f"wall-time limit of a run, then the agent is killed (default {DEFAULT_TIMEOUT_S:g})")  # fmt: skip
+                      help=f"wall-time limit of a run, then it is killed (default {DEFAULT_TIMEOUT_S:g})")  # fmt: skip
     runs.add_argument("--exit-wait", type=float, default=DEFAULT_EXIT_WAIT_S,
-                      help=f"seconds the agent may take to exit after a run (default {DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
+                      help=f"seconds the agent may take to exit (default {DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
     runs.add_argument("--tail", type=int, default=5, help="lines of a failed run's output kept (default 5)")
     runs.add_argument("--no-progress", action="store_true", help="no progress bars")
     return ap
