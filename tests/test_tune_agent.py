@@ -117,6 +117,9 @@ def test_two_workers_share_one_postgresql_study(tmp_path: Path, postgres_url: st
     from baselines.rl.distributed import OWNER, make_storage
 
     budget = 10
+    # The tables of a fresh database are made once, as by the first machine to start: two processes
+    # making them at the same moment collide in PostgreSQL's catalog (optuna's schema creation).
+    optuna.create_study(study_name="shared", storage=make_storage(postgres_url), direction="minimize")
     cmds = [tune_command(tmp_path, tmp_path / f"machine-{k}", "--storage", postgres_url, "--study", "shared",
                          "--race-only", "--jobs", "1", budget=budget) for k in range(2)]  # fmt: skip
     procs = [subprocess.Popen(c, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
