@@ -16,9 +16,9 @@ import traceback
 from dataclasses import dataclass
 from typing import Any
 
-from baselines.classical.run import perfect
 from ciberrato_gym.formats import parse_params
 from ciberrato_gym.grade import AgentSpec, episode_for, run_episode
+from ciberrato_gym.scoring.grading import perfect
 
 from .evaluator import IMPERFECT_COST, EpisodeResult, EpisodeSpec, episode_cost
 from .param_space import Param

@@ -38,10 +38,10 @@ from ciberrato_gym.grade.agent import DEFAULT_EXIT_WAIT_S, DEFAULT_TIMEOUT_S, fi
 from ciberrato_gym.grade.campaign import run_campaign
 from ciberrato_gym.grade.cli import agent_from_args, split_command
 from ciberrato_gym.grade.episode import resolve_labs
+from ciberrato_gym.mazesets import short_name
 
 from .agent_evaluator import AgentEvaluator, graded, values_of
 from .distributed import JOURNAL_PREFIX, make_storage, spent
-from .episodes import short_name
 from .evaluate import markdown, summarise
 from .evaluator import EpisodeSpec, episode_cost
 from .param_space import defaults, load_space
