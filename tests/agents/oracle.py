@@ -57,11 +57,9 @@ def route(rows: list[str], a: Node, b: Node) -> list[Node]:
     return steps[::-1]
 
 
-def main() -> None:
-    args = arguments()
-    link = connect(args)
-    wait_for_start(link)
-    base = Path(args.base)
+def hand_in(base: Path) -> None:
+    """Write ``base.map`` (the reference map) and ``base.path`` (the best tour, cell by cell)
+    from the ``planning.out`` the server wrote beside them."""
     rows, tour = parse((base.parent / "planning.out").read_text())
     where = targets(rows)
     path = [(0, 0)]
@@ -69,6 +67,13 @@ def main() -> None:
         path += route(rows, where[a], where[b])
     Path(f"{base}.map").write_text("\n".join(rows[:27]) + "\n")
     Path(f"{base}.path").write_text("".join(f"{x} {y}\n" for x, y in path))
+
+
+def main() -> None:
+    args = arguments()
+    link = connect(args)
+    wait_for_start(link)
+    hand_in(Path(args.base))
     link.finish()
     print(f"finished at cycle {link.readSensors().time}", flush=True)
     link.close()
