@@ -34,9 +34,9 @@ import numpy as np
 
 from ciberrato_gym.errors import EXIT_INTERRUPTED, EXIT_USAGE
 from ciberrato_gym.grade import AgentSpec, Episode, episode_for
-from ciberrato_gym.grade.agent import DEFAULT_EXIT_WAIT_S, DEFAULT_TIMEOUT_S, fill
+from ciberrato_gym.grade.agent import fill
 from ciberrato_gym.grade.campaign import run_campaign
-from ciberrato_gym.grade.cli import agent_from_args, split_command
+from ciberrato_gym.grade.cli import add_agent_arguments, agent_from_args, check_agent_arguments, split_command
 from ciberrato_gym.grade.episode import resolve_labs
 from ciberrato_gym.mazesets import short_name
 
@@ -85,17 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     runs.add_argument("--grid", type=Path, help="grid for every maze (default: each lab's own)")
     runs.add_argument("--scoring", type=int, choices=range(8), help="scoring mode (default: the challenge's)")
     runs.add_argument("--pos", type=int, default=1, help="the robot's grid slot, the agent's -p (default 1)")
-    runs.add_argument("--agent", metavar="CMD", help="the agent command as one string (instead of '-- CMD ...')")
-    runs.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="a fixed agent variable")
-    runs.add_argument("--copy", type=Path, metavar="DIR", help="run the agent in a copy of DIR per run")
-    runs.add_argument("--label", help="the agent's name in the results (default: its program's)")
-    runs.add_argument("--name", default="tune", help="robot name, the agent's -r (default tune)")
-    runs.add_argument("--port", type=int, default=6000, help="the port the agent registers on (default 6000)")
-    runs.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
-                      help=f"wall-time limit of a run, then it is killed (default {DEFAULT_TIMEOUT_S:g})")  # fmt: skip
-    runs.add_argument("--exit-wait", type=float, default=DEFAULT_EXIT_WAIT_S,
-                      help=f"seconds the agent may take to exit (default {DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
-    runs.add_argument("--tail", type=int, default=5, help="lines of a failed run's output kept (default 5)")
+    add_agent_arguments(runs, name="tune", tail=5)
     runs.add_argument("--no-progress", action="store_true", help="no progress bars")
     return ap
 
@@ -108,8 +98,7 @@ def _check(args: argparse.Namespace) -> None:
             raise ValueError(f"{flag} {value}: must be at least 1")
     if args.finalists < 0:
         raise ValueError(f"--finalists {args.finalists}: cannot be negative")
-    if not args.timeout > 0:
-        raise ValueError(f"--timeout {args.timeout}: must be more than 0 seconds")
+    check_agent_arguments(args)
     if not args.space.is_file():
         raise ValueError(f"--space {args.space}: no such file")
     if args.out.exists() and not args.out.is_dir():

@@ -41,6 +41,35 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_USAGE)
 
 
+def add_agent_arguments(group: argparse._ArgumentGroup, name: str, tail: int) -> None:
+    """The flags that say how the agent is started and stopped (``grade`` and ``tune-agent``)."""
+    group.add_argument("--agent", metavar="CMD", help="the agent command as one string (instead of '-- CMD ...')")
+    group.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="an agent variable")
+    group.add_argument("--copy", type=Path, metavar="DIR", help="run the agent in a copy of DIR per run")
+    group.add_argument("--label", help="the agent's name in the results (default: its program's)")
+    group.add_argument("--name", default=name, help=f"robot name, the agent's -r (default {name})")
+    group.add_argument("--port", type=int, default=6000, help="the port the agent registers on (default 6000)")
+    limit = f"wall-time limit of a run, then the agent is killed (default {DEFAULT_TIMEOUT_S:g})"
+    group.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, help=limit)
+    wait = f"seconds the agent may take to exit after a run (default {DEFAULT_EXIT_WAIT_S:g})"
+    group.add_argument("--exit-wait", type=float, default=DEFAULT_EXIT_WAIT_S, help=wait)
+    group.add_argument(
+        "--tail", type=int, default=tail, help=f"lines of the agent's output kept per run (default {tail})"
+    )
+
+
+def check_agent_arguments(args: argparse.Namespace) -> None:
+    """One-line errors for the flags of :func:`add_agent_arguments`."""
+    if not args.timeout > 0:
+        raise ValueError(f"--timeout {args.timeout}: must be more than 0 seconds")
+    if args.exit_wait < 0 or args.tail < 0:
+        raise ValueError("--exit-wait and --tail cannot be negative")
+    if not 1 <= args.port <= MAX_PORT:
+        raise ValueError(f"--port {args.port}: a UDP port is 1..{MAX_PORT}")
+    if args.copy is not None and not args.copy.is_dir():
+        raise FormatError(str(args.copy), "--copy needs a folder")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="ciberrato-gym grade", description=DESCRIPTION, allow_abbrev=False,
                  usage="%(prog)s [options] -- COMMAND [ARGS...]  |  %(prog)s --report FILE... [--png PNG]")  # fmt: skip
@@ -54,18 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     mazes.add_argument("--param", type=Path, help="config for every maze (default: the challenge's official one)")
     mazes.add_argument("--scoring", type=int, choices=range(8), help="scoring mode (default: the challenge's, §8.5.1)")
     mazes.add_argument("--pos", type=int, default=1, help="the robot's grid slot, the agent's -p (default 1)")
-    agent = ap.add_argument_group("the agent")
-    agent.add_argument("--agent", metavar="CMD", help="the agent command as one string (instead of '-- CMD ...')")
-    agent.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="an agent variable")
-    agent.add_argument("--copy", type=Path, metavar="DIR", help="run the agent in a copy of DIR per run")
-    agent.add_argument("--label", help="the agent's name in the results (default: its program's)")
-    agent.add_argument("--name", default="grade", help="robot name, the agent's -r (default grade)")
-    agent.add_argument("--port", type=int, default=6000, help="the port the agent registers on (default 6000)")
-    agent.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
-                       help=f"wall-time limit of a run, then the agent is killed ({DEFAULT_TIMEOUT_S:g})")  # fmt: skip
-    agent.add_argument("--exit-wait", type=float, default=DEFAULT_EXIT_WAIT_S,
-                       help=f"seconds the agent may take to exit after a run ({DEFAULT_EXIT_WAIT_S:g})")  # fmt: skip
-    agent.add_argument("--tail", type=int, default=20, help="lines of the agent's output kept per run (default 20)")
+    add_agent_arguments(ap.add_argument_group("the agent"), name="grade", tail=20)
     out = ap.add_argument_group("the campaign")
     out.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once (default: the cores)")
     out.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help=f"results: a JSON line a run ({DEFAULT_OUT})")
@@ -107,14 +125,7 @@ def _check(args: argparse.Namespace) -> None:
     for flag, value in positive.items():
         if value < 1:
             raise ValueError(f"{flag} {value}: must be at least 1")
-    if not args.timeout > 0:
-        raise ValueError(f"--timeout {args.timeout}: must be more than 0 seconds")
-    if args.exit_wait < 0 or args.tail < 0:
-        raise ValueError("--exit-wait and --tail cannot be negative")
-    if not 1 <= args.port <= MAX_PORT:
-        raise ValueError(f"--port {args.port}: a UDP port is 1..{MAX_PORT}")
-    if args.copy is not None and not args.copy.is_dir():
-        raise FormatError(str(args.copy), "--copy needs a folder")
+    check_agent_arguments(args)
     if args.keep is not None:
         if not args.keep.parent.is_dir():
             raise FormatError(str(args.keep), f"--keep: the folder {args.keep.parent} does not exist")
