@@ -24,14 +24,14 @@ from typing import Any
 
 from tqdm import tqdm
 
+from .constants import IR_DEFAULT_ANGLES_DEG
 from .formats import FormatError, parse_grid, parse_lab, parse_params
 from .helptext import description
 from .logread import read_log
 from .replay import STAT_ALPHA, compare_log, load_setup, noise_statistics, replay, replay_log
-from .resources import labs_dir
+from .resources import Challenge, challenge, labs_dir
 from .trace import compare_records, read_trace
 
-DEFAULT_IR_ANGLES = (0.0, 60.0, -60.0, 180.0)
 READINGS = ("ir", "compass", "beacons", "gps", "ground")  # the sensor values counted as readings
 _LABELS = {"ir": "IR", "gps": "GPS", "next_pose": "next pose", "next_score": "next score", "pos": "pose"}
 _ALIASES = {"score": "next_score"}  # a comparison field name → the trace field it checks
@@ -109,13 +109,14 @@ def _readings(ref: list[dict[str, Any]], ours: list[dict[str, Any]]) -> tuple[in
     return total, differ
 
 
-def evaluate(path: Path, labs: Path, seed: int = 0) -> TraceResult:
-    """Replay one trace and compare it (noise-free) or test its statistics (noisy)."""
+def evaluate(path: Path, labs: Path | None = None, seed: int = 0) -> TraceResult:
+    """Replay one trace and compare it (noise-free) or test its statistics (noisy); ``labs``: the
+    folder of its lab and grid (default: the one rule, :func:`~ciberrato_gym.trace.trace_files`)."""
     trace = read_trace(path)
     setup = load_setup(trace, path, labs)
     lab = str(trace.header.get("lab", "?")).removesuffix("-lab.xml").removesuffix(".xml")
     result = TraceResult(path.stem, lab, len(trace.records))
-    if tuple(setup.ir_angles_deg) != DEFAULT_IR_ANGLES:
+    if tuple(setup.ir_angles_deg) != IR_DEFAULT_ANGLES_DEG:
         result.notes.append("IR at " + "/".join(f"{a:g}".replace("-", "−") for a in setup.ir_angles_deg))
     ours = replay(trace, setup, seed)
     if setup.noisy:
@@ -157,14 +158,22 @@ def evaluate_log(path: Path, labs: Path) -> LogResult:
     m = LOG_NAME.fullmatch(path.stem)
     if m is None:
         raise FormatError(str(path), "not named AGENT-LAB-YEAR-mMODE.log (see the reference-logs README)")
-    folder, challenge, mode = f"rmi-{m['year']}", m["challenge"].upper(), int(m["mode"])
-    lab = parse_lab(labs / folder / f"{challenge}-lab.xml")
-    grid = parse_grid(labs / folder / f"{challenge}-grid.xml")
+    official, mode = _log_challenge(path, f"rmi-{m['year']}", m["challenge"].upper()), int(m["mode"])
+    lab, grid = parse_lab(labs / official.lab), parse_grid(labs / official.grid)
     log = read_log(path)
-    cmp = compare_log(log, replay_log(log, lab, grid, parse_params(path.parent / LOG_PARAMS), mode))
+    params = parse_params(path.parent / LOG_PARAMS)
+    cmp = compare_log(log, replay_log(log, lab, grid, params, mode, order=official.loop_order))
     first = next((cmp.first[name] for name, count in cmp.mismatches.items() if count), None)
-    return LogResult(path.stem, f"{folder}/{challenge}", mode, cmp.compared, list(cmp.mismatches), cmp.total,
-                     first, log.error)  # fmt: skip
+    return LogResult(path.stem, f"{official.year}/{official.name}", mode, cmp.compared, list(cmp.mismatches),
+                     cmp.total, first, log.error)  # fmt: skip
+
+
+def _log_challenge(path: Path, year: str, name: str) -> Challenge:
+    """The official challenge a reference log's name says it ran (its files and rules, from the table)."""
+    try:
+        return challenge(year, name)
+    except FileNotFoundError as err:
+        raise FormatError(str(path), str(err)) from None
 
 
 def _label(name: str) -> str:
@@ -251,16 +260,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--logs", type=Path, default=None,
                     help="folder of the official simulator's logs (default: reference/reference-logs)")  # fmt: skip
     ap.add_argument("--labs", type=Path, default=None,
-                    help="folder the headers' lab/grid paths are relative to (default: the shipped mazes)")  # fmt: skip
+                    help="folder of the traces' and logs' labs and grids (default: the traces' ../labs, "
+                         "else the shipped mazes)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0, help="noise seed of the noisy traces' replay (default 0)")
     args = ap.parse_args(argv)
-    labs = args.labs if args.labs is not None else labs_dir()
     try:
         paths = reference_files(args.traces or default_traces_dir(), "*.jsonl", "traces", "--traces")
         logs = reference_files(args.logs or default_logs_dir(), "*.log", "logs", "--logs")
         bar = tqdm(paths, desc="replaying", unit="trace", file=sys.stderr, disable=not sys.stderr.isatty())
-        results = [evaluate(path, labs, args.seed) for path in bar]
-        log_results = [evaluate_log(path, labs) for path in logs]
+        results = [evaluate(path, args.labs, args.seed) for path in bar]
+        log_results = [evaluate_log(path, args.labs or labs_dir()) for path in logs]
     except FormatError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

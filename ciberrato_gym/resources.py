@@ -124,3 +124,14 @@ def preset(year: str = DEFAULT_YEAR, name: str = DEFAULT_CHALLENGE) -> tuple[Pat
     if missing:
         raise FileNotFoundError(f"shipped challenge {year}/{name} is incomplete: missing {', '.join(missing)}")
     return paths
+
+
+def challenge_of_lab(lab: Path) -> Challenge | None:
+    """The official challenge whose shipped lab file ``lab`` is (the same file, whatever path
+    leads to it), else ``None``: a replay takes the challenge's rules from this table, never
+    from a folder's or a file's name."""
+    try:
+        target = lab.resolve()
+    except OSError:
+        return None
+    return next((c for c in _CHALLENGES if (_ROOT / c.lab).resolve() == target), None)

@@ -3,7 +3,8 @@
 A trace is a header plus one record per cycle: the true pose, the Measures sensed there (the
 line sensor's 7-character string among them, in the line labs), the command sent in reply, the
 pose after the move that applied it, the collision counter and, where the header names a
-``scoring`` mode, the live score after that move (``next_score``).
+``scoring`` mode, the live score after that move (``next_score``). :func:`trace_files` is the one
+rule of where the files the header names are found, for the replay and the viewer alike.
 """
 
 from __future__ import annotations
@@ -14,8 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 from typing import Any
 
-from .constants import GPS_QUANTUM, IR_QUANTUM
+from .constants import GPS_QUANTUM, IR_DEFAULT_ANGLES_DEG, IR_QUANTUM
 from .formats.errors import FormatError
+from .resources import labs_dir
 
 TRACE_FORMAT = "ciberrato-trace/1"
 POSE_TOLERANCE = 1e-3  # units
@@ -81,6 +83,49 @@ def contained_name(header: dict[str, Any], key: str, label: str) -> str:
     if name.is_absolute() or value.startswith(("/", "\\")) or ".." in name.parts or ":" in value:
         raise FormatError(label, f"{value!r} must be a relative path inside its folder", attribute=key)
     return value
+
+
+@dataclass(frozen=True)
+class TraceFiles:
+    """The files a trace's header names; ``param`` is ``None`` where it names none (the built-in
+    defaults of §6.1 apply)."""
+
+    lab: Path
+    grid: Path
+    param: Path | None
+
+
+def trace_files(header: dict[str, Any], trace_path: Path, label: str, labs: Path | None = None) -> TraceFiles:
+    """Where the header's files are (reference-traces/README.md): ``lab`` and ``grid`` under
+    ``labs`` if given, else in ``../labs/`` beside the trace's folder, the shipped labs or the
+    trace's folder, the first that has it; ``param`` in the trace's folder. A named file that is
+    not there raises :class:`FormatError` naming it: nothing falls back to defaults silently."""
+    folder = trace_path.parent
+    bases = (labs,) if labs is not None else (folder.parent / "labs", labs_dir(), folder)
+    where = f"in {labs}" if labs is not None else "in ../labs, the shipped labs or the trace's folder"
+    lab, grid = (_named_file(header, key, label, bases, where) for key in ("lab", "grid"))
+    param = _named_file(header, "param", label, (folder,), "in the trace's folder") if header.get("param") else None
+    return TraceFiles(lab, grid, param)
+
+
+def _named_file(header: dict[str, Any], key: str, label: str, bases: tuple[Path, ...], where: str) -> Path:
+    """The header's file ``key`` in the first of ``bases`` that has it. The name must stay inside
+    its folder (:func:`contained_name`), so only files under these folders are ever read (a link
+    placed there by the user is followed, as the user's choice)."""
+    name = contained_name(header, key, label)
+    for base in bases:
+        candidate = base / name
+        if candidate.is_file():
+            return candidate
+    raise FormatError(label, f"{key} {name!r} not found {where}", attribute=key)
+
+
+def ir_angles(header: dict[str, Any], label: str) -> tuple[float, ...]:
+    """The header's ``ir_angles_deg`` (the IR sensors' angles, degrees), else the default ones."""
+    try:
+        return tuple(float(a) for a in header.get("ir_angles_deg", IR_DEFAULT_ANGLES_DEG))
+    except (TypeError, ValueError):
+        raise FormatError(label, "must be a list of numbers", attribute="ir_angles_deg") from None
 
 
 def write_trace(path: str | Path, trace: Trace) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import subprocess
 import sys
 
@@ -24,10 +25,12 @@ def check(path, *extra):
 
 
 def copy_trace(src, dst_dir, edit=None):
-    """A copy of ``src`` next to its params (header paths stay valid), with ``edit(records)``."""
+    """A copy of ``src`` with its params beside it (header paths stay valid), with ``edit(records)``."""
     lines = [json.loads(line) for line in src.read_text().splitlines() if line.strip()]
     header, records = lines[0], lines[1:]
-    header["param"] = str(TRACES_DIR / header["param"])  # absolute: the copy lives elsewhere
+    param = dst_dir / header["param"]  # the header's relative path, from the copy's folder
+    param.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(TRACES_DIR / header["param"], param)  # every reference trace names one of its params
     if edit is not None:
         edit(records)
     dst = dst_dir / src.name

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-MAX_POWER = 0.15  # the simulator clips motor inputs to ±0.15 (spec §3.1)
+from ciberrato_gym.constants import MAX_POWER  # the simulator clips motor inputs to ±MAX_POWER (spec §3.1)
 
 
 @dataclass(frozen=True)

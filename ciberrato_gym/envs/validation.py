@@ -16,13 +16,11 @@ from typing import Any
 import numpy as np
 
 from ..constants import GPS_OFFSET_RANGE, NUM_IR_SENSORS
-from ..formats.params import param_problem
+from ..formats.params import NOISE_FIELDS, param_problem
 
-# The parameters ``noise=`` may override (§6.1): the σ of every noise term, and the line sensor's
-# probability of a true reading (``noise_free=True`` sets that to 1).
-NOISE_SIGMAS = ("compass_noise", "beacon_noise", "obstacle_noise", "motors_noise", "gps_lin_noise", "gps_dir_noise")
-NOISE_PROBABILITIES = ("line_sensor_true_prob",)
-NOISE_KEYS = NOISE_SIGMAS + NOISE_PROBABILITIES
+# The parameters ``noise=`` may override: the noise terms of §6.1 (``noise_free=True`` sets them
+# to their noise-free values), from the parameters' one list.
+NOISE_KEYS = NOISE_FIELDS
 
 
 def _finite_number(value: Any, what: str) -> float:

@@ -16,6 +16,18 @@ from .. import constants as C
 from .errors import FormatError
 from .xmlio import Schema, XmlSource, fmt_exact, get_bool, get_float, get_int, read_root, xml_attr
 
+# The noise terms of §6.1, the one list of them (the env's ``noise=``, ``without_noise``, the
+# replay's noise-free test): the σ of every Gaussian noise (0 is noise-free) and the line
+# sensor's probability of a true reading (§5.7; 1 is noise-free).
+NOISE_SIGMAS = ("compass_noise", "beacon_noise", "obstacle_noise", "motors_noise", "gps_lin_noise", "gps_dir_noise")
+NOISE_PROBABILITIES = ("line_sensor_true_prob",)
+NOISE_FIELDS = NOISE_SIGMAS + NOISE_PROBABILITIES
+
+
+def noise_free_value(name: str) -> float:
+    """The value of noise term ``name`` (one of :data:`NOISE_FIELDS`) that adds no noise."""
+    return 1.0 if name in NOISE_PROBABILITIES else 0.0
+
 
 @dataclass(frozen=True)
 class SimParams:
@@ -64,15 +76,11 @@ class SimParams:
 
     def without_noise(self) -> SimParams:
         """Every noise term 0 (motors, IR, compass, beacon, GPS) and a perfect line sensor."""
-        return self.replace(
-            compass_noise=0.0,
-            beacon_noise=0.0,
-            obstacle_noise=0.0,
-            motors_noise=0.0,
-            gps_lin_noise=0.0,
-            gps_dir_noise=0.0,
-            line_sensor_true_prob=1.0,
-        )
+        return self.replace(**{name: noise_free_value(name) for name in NOISE_FIELDS})
+
+    def noisy_terms(self) -> tuple[str, ...]:
+        """The noise terms (:data:`NOISE_FIELDS`) that are not at their noise-free value."""
+        return tuple(name for name in NOISE_FIELDS if getattr(self, name) != noise_free_value(name))
 
 
 # (XML attribute the parser reads, field). CollisionLatency is looked up in lower case by the

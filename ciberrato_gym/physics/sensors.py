@@ -104,10 +104,14 @@ def _robot_in_cone(px: float, py: float, c: float, s: float, ox: float, oy: floa
     return dist * math.cos(excess) - math.sqrt(ROBOT_RADIUS**2 - lateral * lateral)
 
 
+def ir_ideal(distance: float) -> float:
+    """The noise-free, unquantized IR value at obstacle distance ``d``: 1/d, 100 at saturation (§5.2)."""
+    return 1.0 / distance if distance > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE
+
+
 def ir_value(distance: float, noise: float) -> float:
     """Reported IR value: round_0.1(1/d + noise), 100 at saturation; no clamping (§5.2)."""
-    ideal = 1.0 / distance if distance > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE
-    return quantize(ideal + noise, IR_QUANTUM)
+    return quantize(ir_ideal(distance) + noise, IR_QUANTUM)
 
 
 # --- compass, GPS, beacons, ground, line --------------------------------------------------------

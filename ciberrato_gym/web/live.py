@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .. import protocol as P
-from ..constants import DEFAULT_PORT, IR_DEFAULT_ANGLES_DEG, IR_SATURATION_DISTANCE, IR_SATURATION_VALUE
+from ..constants import DEFAULT_PORT, IR_DEFAULT_ANGLES_DEG
 from ..formats import FormatError, parse_grid, parse_lab
 from ..formats.params import SimParams
-from ..physics.sensors import ir_distances
+from ..physics.sensors import ir_distances, ir_ideal
 from ..physics.world import World
 from .scene import grid_json, lab_json, robot_json
 
@@ -350,7 +350,7 @@ class LiveHub:
         for r in robots:
             others = [(o["x"], o["y"]) for o in robots if o is not r]
             dists = ir_distances(self.world, r["x"], r["y"], math.radians(r["dir"]), angles, others)
-            ir = [IR_SATURATION_VALUE if d <= IR_SATURATION_DISTANCE else 1.0 / d for d in dists]
+            ir = [ir_ideal(d) for d in dists]
             out.append({**r, "ir": ir})
         return out
 

@@ -1,9 +1,11 @@
 """Read a ``ciberrato-trace/1`` file (reference-traces/README.md) into a :class:`~.scene.Run`.
 
-A trace names its lab, grid and parameters relative to ``../labs/`` and its own folder; they
-are looked up there first and then among the labs shipped with the package. A trace has no
-robot state or LEDs: the robot is Running until its ``"finish"`` command, then Finished
-with the EndLed on. Its score is the record's ``next_score`` where the trace has one.
+A trace's lab, grid and parameters are found by the one rule of the trace module
+(:func:`~ciberrato_gym.trace.trace_files`: ``../labs/`` beside the trace, the shipped labs, the
+trace's folder; the parameters beside the trace); a file the header names that is not there is
+an error naming it. A trace has no robot state or LEDs: the robot is Running until its
+``"finish"`` command, then Finished with the EndLed on. Its score is the record's ``next_score``
+where the trace has one.
 """
 
 from __future__ import annotations
@@ -11,48 +13,26 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..constants import IR_DEFAULT_ANGLES_DEG
 from ..formats import FormatError, parse_grid, parse_lab, parse_params
 from ..formats.params import SimParams
-from ..resources import labs_dir
-from ..trace import contained_name, read_trace
+from ..trace import ir_angles, read_trace, trace_files
 from .scene import Run
 
 
-def _find(folder: Path, head: dict[str, Any], what: str, label: str, bases: tuple[Path, ...] = ()) -> Path:
-    """The trace's lab/grid file: ``../labs/NAME`` next to the trace, else a shipped lab.
-
-    NAME (``head[what]``) must be relative without ``..``, so only files under these folders are
-    ever read (a link placed there by the user is followed, as the user's choice).
-    """
-    name = contained_name(head, what, label)
-    for base in bases or (folder.parent / "labs", labs_dir(), folder):
-        candidate = base / name
-        if candidate.is_file():
-            return candidate
-    where = "next to the trace" if bases else "in ../labs or the shipped labs"
-    raise FormatError(label, f"{what} {name!r} not found {where}", attribute=what)
-
-
 def read_trace_run(path: str | Path) -> Run:
-    """A trace file as a Run. Raises OSError if unreadable, FormatError if it is not a trace."""
+    """A trace file as a Run. Raises OSError if unreadable, FormatError if it is not a trace
+    or a file its header names is missing or bad."""
     path = Path(path)
     path.stat()  # OSError (not found, no permission) before anything else
     label = path.name
     trace = read_trace(path, label)
     head = trace.header
-    lab = parse_lab(_find(path.parent, head, "lab", label), f"{label}: lab {head['lab']}")
-    grid = parse_grid(_find(path.parent, head, "grid", label), f"{label}: grid {head['grid']}")
-    params = SimParams()
-    if head.get("param") and (path.parent / contained_name(head, "param", label)).is_file():
-        found = _find(path.parent, head, "param", label, (path.parent,))
-        params = parse_params(found, f"{label}: param {head['param']}")
-    try:
-        angles = tuple(float(a) for a in head.get("ir_angles_deg", IR_DEFAULT_ANGLES_DEG))
-    except (TypeError, ValueError):
-        raise FormatError(label, "must be a list of numbers", attribute="ir_angles_deg") from None
+    files = trace_files(head, path, label)
+    lab = parse_lab(files.lab, f"{label}: lab {head['lab']}")
+    grid = parse_grid(files.grid, f"{label}: grid {head['grid']}")
+    params = SimParams() if files.param is None else parse_params(files.param, f"{label}: param {head['param']}")
     frames = _frames(trace.records, path.stem, label)
-    return Run(label, "trace", lab, grid, params.sim_time, params.cycle_time, angles, frames)
+    return Run(label, "trace", lab, grid, params.sim_time, params.cycle_time, ir_angles(head, label), frames)
 
 
 def _frames(records: list[dict[str, Any]], name: str, label: str) -> list[dict[str, Any]]:
