@@ -7,7 +7,7 @@ parameters), or the Kolmogorov–Smirnov statistics (noisy parameters; they need
 extra, and are reported as skipped with a message without it). A paragraph counts the readings
 that differ by one quantum at a rounding boundary. A second table replays every ``*.log`` of
 ``reference/reference-logs`` (the official simulator driving its sample agents, spec §10): the
-logged Actions are fed back through the core (:func:`~ciberrato_gym.replay.replay_log`) and every
+logged Actions are fed back through the core (:func:`~ciberrato_gym.replay.logs.replay_log`) and every
 cycle's pose, state and live score fields are compared exactly. Exit status 0 when every trace is
 within tolerance and every log replays without a difference, 1 otherwise, 2 for bad input.
 """

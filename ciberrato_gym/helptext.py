@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 
-_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")  # :func:`~ciberrato_gym.replay.replay_log`
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")  # :func:`~ciberrato_gym.replay.logs.replay_log`
 _LITERAL = re.compile(r"``([^`]+)``")
 
 

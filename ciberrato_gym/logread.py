@@ -2,7 +2,7 @@
 
 The one reader of the file's layout the official simulator and ``ciberrato-gym serve --log``
 (:mod:`ciberrato_gym.server.log`) write. It serves the log replay
-(:func:`ciberrato_gym.replay.replay_log`) and the browser viewer (:mod:`ciberrato_gym.web.logfile`).
+(:func:`ciberrato_gym.replay.logs.replay_log`) and the browser viewer (:mod:`ciberrato_gym.web.logfile`).
 Each robot record is read by the one codec of the wire format (:mod:`ciberrato_gym.protocol`,
 which keeps pose and score as printed so that a comparison can be exact).
 
