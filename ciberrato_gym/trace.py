@@ -117,7 +117,7 @@ def _named_file(header: dict[str, Any], key: str, label: str, bases: tuple[Path,
         candidate = base / name
         if candidate.is_file():
             return candidate
-    raise FormatError(label, f"{key} {name!r} not found {where}", attribute=key)
+    raise FormatError(label, f"{name!r} not found {where}", attribute=key)
 
 
 def ir_angles(header: dict[str, Any], label: str) -> tuple[float, ...]:

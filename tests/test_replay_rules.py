@@ -13,7 +13,7 @@ from conftest import REPO_DIR
 
 from ciberrato_gym.formats import FormatError, SimParams, parse_params
 from ciberrato_gym.formats.params import NOISE_FIELDS, params_to_xml
-from ciberrato_gym.replay import load_setup, replay
+from ciberrato_gym.replay import load_setup, main, replay
 from ciberrato_gym.resources import labs_dir
 from ciberrato_gym.trace import Trace, read_trace, write_trace
 from ciberrato_gym.web.runs import load_run
@@ -137,3 +137,13 @@ def test_a_trace_whose_params_file_is_missing_is_one_line_naming_it(tmp_path: Pa
     message = str(info.value)
     assert "\n" not in message and "c1.jsonl" in message and "params/absent.xml" in message
     assert str(tmp_path) not in message  # the page shows it: files by name, never their paths
+
+
+def test_the_replay_command_names_a_missing_params_file_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _c1_trace(tmp_path, "c1.jsonl", cycles=2)
+    (tmp_path / "params.xml").unlink()
+    assert main([str(path), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and "params.xml" in err and "param" in err
