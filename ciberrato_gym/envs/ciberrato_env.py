@@ -223,6 +223,9 @@ class CiberRatoEnv(gym.Env):
         # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
         self.sim.reset(int(self.np_random.integers(2**63)))
         robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles)
+        # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,
+        # §2.3), so the same seed draws the same noise here and there (tests/test_serve_equals_env.py).
+        self.sim.step()
         self.sim.start()
         self.trail.clear()
         self.trail.append((robot.x, robot.y))
