@@ -37,11 +37,16 @@ def env_id(name: str) -> str:
     return f"ciberrato_gym:{short}"
 
 
-def run_episode(env: gym.Env, policy: Any, seed: int) -> tuple[dict[str, Any], dict[str, Any], bool, float]:
+def run_episode(
+    env: gym.Env, policy: Any, seed: int, max_cycles: int | None = None
+) -> tuple[dict[str, Any], dict[str, Any], bool, float]:
     """One episode of ``policy`` in ``env``: (official grade, last info, terminated, wall seconds).
 
-    The files the policy hands in at the end (``map_text()``/``path_text()``) are submitted
-    after the last step, as a student's agent writes them when it stops.
+    The one episode loop of the project (``rollout``, ``baselines/classical/run.py``,
+    ``baselines/line/run.py``). ``max_cycles`` cuts the episode short: it is then graded where
+    it stands (the task's ``official_scores()``). The files the policy hands in at the end
+    (``map_text()``/``path_text()``) are submitted after the last step, as a student's agent
+    writes them when it stops.
     """
     task: Any = env.unwrapped
     obs, info = env.reset(seed=seed)
@@ -49,14 +54,17 @@ def run_episode(env: gym.Env, policy: Any, seed: int) -> tuple[dict[str, Any], d
         policy.reset(obs, info)
     begin = time.perf_counter()
     terminated = truncated = False
-    while not (terminated or truncated):
+    cycles = 0
+    while not (terminated or truncated) and (max_cycles is None or cycles < max_cycles):
         obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+        cycles += 1
     wall = time.perf_counter() - begin
-    official = info["official"]
+    official = info["official"] if "official" in info else task.official_scores()
     files = {kind: getattr(policy, f"{kind}_text", None) for kind in ("map", "path")}
     texts = {f"{kind}_text": f() for kind, f in files.items() if callable(f)}
     if callable(getattr(task, "submit", None)) and any(t is not None for t in texts.values()):
-        official = task.submit(**texts)
+        graded = task.submit(**texts)  # None while the episode runs (cut short): kept, not graded
+        official = graded if graded is not None else official
     return official, info, terminated, wall
 
 

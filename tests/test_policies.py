@@ -74,6 +74,15 @@ def test_installed_packages_register_policies_by_entry_point(monkeypatch) -> Non
     assert load_factory("theirs") is policies.WanderPolicy
 
 
+def test_the_shipped_names_are_the_entry_points_of_pyproject() -> None:
+    """``policies.SHIPPED`` (a checkout without fresh metadata) says what pyproject.toml registers."""
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    from ciberrato_gym.policies import GROUP, SHIPPED
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["entry-points"][GROUP] == SHIPPED
+
+
 @pytest.mark.parametrize(
     ("spec", "message"),
     [

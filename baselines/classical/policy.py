@@ -12,14 +12,15 @@ from typing import Any
 import numpy as np
 
 from .agent import IR_ANGLES_DEG, ClassicalAgent
+from .config import AgentConfig
 from .control import Gains
 
 
 class ClassicalPolicy:
     """One classical agent for one env; the action is cut to the env's action size."""
 
-    def __init__(self, env: Any, gains: Gains = Gains()) -> None:  # noqa: B008 - frozen dataclass
-        self.agent = ClassicalAgent(gains, sim_time=int(env.unwrapped.params.sim_time))
+    def __init__(self, env: Any, gains: Gains = Gains(), config: AgentConfig | None = None) -> None:  # noqa: B008
+        self.agent = ClassicalAgent(gains, sim_time=int(env.unwrapped.params.sim_time), config=config or AgentConfig())
         self.n_actions = int(env.action_space.shape[0])
 
     def reset(self, obs: dict[str, Any], info: dict[str, Any]) -> None:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import time
 from collections.abc import Iterable
 from multiprocessing import Pool
 from pathlib import Path
@@ -55,26 +54,20 @@ def run_episode(
 
     import ciberrato_gym  # noqa: F401 - registers the envs
     from ciberrato_gym.mazegen import grid_for
+    from ciberrato_gym.policies import env_kwargs
+    from ciberrato_gym.rollout import run_episode as run_policy
 
-    from .agent import ClassicalAgent  # filterpy: the optional "classical" extra
+    from .policy import ClassicalPolicy, classical  # filterpy: the optional "classical" extra
 
     lab_path = Path(lab_path)
     grid = Path(grid) if grid is not None else grid_for(lab_path)
     params = Path(params) if params is not None else default_params(lab_path)
-    agent = ClassicalAgent(gains, config=config or AgentConfig())
-    env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab_path, grid=grid, params=params, ir_angles=agent.ir_angles)
-    begin = time.perf_counter()
-    obs, info = env.reset(seed=seed)
-    agent.reset(seed=seed, n_targets=info["n_beacons"])  # NBeacons: sent in the registration Reply
-    terminated = truncated = False
-    while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(agent.act(obs))
-    wall = time.perf_counter() - begin
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab_path, grid=grid, params=params, **env_kwargs(classical))
+    policy = ClassicalPolicy(env, gains, config=config)
+    # The files an agent writes at the end are what the official graders score (§8.4): the loop submits them.
+    official, _, _, wall = run_policy(env, policy, seed)
     if out_base is not None:
-        agent.write_files(out_base)
-    # The files an agent writes at the end are what the official graders score (§8.4).
-    task: Any = env.unwrapped  # the C4 task: submit() grades the files once the episode is over
-    official = task.submit(map_text=agent.map_text(), path_text=agent.path_text())
+        policy.agent.write_files(out_base)
     env.close()
     return {
         "maze": str(lab_path),

@@ -14,7 +14,6 @@ import argparse
 import json
 import statistics
 import sys
-import time
 from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
@@ -54,39 +53,28 @@ def run_episode(
     max_cycles: int | None = None,
     files: tuple[Path, Path, Path] | None = None,
 ) -> dict[str, Any]:
-    """One seeded episode of the line follower (at most ``max_cycles``); the live score and its parts."""
+    """One seeded episode of the line follower (at most ``max_cycles``); the live score and its parts,
+    as the mode's scorer counts them (loop points paid, cycles off the loop)."""
+    from ciberrato_gym.rollout import run_episode as run_policy
+
     from .controller import LineFollower
 
     env = make_env(year, lab, files=files)
-    policy = LineFollower(env)
-    begin = time.perf_counter()
-    obs, info = env.reset(seed=seed)
-    policy.reset(obs, info)
-    loop_length = env.official_scores()["loop_cells"]
-    score = paid = off_loop = cycles = 0
-    done = False
-    while not done and (max_cycles is None or cycles < max_cycles):
-        obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
-        done, cycles = terminated or truncated, cycles + 1
-        new = env.robot.score.score
-        # Only a paid loop cell raises the score (+10); each cycle off the loop lowers it by 10
-        # (a collision by CollisionWallPenalty, 5, which these two tests do not count).
-        paid += new > score
-        off_loop += new <= score - 10
-        score = new
+    official, info, _, wall = run_policy(env, LineFollower(env), seed, max_cycles)
     env.close()
+    paid, off_loop = env.sim.scorer.paid(env.robot.id)
     return {
         "year": year,
         "lab": lab,
         "mode": env.scoring,
         "seed": seed,
-        "cycles": cycles,
-        "score": int(score),
-        "laps": paid / loop_length,
-        "loop_cells": loop_length,
-        "off_loop_cycles": int(off_loop),
+        "cycles": int(info["time"]),
+        "score": int(official["score"]),
+        "laps": paid / official["loop_cells"],
+        "loop_cells": official["loop_cells"],
+        "off_loop_cycles": off_loop,
         "collisions": int(info["collisions"]),
-        "wall_s": round(time.perf_counter() - begin, 3),
+        "wall_s": round(wall, 3),
     }
 
 

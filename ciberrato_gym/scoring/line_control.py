@@ -107,6 +107,7 @@ class _Progress:
     control: int = 0
     penalty: int = 0
     paid: int = 0  # loop points paid, +10 each
+    off: int = 0  # cycles with the robot off the loop, −10 each
     finished: bool = False  # EndLed was on in the last update: the control points are void
 
 
@@ -134,6 +135,11 @@ class _LoopScorer:
         if progress is None or progress.finished:
             return 0
         return progress.paid // len(progress.loop)
+
+    def paid(self, robot_id: int) -> tuple[int, int]:
+        """Loop points paid (+10 each) and cycles off the loop (−10 each) so far, Finish or not."""
+        progress = self._progress.get(robot_id)
+        return (0, 0) if progress is None else (progress.paid, progress.off)
 
     def _advance(self, progress: _Progress, x: float, y: float) -> None:
         raise NotImplementedError
@@ -170,6 +176,7 @@ class LineControl2022Scorer(_LoopScorer):
             progress.next_index = (progress.next_index + 1) % len(loop)
         if cell not in progress.members:
             progress.control -= LINE_OFF_PENALTY
+            progress.off += 1
 
 
 class LineControl2023Scorer(_LoopScorer):
@@ -201,6 +208,7 @@ class LineControl2023Scorer(_LoopScorer):
         members = progress.members
         if not any((qx, qy) in members and near((qx, qy)) for qx in xs for qy in ys):
             progress.control -= LINE_OFF_PENALTY
+            progress.off += 1
 
 
 class LineAwayScorer:
