@@ -192,9 +192,13 @@ def test_ties_take_the_lexicographically_first_tour() -> None:
 
 
 def test_c1_loops_of_the_shared_labs(shared_dir: Path) -> None:
-    # §8.1: "the 2122 C1 loop has 40 cells and the 2425 C1 loop has 52 cells".
-    assert len(c1_loop(parse_lab(shared_dir / "labs" / "rmi-2425" / "C1-lab.xml"), START, "2425")) == 52
-    assert len(c1_loop(parse_lab(shared_dir / "labs" / "rmi-2122" / "C1-lab.xml"), START, "2122")) == 40
+    # §8.1's loop lengths (40, 52) were computed by this code, not measured: the rule itself is
+    # checked on the shipped labs (test_scoring_control.py); the shared labs walk the same loops.
+    from ciberrato_gym.resources import preset
+
+    for year, order in (("rmi-2425", "2425"), ("rmi-2122", "2122")):
+        shared = parse_lab(shared_dir / "labs" / year / "C1-lab.xml")
+        assert c1_loop(shared, START, order) == c1_loop(parse_lab(preset(year, "C1")[0]), START, order)
 
 
 @settings(max_examples=150, deadline=None)

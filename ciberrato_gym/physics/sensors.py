@@ -1,4 +1,5 @@
-"""Sensor models of spec §5: ideal values, noise, quantization, latency and requests.
+"""Sensor models of spec §5: ideal values, noise, quantization and latency (requested sensors
+are honoured where the Measures are built, ``Simulator.measures``).
 
 Pure functions of the committed pose and the world, so the same code serves the Gymnasium
 env, the UDP server and the trace replay. Noise comes in as standard-normal / uniform draws

@@ -2,9 +2,12 @@
 
 It knows nothing of Gymnasium, sockets or files: the env, the UDP server and the trace replay
 are thin faces over this class. The env's observation is built from the same Measures the
-server sends (``ciberrato_gym.protocol.measures_to_obs``), which ``tests/test_protocol_obs.py``
-checks on every registered id. All randomness comes from one seeded
-``numpy.random.Generator`` with a fixed number of draws per robot per cycle.
+server sends (``ciberrato_gym.protocol.measures_to_obs``). Both faces take the same cycles
+(registration, one STOPPED step, Start), so one seed gives one run:
+``tests/test_serve_equals_env.py`` runs every registered id through ``gym.make`` and
+``serve --sync`` and finds the same Measures, observation, live score and robot state at every
+cycle, with and without noise. All randomness comes from one seeded ``numpy.random.Generator``
+with a fixed number of draws per robot per cycle.
 """
 
 from __future__ import annotations
