@@ -215,8 +215,9 @@ class Simulator:
             self._check_collisions(robots)
             for robot in robots:
                 robot.commit()
+        at_start = self.time == 0  # before the first move every robot stands on its grid slot
         for robot in robots:
-            self._sense(robot, draws[robot.id])
+            self._sense(robot, draws[robot.id], start=at_start)
         self._deliver_messages(robots)
         if self.state is SimState.RUNNING:
             for robot in robots:
