@@ -153,7 +153,7 @@ def test_the_navigator_changes_phase_only_through_its_table() -> None:
 
 
 def test_one_noisy_reading_at_time_0_does_not_end_the_run() -> None:
-    """Seed 200 on the test maze gen-2000: the first front IR reading (0.9) says wall where the
+    """Seed 662 on the test maze gen-2000: the first front IR reading (0.9) says wall where the
     start cell is open, so the first map closes the start cell. The agent must keep reading and
     set off, not finish at cycle 1 with an empty map."""
     from ciberrato_gym.mazegen import benchmark_set, grid_for
@@ -161,8 +161,8 @@ def test_one_noisy_reading_at_time_0_does_not_end_the_run() -> None:
     lab = next(p for p in benchmark_set("test") if p.name == "gen-2000-lab.xml")
     agent = ClassicalAgent()
     env = gym.make("ciberrato_gym:CiberRato-C4-v0", lab=lab, grid=grid_for(lab), ir_angles=agent.ir_angles)
-    obs, info = env.reset(seed=200)
-    agent.reset(seed=200, n_targets=info["n_beacons"])
+    obs, info = env.reset(seed=662)  # a seed with that reading (about 1 in 400 draws it)
+    agent.reset(seed=662, n_targets=info["n_beacons"])
     assert obs["ir"][0] > 0.8  # the misleading reading is still there
     for _ in range(40):
         obs, _, terminated, _, info = env.step(agent.act(obs))
