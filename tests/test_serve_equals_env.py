@@ -13,8 +13,12 @@ server's ``--seed`` is the seed ``reset(seed=)`` gave the env's Simulator. At ev
 * the live score (the served Measures' ``<Score>`` and the server's ``--log``) is ``info["score"]``;
 * the log's robot state, collision count and pose are the env's (finished, collisions).
 
-At the end the loop scorers' laps agree. Each id runs noise-free (with ScoreSensor on, so that
-the Measures carry the score) and with the official noise (the official config as shipped).
+At the end the loop scorers' laps agree (one more run replays the line follower's first lap of
+the 2022/23 loop). Each id runs noise-free (with ScoreSensor on, so that the Measures carry the
+score) and with the official noise (the official config as shipped). The 2024/25 C1 files
+copied into a folder named ``x-2122/`` run the same way under ``--scoring 1 --loop-order 2425``.
+No shipped config makes a sensor requestable and the env sends no sensor requests, so neither
+side requests any.
 
 One difference is by design and not asserted: in a lab without lines the env does not compute
 the line sensor (its observation has no ``line``; ``Simulator(line_sensor=False)``), while the
@@ -47,6 +51,7 @@ from ciberrato_gym.server.cli import build_parser, check_flags, config_from_args
 
 IDS = sorted(i for i in gym.registry if i.startswith("CiberRato"))
 CYCLES = 240  # SimTime of every run: a few hundred cycles keep the file fast
+LAP_CYCLES = 1600  # the line follower's first lap of the 2022/23 C1 loop: about 1500 cycles
 FINISH_AT = 200  # the noisy run sends Finish here (tasks with an EndLed channel)
 SEED = 20
 LEDS = ("end", "returning", "visiting")  # every LED channel: the tasks score EndLed, mode 0 ReturningLed
@@ -208,15 +213,27 @@ def _same_measures(served: bytes, own: bytes, line_sensor: bool, where: str) -> 
 def _assert_same_obs(got: dict[str, Any], expected: dict[str, Any], where: str) -> None:
     assert set(got) == set(expected), where
     for key, value in expected.items():
+        assert np.asarray(got[key]).dtype == np.asarray(value).dtype, f"{where}: {key}"
         np.testing.assert_array_equal(np.asarray(got[key]), np.asarray(value), err_msg=f"{where}: {key}")
 
 
-def _compare(env_id: str, params: SimParams, task: Any, files_in: tuple[Path, Path], tmp: Path, noisy: bool) -> Run:
-    """Run ``env_id`` on both paths and assert every cycle equal; returns the env's run."""
+def _compare(
+    env_id: str,
+    params: SimParams,
+    task: Any,
+    files_in: tuple[Path, Path],
+    tmp: Path,
+    noisy: bool,
+    leds: tuple[str, ...] | None = None,
+    actions: list[np.ndarray] | None = None,
+) -> Run:
+    """Run ``env_id`` on both paths and assert every cycle equal; returns the env's run.
+
+    ``leds`` and ``actions`` default to :func:`_leds` and :func:`_actions`."""
     param = _param_file(tmp, params)
     files = (*files_in, param)
-    leds = _leds(env_id)
-    actions = _actions(env_id, 2 + len(leds), noisy)
+    leds = _leds(env_id) if leds is None else leds
+    actions = _actions(env_id, 2 + len(leds), noisy) if actions is None else actions
     own, sim_seed, env = _env_run(env_id, files, leds, actions)
     layout = P.ObsLayout.from_spaces(env.observation_space.spaces)
     line_sensor, ir_angles = env.sim.line_sensor, env.ir_angles
@@ -227,7 +244,7 @@ def _compare(env_id: str, params: SimParams, task: Any, files_in: tuple[Path, Pa
         _same_measures(served.measures[t], own.measures[t], line_sensor, where)
         _assert_same_obs(served.obs[t], own.obs[t], where)
         state = own.state[t]
-        if t == CYCLES:  # the log's entry at SimTime names the state from before the last step
+        if t == params.sim_time:  # the log's entry at SimTime names the state from before the last step
             state = (own.state[t - 1][0], *state[1:])
         assert served.state[t] == state, where
         if own.score:
@@ -274,3 +291,23 @@ def test_a_2425_c1_lab_in_a_folder_named_2122(tmp_path: Path) -> None:
     start = (task.grid.positions[0].x, task.grid.positions[0].y)
     assert task.loop == c1_loop(task.lab, start, "2425")
     assert len(set(own.score.values())) > 2  # loop cells paid (and penalties): a real score to compare
+
+
+def test_a_lap_of_the_line_loop_counts_the_same(tmp_path: Path) -> None:
+    """Laps where there are some: the line follower's actions (``baselines/line``, recorded on the
+    env) on the 2022/23 C1 loop with the official noise, replayed to both paths."""
+    controller = pytest.importorskip("baselines.line.controller")
+    env_id = "CiberRato-C1-2223-v0"
+    lab, grid, params, task = _official(env_id)
+    params = params.replace(sim_time=LAP_CYCLES)
+    env = gym.make(f"ciberrato_gym:{env_id}", lab=lab, grid=grid, params=_param_file(tmp_path, params))
+    policy = controller.make_policy(env)
+    obs, info = env.reset(seed=SEED)
+    policy.reset(obs, info)
+    actions: list[np.ndarray] = []
+    for _ in range(LAP_CYCLES):
+        actions.append(policy.act(obs, info))
+        obs, _, _, _, info = env.step(actions[-1])
+    env.close()
+    own = _compare(env_id, params, task, (lab, grid), tmp_path, noisy=True, leds=(), actions=actions)
+    assert own.laps is not None and own.laps >= 1
