@@ -166,7 +166,7 @@ def _datagram(action: np.ndarray, leds: tuple[str, ...]) -> str:
 
 
 def _served_run(argv: list[str], tmp: Path, ir_angles: tuple[float, ...], layout: P.ObsLayout,
-                leds: tuple[str, ...], actions: list[np.ndarray], end: int) -> tuple[Run, Any]:  # fmt: skip
+                leds: tuple[str, ...], actions: list[np.ndarray], end: int) -> Run:  # fmt: skip
     args = build_parser().parse_args(argv)
     assert check_flags(args) is None
     cfg = replace(config_from_args(args), workdir=tmp)
@@ -197,7 +197,7 @@ def _served_run(argv: list[str], tmp: Path, ir_angles: tuple[float, ...], layout
             run.log_score[t] = robot.signed_score
     laps = getattr(server.sim.scorer, "laps", None)
     run.laps = laps(1) if callable(laps) else None
-    return run, server
+    return run
 
 
 def _same_measures(served: bytes, own: bytes, line_sensor: bool, where: str) -> None:
@@ -237,7 +237,7 @@ def _compare(
     own, sim_seed, env = _env_run(env_id, files, leds, actions)
     layout = P.ObsLayout.from_spaces(env.observation_space.spaces)
     line_sensor, ir_angles = env.sim.line_sensor, env.ir_angles
-    served, _ = _served_run(_serve_argv(files, task, sim_seed, tmp / "run.log"), tmp, ir_angles, layout, leds,
+    served = _served_run(_serve_argv(files, task, sim_seed, tmp / "run.log"), tmp, ir_angles, layout, leds,
                             actions, own.end)  # fmt: skip
     for t in range(own.end + 1):
         where = f"{env_id} ({'official noise' if noisy else 'no noise'}) cycle {t}"
