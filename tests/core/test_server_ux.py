@@ -20,7 +20,7 @@ from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server
 from ciberrato_gym.protocol import REPLY_REFUSED
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 SERVE = [sys.executable, "-m", "ciberrato_gym", "serve"]
 

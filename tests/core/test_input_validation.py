@@ -33,7 +33,7 @@ from ciberrato_gym.formats import (
 from ciberrato_gym.mazegen import grid_for
 from ciberrato_gym.resources import labs_dir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def format_error(parser, file: str) -> FormatError:

@@ -26,7 +26,7 @@ from ciberrato_gym.formats import FormatError
 from ciberrato_gym.web.live import LiveHub, parse_target
 from ciberrato_gym.web.runs import load_run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OFFICIAL_LOG = SHARED_DIR / "reference-outputs" / "rmi-2425-C4-short.log"
 ENTRY = re.compile(r'<LogInfo Time="(\d+)">\s*<Robot Name="([^"]*)" Id="(\d+)" State="(\w+)">\s*<Pos X="([^"]+)" '
                    r'Y="([^"]+)" Dir="([^"]+)"/>\s*<Scores Score="(\d+)"')  # fmt: skip

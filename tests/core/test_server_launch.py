@@ -20,7 +20,7 @@ from ciberrato_gym.resources import DEFAULT_CHALLENGE, DEFAULT_YEAR, preset
 from ciberrato_gym.server import cli as serve_cli
 from ciberrato_gym.server import flags
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 TIMEOUT = 60
 

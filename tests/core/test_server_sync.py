@@ -28,7 +28,7 @@ from ciberrato_gym.physics import Simulator
 from ciberrato_gym.scoring.live import make_scorer
 from ciberrato_gym.server import ServerConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 AGENT = ROOT / "tests" / "clients" / "patterns.py"
 SIM_TIME = 150
 

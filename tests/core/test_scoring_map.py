@@ -17,7 +17,7 @@ from ciberrato_gym.scoring.mapfile import MapCanvas
 from ciberrato_gym.scoring.mapscore import score_map
 from ciberrato_gym.scoring.reference import planning_out
 
-MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
+MAZES = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes"
 OUTPUTS = SHARED_DIR / "reference-outputs"
 BLANK = " " * 55
 

@@ -25,7 +25,7 @@ from ciberrato_gym import cli
 from ciberrato_gym.constants import IR_DEFAULT_ANGLES_DEG
 from ciberrato_gym.envs.ciberrato_env import CiberRatoEnv
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 DOCS = ROOT / "docs"
 CI = (ROOT / ".ci" / "run").read_text(encoding="utf-8")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "docs" / "spec.md"
 SCANNED = ("*.py", "*.md", "*.ipynb", "*.toml", "*.txt")
 SKIPPED_PARTS = {".git", "generated", "__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis", "build", "results"}

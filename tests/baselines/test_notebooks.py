@@ -16,7 +16,7 @@ import pytest
 for module in ("jupytext", "nbclient", "nbformat", "ipykernel", "matplotlib"):
     pytest.importorskip(module)
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 _spec = importlib.util.spec_from_file_location("notebooks_execute", NOTEBOOKS / "_execute.py")
 runner = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(runner)

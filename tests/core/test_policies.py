@@ -17,7 +17,7 @@ from ciberrato_gym import cli, rollout
 from ciberrato_gym.policies import PolicyError, available, load_factory
 from ciberrato_gym.resources import preset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK_IDS = list(ciberrato_gym.ENV_SPECS)
 
 USER_AGENT = textwrap.dedent(

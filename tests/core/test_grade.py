@@ -26,7 +26,7 @@ from ciberrato_gym.grade.cli import main
 from ciberrato_gym.grade.result import read
 from ciberrato_gym.mazegen import benchmark_set
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 AGENTS = ROOT / "tests" / "agents"
 LIMIT_S = 60.0  # every run's wall-time limit in these tests (the runs take well under a second)
 SUBPROCESS_S = 120.0

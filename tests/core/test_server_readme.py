@@ -22,7 +22,7 @@ import pytest
 from ciberrato_gym.logread import read_log
 from ciberrato_gym.resources import preset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CLIENTS = ROOT / "tests" / "clients"
 SECTION = "## Run your existing agent"
 

@@ -26,7 +26,7 @@ from ciberrato_gym.scoring.reference import (
     shortest_closed_tour,
 )
 
-MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
+MAZES = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes"
 START = (3.0, 11.0)
 BLANK = " " * 55
 

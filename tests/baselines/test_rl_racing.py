@@ -24,7 +24,7 @@ from baselines.rl.episodes import training_mazes
 from baselines.rl.evaluator import IMPERFECT_COST, episode_cost
 from baselines.rl.racing import race_episodes
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PERFECT = {"finished": True, "finished_at_start": True, "cycles": 2400, "collisions": 0,
            "map_score": 3150.0, "map_max": 3150.0, "path_score": 1.0}  # fmt: skip
 

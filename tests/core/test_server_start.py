@@ -30,7 +30,7 @@ from ciberrato_gym.resources import official_challenges, preset
 from ciberrato_gym.server import Server
 from ciberrato_gym.server import cli as serve_cli
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CLIENTS = ROOT / "tests" / "clients"
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 SERVE = [sys.executable, "-m", "ciberrato_gym", "serve"]

@@ -19,7 +19,7 @@ from baselines.rl.gains import GAIN_NAMES, HAND  # noqa: E402
 from baselines.rl.log import RunLog  # noqa: E402
 from ciberrato_gym.mazegen import benchmark_set  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MAZES = [str(p) for p in benchmark_set("train")[:2]]
 
 

@@ -29,7 +29,7 @@ from baselines.rl.param_space import Param, load_space
 from ciberrato_gym.grade import AgentSpec
 from ciberrato_gym.mazegen import benchmark_set
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 AGENTS = ROOT / "tests" / "agents"
 DEFAULT_WAIT = 300
 SPACE = f'[[param]]\nname = "WAIT_CYCLES"\nlow = 0\nhigh = 400\ninteger = true\ndefault = {DEFAULT_WAIT}\n'

@@ -29,7 +29,7 @@ from ciberrato_gym.web.app import (
 from ciberrato_gym.web.live import LiveHub
 from ciberrato_gym.web.runs import load_run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TIMEOUT = aiohttp.ClientTimeout(total=10)
 
 

@@ -19,7 +19,7 @@ from baselines.rl.episodes import write_config
 from baselines.rl.log import RunLog, read_jsonl
 from ciberrato_gym.mazegen import benchmark_set
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MAZE = str(benchmark_set("train")[0])
 
 

@@ -19,7 +19,7 @@ from ciberrato_gym.scoring.mapfile import format_path
 from ciberrato_gym.scoring.pathscore import score_path
 from ciberrato_gym.scoring.reference import planning_out
 
-MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
+MAZES = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes"
 LINE_PLANNING = SHARED_DIR / "reference-outputs" / "rmi-2324-C3-min-planning.out"
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from baselines.classical.config import PARAMETER_SETS, PARAMETER_SETS_FILE, AgentConfig, parameter_set
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENTRIES = json.loads(PARAMETER_SETS_FILE.read_text(encoding="utf-8"))
 
 

@@ -16,7 +16,7 @@ from ciberrato_gym.mazesets import NAMED_C4, resolve_mazes
 from ciberrato_gym.mazegen import named_mazes
 from ciberrato_gym.protocol import parse_actions
 
-CLIENT = Path(__file__).resolve().parents[1] / "baselines" / "classical" / "udp" / "client.py"
+CLIENT = Path(__file__).resolve().parents[2] / "baselines" / "classical" / "udp" / "client.py"
 
 
 def _client():

@@ -18,7 +18,7 @@ from conftest import DATA_DIR
 
 from ciberrato_gym.resources import preset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHORT = ("--episodes", "1")
 
 

@@ -25,7 +25,7 @@ from ciberrato_gym.physics import Action, Simulator
 from ciberrato_gym.physics.robot import RobotState
 from ciberrato_gym.protocol import REPLY_REFUSED
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _command(t: int) -> tuple[float, float]:

@@ -12,7 +12,7 @@ from ciberrato_gym.physics.simulator import Simulator
 from ciberrato_gym.physics.world import World
 from ciberrato_gym.scoring.control import ControlScorer, c1_loop
 
-MAZES = Path(__file__).resolve().parents[1] / "ciberrato_gym" / "mazes"
+MAZES = Path(__file__).resolve().parents[2] / "ciberrato_gym" / "mazes"
 START = (3.0, 11.0)
 
 

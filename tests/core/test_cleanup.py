@@ -12,7 +12,7 @@ import pytest
 
 from ciberrato_gym.errors import EXIT_PIPE, EXIT_USAGE
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MAIN_BLOCK = re.compile(r'^if __name__ == "__main__":\n((?:[ \t]+.*\n|\n)*)', re.MULTILINE)
 # The package's own entry points call cli.main, which runs every sub-command through guarded.
 TOP_LEVEL = {"ciberrato_gym/__main__.py", "ciberrato_gym/cli.py"}

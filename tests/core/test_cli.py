@@ -16,7 +16,7 @@ import pytest
 import ciberrato_gym
 from ciberrato_gym import bench, cli, rollout
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # serve and view belong to the server's and the viewer's parts; their help is checked there.
 OWN = ("rollout", "replay", "fidelity", "bench", "reference", "score", "generate")
 RUNNERS = ("baselines.classical.run", "baselines.line.run")
