@@ -10,6 +10,8 @@ map score, C3 the path score, C4 both and whether the robot finished at the star
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -17,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 
 import ciberrato_gym
-from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, run_cli
+from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, install_extra, run_cli
 from ciberrato_gym.formats.params import require_finite_run
 from ciberrato_gym.helptext import at_least, description
 from ciberrato_gym.policies import available, env_kwargs, load_factory, make_policy
@@ -25,6 +27,7 @@ from ciberrato_gym.resources import labs_dir, preset
 
 DEFAULT_ENV = "CiberRato-C4-v0"
 DEFAULT_POLICY = "classical"
+FALLBACK_POLICY = "wander"  # the core's own: the default without the classical extra (filterpy)
 # Mode 7's loop is a chain of points 0.5 apart on the 45° lines (§8.5.4); the other loops are cells.
 LOOP_UNITS = {7: "points"}
 
@@ -102,10 +105,24 @@ def lab_label(task: Any, lab: Path | None) -> str:
     return f"lab {shown} ({of_year}named {task.lab.name!r})"
 
 
+def default_policy() -> str:
+    """The policy when ``--policy`` is not given: classical if its extra is installed, else wander (said on stderr)."""
+    if importlib.util.find_spec("filterpy") is not None:
+        return DEFAULT_POLICY
+    print(
+        f"rollout: policy {FALLBACK_POLICY}: the default, {DEFAULT_POLICY}, needs filterpy; "
+        f"install it with: {install_extra('classical')}",
+        file=sys.stderr,
+    )
+    return FALLBACK_POLICY
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=description(__doc__))
     ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
-    ap.add_argument("--policy", default=DEFAULT_POLICY, help="a policy name or MODULE:NAME (default classical)")
+    ap.add_argument(
+        "--policy", help="a policy name or MODULE:NAME (default classical; wander without the classical extra)"
+    )
     ap.add_argument("--list-policies", action="store_true", help="list the policies known by name and exit")
     ap.add_argument("--lab", type=Path, help="lab file (default: the task's shipped lab)")
     ap.add_argument("--grid", type=Path, help="grid file (default: the task's shipped grid)")
@@ -124,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     # Bad input raises here, before the episode; ciberrato_gym.errors prints it as one line (exit 2).
     check_output_path(args.png, "--png", IMAGE_SUFFIXES)
+    args.policy = args.policy or default_policy()
     factory = load_factory(args.policy)
     kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
     kwargs = {k: v for k, v in kwargs.items() if v is not None}
