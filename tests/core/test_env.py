@@ -28,11 +28,6 @@ def test_gymnasium_check_env_passes(kwargs):
     check_env(gym.make(ENV_ID, **kwargs).unwrapped)
 
 
-def test_sb3_check_env_passes():
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    sb3_checker.check_env(CiberRatoEnv(leds=("end",)), warn=True)
-
-
 def test_gym_make_rollout_stays_in_the_spaces():
     env = gym.make(ENV_ID)
     obs, info = env.reset(seed=0)

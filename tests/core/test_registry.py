@@ -1,6 +1,7 @@
 """Every registered ciberrato id, the way Gymnasium tests its own envs (tests/envs/test_envs.py):
-both env checkers, a determinism rollout, pickle and deepcopy round trips that step on exactly
-like the original, and the registrations documented in their task's docstring."""
+Gymnasium's env checker (SB3's is in tests/baselines/test_sb3_check_env.py), a determinism rollout,
+pickle and deepcopy round trips that step on exactly like the original, and the registrations
+documented in their task's docstring."""
 
 from __future__ import annotations
 
@@ -11,7 +12,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env, data_equivalence
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import ciberrato_gym
 
@@ -43,11 +43,6 @@ def test_every_id_of_the_readme_is_registered() -> None:
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gymnasium_check_env(env_id: str) -> None:
     check_env(gym.make(env_id).unwrapped, skip_render_check=True)
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_sb3_check_env(env_id: str) -> None:
-    sb3_check_env(gym.make(env_id).unwrapped, warn=False)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
