@@ -5,12 +5,20 @@ Every sub-command runs through :func:`ciberrato_gym.errors.guarded`: bad input e
 ``error: …`` line and exit 2, Ctrl-C in one line and exit 130; ``--debug`` shows the traceback.
 A reader that stops early (``ciberrato-gym rollout --list-policies | head -1``) ends the command
 quietly, as it ends any Unix tool.
+
+Every command, here and in the baselines, spells a flag of the same meaning the same way:
+``--param FILE`` (a parameters XML), ``--jobs N`` (processes at once), ``-o/--out PATH`` (what it
+writes). A renamed flag's old spelling (:data:`RENAMED_FLAGS`) still works, hidden from ``--help``
+(:func:`keep_old_spelling`), so existing scripts keep running; ``tests/test_cli_convention.py``
+walks every parser.
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import sys
+from typing import Any
 
 from . import __version__
 from .errors import EXIT_PIPE as EXIT_PIPE  # the status a closed pipe ends a command with
@@ -35,6 +43,30 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "tune your own agent's parameters (race, validate, held-out test)",
     ),
 }
+
+# Old spelling -> the convention's; the old ones are accepted but not shown (keep_old_spelling).
+RENAMED_FLAGS: dict[str, str] = {"--params": "--param", "--workers": "--jobs", "--output": "--out"}
+
+
+def keep_old_spelling(parser: Any, action: argparse.Action) -> argparse.Action:
+    """Let ``parser`` (or its argument group) also take ``action``'s flag by its old name, hidden from --help.
+
+    ``parser.add_argument`` returns ``action``: ``keep_old_spelling(p, p.add_argument("--jobs", ...))``.
+    """
+    old = [name for name, new in RENAMED_FLAGS.items() if new in action.option_strings]
+    if not old:
+        raise ValueError(f"{'/'.join(action.option_strings)} has no old spelling in RENAMED_FLAGS")
+    parser.add_argument(
+        *old,
+        dest=action.dest,
+        type=action.type,
+        nargs=action.nargs,
+        choices=action.choices,
+        default=argparse.SUPPRESS,  # the new flag's default stands when neither is given
+        help=argparse.SUPPRESS,
+    )
+    return action
+
 
 # The baselines' runners are modules of the baselines package (installed beside ciberrato_gym,
 # extras classical / rl), not sub-commands: the core never imports them.

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli import keep_old_spelling
 from .constants import CELL_SIZE, WALL_DEFAULT_HEIGHT
 from .formats.errors import FormatError
 from .formats.grid import Grid, Position, grid_to_xml
@@ -221,7 +222,8 @@ def _parser() -> argparse.ArgumentParser:
         default=0.5,
         help="--line: fraction of corners cut at 45 deg, 0 for mode 4 (default 0.5)",
     )
-    parser.add_argument("-o", "--output", type=Path, help="lab XML file to write")
+    keep_old_spelling(parser, parser.add_argument("-o", "--out", dest="output", type=Path, metavar="FILE",
+                                                  help="lab XML file to write"))  # fmt: skip
     parser.add_argument("--grid-out", type=Path, help="grid XML file (default: next to -o, '-lab' -> '-grid')")
     parser.add_argument("--benchmark", type=Path, metavar="DIR", help="write the whole benchmark set into DIR instead")
     return parser

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .cli import keep_old_spelling
 from .constants import GLIBC_DEFAULT_GPS_OFFSET
 from .formats import FormatError, Grid, Lab, SimParams, parse_grid, parse_lab, parse_params
 from .formats.xmlio import fmt_g
@@ -268,7 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("trace", type=Path, help="a ciberrato-trace/1 .jsonl file")
     ap.add_argument("--labs", type=Path, default=None,
                     help="folder the header's lab/grid paths are relative to (default: the shipped labs)")  # fmt: skip
-    ap.add_argument("-o", "--output", type=Path, help="write the replayed trace here")
+    keep_old_spelling(ap, ap.add_argument("-o", "--out", dest="output", type=Path, metavar="FILE",
+                                          help="write the replayed trace here"))  # fmt: skip
     ap.add_argument("--check", action="store_true", help="compare with the input; exit 1 beyond tolerance")
     ap.add_argument("--seed", type=int, default=0, help="noise seed, noisy parameters only (default 0)")
     args = ap.parse_args(argv)

@@ -65,7 +65,7 @@ if RunLog is not None:
         source = f"a tiny demonstration campaign in {tmp} (no campaign results found)"
         for method in ("random", "cma"):
             cmd = [sys.executable, "-m", "baselines.rl.tune", "--method", method, "--budget", str(budget(6, 2))]
-            cmd += ["--workers", "1" if FAST else "2", "--seed", "0", "--out", str(tmp / method)]
+            cmd += ["--jobs", "1" if FAST else "2", "--seed", "0", "--out", str(tmp / method)]
             done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
             print("$", " ".join(cmd[1:]), "->", done.returncode)
             if done.returncode != 0:

@@ -142,7 +142,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--episodes", type=int, default=10, help="seeds per maze (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--out", type=Path, help="write every episode's result to this JSON file")
+    parser.add_argument("-o", "--out", type=Path, help="write every episode's result to this JSON file")
     parser.add_argument("--gains", choices=sorted(PARAMETER_SETS), default="hand",
                         help="gains + structural parameters: the slides' hand set (default) or a tuned set of"
                              " docs/tuning.md")  # fmt: skip

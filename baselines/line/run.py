@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=10, help="seeds to run (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--out", type=Path, help="write every episode's result and the summary to this JSON file")
+    parser.add_argument("-o", "--out", type=Path, help="write every episode's result and the summary to this JSON file")
     args = parser.parse_args(argv)
     if args.lab == "C1a" and args.year != "2324":
         print("--lab C1a exists only for --year 2324", file=sys.stderr)

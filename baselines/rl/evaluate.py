@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0, help="the first seed of every maze (default 0)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--no-named", action="store_true", help="only the generated split, not the named C4 mazes")
-    parser.add_argument("--out", type=Path, help="write the report as JSON")
+    parser.add_argument("-o", "--out", type=Path, help="write the report as JSON")
     parser.add_argument("--markdown", type=Path, help="write the table as markdown")
     args = parser.parse_args(argv)
     gain_sets = [load_gains(g) for g in args.gains]

@@ -1,4 +1,4 @@
-"""Optuna TPE over the gain actions, with ``--workers`` processes (and any machines) sharing one study.
+"""Optuna TPE over the gain actions, with ``--jobs`` processes (and any machines) sharing one study.
 
 The study lives in optuna's own storage: ``--storage`` is an RDB URL (``sqlite:///file.db``,
 ``postgresql://…``) or ``journal:///path/file.log`` for a ``JournalStorage`` file; without it, the

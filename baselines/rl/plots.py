@@ -51,7 +51,7 @@ def heldout_figure(report: dict[str, Any], out: Path, against: str, group: str =
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=description(__doc__))
     parser.add_argument("report", type=Path, help="a baselines.rl.evaluate --out JSON report")
-    parser.add_argument("--out", type=Path, required=True, help="PNG to write")
+    parser.add_argument("-o", "--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--against", default="tpe-370-s2", help="the set compared per maze (default tpe-370-s2)")
     args = parser.parse_args(argv)
     report = json.loads(args.report.read_text(encoding="utf-8"))

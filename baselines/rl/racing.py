@@ -1,6 +1,6 @@
 """Racing: TPE (or random search) over gains + structure, every candidate on the same episodes, successive halving.
 
-``python -m baselines.rl.racing --budget 370 --workers 2 --seed S --out DIR [--storage URL]``
+``python -m baselines.rl.racing --budget 370 --jobs 2 --seed S --out DIR [--storage URL]``
 
 The protocol (docs/tuning.md, "Racing"):
 
@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from ciberrato_gym.cli import keep_old_spelling
 from ciberrato_gym.errors import EXIT_INTERRUPTED
 from ciberrato_gym.mazesets import short_name
 
@@ -246,11 +247,13 @@ def summarise(cfg: RaceConfig, wall_s: float) -> dict[str, Any]:
 def parse_args(argv: list[str] | None) -> RaceConfig:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.racing", description=__doc__.split("\n")[0])
     parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes on this machine (default 2)")
+    jobs = parser.add_argument("--jobs", dest="workers", type=int, default=2, metavar="N",
+                               help="worker processes on this machine (default 2)")  # fmt: skip
+    keep_old_spelling(parser, jobs)
     parser.add_argument("--seed", type=int, default=0, help="draws the race's episodes and seeds TPE (default 0)")
     parser.add_argument("--episodes", type=int, default=9, help="episodes per complete candidate (default 9)")
     parser.add_argument("--mazes", default="train", help="maze spec of baselines.classical.run (default train)")
-    parser.add_argument("--out", type=Path, required=True, help="run folder")
+    parser.add_argument("-o", "--out", type=Path, required=True, help="run folder")
     parser.add_argument("--storage", help="postgresql://…, sqlite:///f.db or journal:///f.log (default DIR/optuna.log)")
     parser.add_argument("--study", default="ciberrato-racing", help="optuna study name (default ciberrato-racing)")
     parser.add_argument("--only", help="comma-separated parameter names to tune (default all); the rest stay hand")
@@ -258,16 +261,18 @@ def parse_args(argv: list[str] | None) -> RaceConfig:
     parser.add_argument("--start", type=Path, help="warm starts from a baselines.rl.sensitivity JSON report")
     parser.add_argument("--sampler", choices=("tpe", "random"), default="tpe",
                         help="what proposes candidates: optuna's TPE (default) or uniform random search")  # fmt: skip
-    parser.add_argument("--params", help="C4 config XML for every episode (default: each lab's own)")
+    param = parser.add_argument("--param", dest="params", metavar="FILE",
+                                help="C4 config XML for every episode (default: each lab's own)")  # fmt: skip
+    keep_old_spelling(parser, param)
     args = parser.parse_args(argv)
     if args.params is not None and not Path(args.params).is_file():
-        parser.error(f"--params: {args.params}: no such file")
+        parser.error(f"--param: {args.params}: no such file")
     names = PARAM_NAMES if not args.only else tuple(n.strip() for n in args.only.split(","))
     unknown = sorted(set(names) - set(PARAM_NAMES))
     if unknown:
         parser.error(f"--only: unknown parameter names {unknown}")
     if args.budget < 1 or args.episodes < 1 or args.workers < 1:
-        parser.error("--budget, --episodes and --workers must be positive")
+        parser.error("--budget, --episodes and --jobs must be positive")
     storage = args.storage or f"{JOURNAL_PREFIX}{(args.out / 'optuna.log').resolve()}"
     if not storage.startswith((JOURNAL_PREFIX, "sqlite:///", "postgresql")):
         parser.error(f"--storage {storage.split('@')[-1]}: expected postgresql://…, sqlite:///FILE or journal:///FILE")

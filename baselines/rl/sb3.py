@@ -1,4 +1,4 @@
-"""PPO and SAC (stable-baselines3) on ``GainTuningEnv`` with ``--workers`` envs in subprocesses.
+"""PPO and SAC (stable-baselines3) on ``GainTuningEnv`` with ``--jobs`` envs in subprocesses.
 
 Every env step is one evaluation (``episodes_per_eval`` episodes); a callback logs each step's
 info as evaluation ``index`` = its order in the run, and stops learning at the budget (steps the

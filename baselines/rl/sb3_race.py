@@ -1,6 +1,6 @@
 """PPO over the whole search space (gains + structure) on the race's episodes, at the racing budget.
 
-``python -m baselines.rl.sb3_race --budget 370 --episodes-per-step 3 --workers 2 --seed S --out DIR``
+``python -m baselines.rl.sb3_race --budget 370 --episodes-per-step 3 --jobs 2 --seed S --out DIR``
 
 RL's fair shot next to racing: the same 36-component vector (``baselines.rl.space``), the same
 common training episodes (the first ``--episodes-per-step`` of the race drawn with ``--seed``),
@@ -25,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ciberrato_gym.cli import keep_old_spelling
 from ciberrato_gym.helptext import description
 from ciberrato_gym.mazesets import short_name
 
@@ -121,9 +122,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.sb3_race", description=description(__doc__))
     parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
     parser.add_argument("--episodes-per-step", type=int, default=3, help="episodes per env step (default 3)")
-    parser.add_argument("--workers", type=int, default=2, help="envs in subprocesses (default 2)")
+    jobs = parser.add_argument("--jobs", dest="workers", type=int, default=2, metavar="N",
+                               help="envs in subprocesses (default 2)")  # fmt: skip
+    keep_old_spelling(parser, jobs)
     parser.add_argument("--seed", type=int, default=0, help="seed of the episodes and the learner (default 0)")
-    parser.add_argument("--out", type=Path, required=True, help="run folder (required)")
+    parser.add_argument("-o", "--out", type=Path, required=True, help="run folder (required)")
     args = parser.parse_args(argv)
     if args.budget < args.episodes_per_step or args.episodes_per_step < 1:
         parser.error("--budget must cover at least one step of --episodes-per-step ≥ 1 episodes")

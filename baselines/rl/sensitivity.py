@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=3, help="episodes per parameter value (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--out", type=Path, help="write the table as JSON (default: print only)")
+    parser.add_argument("-o", "--out", type=Path, help="write the table as JSON (default: print only)")
     args = parser.parse_args(argv)
     episodes = race_episodes(args.seed, training_mazes("train"), args.episodes)
     sides = [("", 0.0)] + [(n, s * args.step) for n in PARAM_NAMES for s in (-1, 1)]

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ciberrato_gym.cli import keep_old_spelling
 from ciberrato_gym.helptext import description
 from ciberrato_gym.mazesets import short_name
 
@@ -35,7 +36,7 @@ from .log import BEST, EVALUATIONS, RunLog, read_jsonl, repair_torn_tail
 
 METHODS = ("ppo", "sac", "cma", "random", "optuna")
 RUN_FILE = "run.json"  # the settings that make a run what it is; an --out holds one run
-# The settings of a run (argparse dest -> default); --budget and --workers may change between invocations.
+# The settings of a run (argparse dest -> default); --budget and --jobs may change between invocations.
 IDENTITY = {
     "method": None,
     "seed": 0,
@@ -67,9 +68,11 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.tune", description=description(__doc__))
     parser.add_argument("--method", choices=METHODS, help="required, except with --resume")
     parser.add_argument("--budget", type=int, default=370, help="C4 episodes in total (default 370)")
-    parser.add_argument("--workers", type=int, default=2, help="parallel worker processes / envs (default 2)")
+    jobs = parser.add_argument("--jobs", dest="workers", type=int, default=2, metavar="N",
+                               help="parallel worker processes / envs (default 2)")  # fmt: skip
+    keep_old_spelling(parser, jobs)
     parser.add_argument("--seed", type=int, help="seed of the search (default 0)")
-    parser.add_argument("--out", type=Path, required=True, help="run folder (rerun with the same one to resume)")
+    parser.add_argument("-o", "--out", type=Path, required=True, help="run folder (rerun with the same one to resume)")
     parser.add_argument("--resume", action="store_true", help="continue the run recorded in --out, with its settings")
     parser.add_argument("--storage", help="optuna: sqlite:///f.db, an RDB URL or journal:///path/f.log")
     parser.add_argument("--study", help="optuna study name (default ciberrato-gains)")
@@ -80,7 +83,9 @@ def _parser() -> argparse.ArgumentParser:
         help="evaluate every gain set on the same episodes (default); --no-common-episodes draws new ones each time",
     )
     parser.add_argument("--mazes", help="maze spec of baselines.classical.run (default train)")
-    parser.add_argument("--params", help="C4 config XML for every episode (default: each lab's own)")
+    param = parser.add_argument("--param", dest="params", metavar="FILE",
+                                help="C4 config XML for every episode (default: each lab's own)")  # fmt: skip
+    keep_old_spelling(parser, param)
     return parser
 
 
@@ -162,7 +167,7 @@ def write_run_file(cfg: RunConfig) -> None:
 
 def resume_command(cfg: RunConfig) -> str:
     """The exact command that continues this run (its settings come from run.json)."""
-    args = ["--resume", "--out", str(cfg.out), "--budget", str(cfg.budget), "--workers", str(cfg.workers)]
+    args = ["--resume", "--out", str(cfg.out), "--budget", str(cfg.budget), "--jobs", str(cfg.workers)]
     if cfg.storage:
         args += ["--storage", cfg.storage]
     return "python -m baselines.rl.tune " + shlex.join(args)

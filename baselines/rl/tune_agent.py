@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     race.add_argument("--jobs", type=int, default=2, help="runs at once on this machine (default 2)")
     race.add_argument("--storage", help="postgresql://…, sqlite:///F or journal:///F (default DIR/optuna.log)")
     race.add_argument("--study", default="tune-agent", help="optuna study name (default tune-agent)")
-    race.add_argument("--out", type=Path, required=True, help="run folder (created)")
+    race.add_argument("-o", "--out", type=Path, required=True, help="run folder (created)")
     race.add_argument("--race-only", action="store_true", help="only race (another machine of a shared study)")
     sel = ap.add_argument_group("validation and the held-out test")
     sel.add_argument("--finalists", type=int, default=3, help="best complete candidates validated (default 3)")

@@ -86,7 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_agent_arguments(ap.add_argument_group("the agent"), name="grade", tail=20)
     out = ap.add_argument_group("the campaign")
     out.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once (default: the cores)")
-    out.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help=f"results: a JSON line a run ({DEFAULT_OUT})")
+    out.add_argument(
+        "-o", "--out", type=Path, default=Path(DEFAULT_OUT), help=f"results: a JSON line a run ({DEFAULT_OUT})"
+    )
     out.add_argument("--resume", action="store_true", help="skip the runs --out already holds")
     out.add_argument("--keep", type=Path, metavar="DIR", help="keep every run's folder (output, map, path) in DIR")
     out.add_argument("--png", type=Path, help="plot the cycles per maze into this PNG")

@@ -17,6 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..cli import keep_old_spelling
 from ..formats.errors import FormatError
 from ..formats.grid import parse_grid
 from ..formats.lab import parse_lab
@@ -56,7 +57,9 @@ def _reference_parser() -> argparse.ArgumentParser:
         "--scoring", type=int, required=True,
         help="2: mapping.out, 3: planning.out (maze years); 5: mapping.out, 6: planning.out (line years)",
     )  # fmt: skip
-    parser.add_argument("-o", "--output", default="-", help="output file (default: standard output)")
+    out = parser.add_argument("-o", "--out", dest="output", default="-", metavar="FILE",
+                              help="output file (default: standard output)")  # fmt: skip
+    keep_old_spelling(parser, out)
     return parser
 
 

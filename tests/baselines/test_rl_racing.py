@@ -120,7 +120,7 @@ def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_bud
 
     out, budget, short = tmp_path / "race", 6, write_config(tmp_path / "short.xml", 400)  # quick (imperfect) episodes
     cmd = [sys.executable, "-m", "baselines.rl.racing", "--budget", str(budget), "--episodes", "2",
-           "--workers", "2", "--out", str(out), "--params", short]  # fmt: skip
+           "--jobs", "2", "--out", str(out), "--param", short]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     # Its own process group, which gets the SIGINT as a terminal's Ctrl-C would send it.
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -33,8 +33,8 @@ def tune_args(
     method: str, out: Path, budget: int, params: str, *extra: str, workers: int = 1, maze: str = MAZES[0]
 ) -> list[str]:
     return [
-        *("--method", method, "--budget", str(budget), "--workers", str(workers), "--seed", "1"),
-        *("--out", str(out), "--mazes", maze, "--params", params, *extra),
+        *("--method", method, "--budget", str(budget), "--jobs", str(workers), "--seed", "1"),
+        *("--out", str(out), "--mazes", maze, "--param", params, *extra),
     ]
 
 
@@ -98,7 +98,7 @@ def test_optuna_workers_share_one_journal_study(tmp_path: Path) -> None:
     # Full-length episodes (about 0.5 s) so the second worker is up before the budget is used.
     url = f"journal://{tmp_path / 'study.log'}"
     out = tmp_path / "optuna"
-    cmd = [sys.executable, "-m", "baselines.rl.tune", "--method", "optuna", "--budget", "12", "--workers", "2"]
+    cmd = [sys.executable, "-m", "baselines.rl.tune", "--method", "optuna", "--budget", "12", "--jobs", "2"]
     subprocess.run([*cmd, "--out", str(out), "--mazes", MAZES[0], "--storage", url], cwd=ROOT, check=True)
     n, workers = study_workers(url)
     assert n == 12 and len(workers) == 2  # both processes' trials are in the one study
@@ -110,7 +110,7 @@ def test_two_runs_on_one_sqlite_study_stop_at_the_shared_budget(tmp_path: Path) 
     import optuna
 
     optuna.create_study(study_name="ciberrato-gains", storage=url, direction="maximize")  # both runs load it
-    cmd = [sys.executable, "-m", "baselines.rl.tune", "--method", "optuna", "--budget", "8", "--workers", "1"]
+    cmd = [sys.executable, "-m", "baselines.rl.tune", "--method", "optuna", "--budget", "8", "--jobs", "1"]
     runs = [
         subprocess.Popen([*cmd, "--out", str(tmp_path / f"m{k}"), "--mazes", MAZES[1], "--storage", url], cwd=ROOT)
         for k in range(2)

@@ -31,8 +31,8 @@ def short_params(tmp_path_factory: pytest.TempPathFactory) -> str:
 
 def args(out: Path, params: str, method: str = "random", budget: int = 2, seed: int = 1, *extra: str) -> list[str]:
     return [
-        *("--method", method, "--budget", str(budget), "--workers", "1", "--seed", str(seed)),
-        *("--out", str(out), "--mazes", MAZE, "--params", params, *extra),
+        *("--method", method, "--budget", str(budget), "--jobs", "1", "--seed", str(seed)),
+        *("--out", str(out), "--mazes", MAZE, "--param", params, *extra),
     ]
 
 
@@ -61,7 +61,7 @@ def test_an_out_folder_holds_one_run(tmp_path: Path, short_params: str, change: 
 def test_resume_continues_the_recorded_run_with_its_settings(tmp_path: Path, short_params: str) -> None:
     out = tmp_path / "run"
     assert tune.main(args(out, short_params)) == 0
-    assert tune.main(["--resume", "--out", str(out), "--budget", "3", "--workers", "1"]) == 0
+    assert tune.main(["--resume", "--out", str(out), "--budget", "3", "--jobs", "1"]) == 0
     records = RunLog(out, "random").records()
     assert [r["index"] for r in records] == [0, 1, 2] and best_method(out) == "random"
     cfg = tune.parse_args(["--resume", "--out", str(out)])
@@ -92,7 +92,7 @@ def test_the_best_reward_is_explained_in_cycles(tmp_path: Path, short_params: st
 def test_ctrl_c_prints_how_to_resume_and_keeps_the_logged_evaluations(tmp_path: Path, short_params: str) -> None:
     out = tmp_path / "run"
     command = [sys.executable, "-m", "baselines.rl.tune", *args(out, short_params, budget=400)]
-    command[command.index("--workers") + 1] = "2"
+    command[command.index("--jobs") + 1] = "2"
     proc = subprocess.Popen(
         command,
         cwd=ROOT,
@@ -127,7 +127,7 @@ def test_a_torn_last_line_is_removed_saying_which_and_the_run_resumes(tmp_path: 
     first, second = log.read_text(encoding="utf-8").splitlines()
     log.write_text(first + "\n" + second[: len(second) // 2], encoding="utf-8")  # the write of line 2 stopped
     capsys.readouterr()
-    assert tune.main(["--resume", "--out", str(out), "--budget", "3", "--workers", "1"]) == 0
+    assert tune.main(["--resume", "--out", str(out), "--budget", "3", "--jobs", "1"]) == 0
     err = capsys.readouterr().err
     assert err.count("warning:") == 1 and f"{log} line 2 was cut off" in err and "Traceback" not in err, err
     assert [r["index"] for r in RunLog(out, "random").records()] == [0, 1, 2]  # index 1 evaluated again
