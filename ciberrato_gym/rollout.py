@@ -141,11 +141,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     # Bad input raises here, before the episode; ciberrato_gym.errors prints it as one line (exit 2).
     check_output_path(args.png, "--png", IMAGE_SUFFIXES)
+    full_id = env_id(args.env)  # a bad --env is the one error line, before any note on the policy
     args.policy = args.policy or default_policy()
     factory = load_factory(args.policy)
     kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
     kwargs = {k: v for k, v in kwargs.items() if v is not None}
-    env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
+    env = gym.make(full_id, render_mode="rgb_array" if args.png else None, **kwargs)
     task: Any = env.unwrapped
     require_finite_run(task.params, "rollout")
     policy = make_policy(factory, env)

@@ -8,17 +8,14 @@ The site's strict build itself (``mkdocs build --strict``) is a step of ``.ci/ru
 from __future__ import annotations
 
 import importlib.util
-import os
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import pytest
 from conftest import lab_xml, rect, wall_xml
+from readme_commands import how_checked, readme_commands
 
 import ciberrato_gym
 from ciberrato_gym import cli
@@ -31,7 +28,6 @@ DOCS = ROOT / "docs"
 CI = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
 TEST_COMMAND = re.search(r"^TEST_COMMAND='(.*)'$", CI, re.M).group(1)
 LINK = re.compile(r"\]\(([^)\s#]+)(#[^)\s]*)?\)")
-SERVER_RECIPE = re.compile(r"<!-- server-recipe -->.*?<!-- /server-recipe -->", re.S)
 
 
 def _hooks():
@@ -81,44 +77,13 @@ def test_the_readme_ten_line_loop_runs_as_written(capsys) -> None:
     assert "'cycles': " in printed and "'map_score': " in printed
 
 
-def _bash_lines() -> list[str]:
-    """The lines of the README's ```bash blocks, outside the server recipe.
-
-    The server recipe between ``<!-- server-recipe -->`` markers is the server's part (its
-    commands need the official Viewer or a C agent); tests/test_server_*.py run its commands.
-    """
-    text = SERVER_RECIPE.sub("", README)
-    return [line for block in re.findall(r"```bash\n(.*?)```", text, re.S) for line in block.splitlines()]
-
-
-def readme_commands() -> list[str]:
-    """Every command of the README's ```bash blocks (``a && b`` is two), comments dropped."""
-    commands = []
-    for line in _bash_lines():
-        words = shlex.split(line, comments=True)
-        if words:
-            commands += [part.strip() for part in shlex.join(words).split(" '&&' ")]
-    return commands
-
-
-def _how(command: str) -> str:
-    """How a README command is checked: "here" (run by this file) or the step of .ci/run."""
-    if command.startswith("ciberrato-gym "):
-        return "here"
-    if command == "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu":
-        return "network"  # PyTorch's own index; .ci/run's machine has torch already
-    if command.startswith("pip install ") or command in ("python -m pytest -q", "mkdocs build --strict"):
-        return ".ci/run"
-    return "unknown"
-
-
 def test_every_readme_command_is_run_here_or_by_ci() -> None:
     commands = readme_commands()
     assert TEST_COMMAND in README
-    unknown = [c for c in commands if _how(c) == "unknown"]
+    unknown = [c for c in commands if how_checked(c) == "unknown"]
     assert not unknown, f"README commands that nothing runs: {unknown}"
     for command in commands:
-        if _how(command) == ".ci/run":
+        if how_checked(command) == ".ci/run":
             install = shlex.split(command)
             if install[:3] == ["pip", "install", "-e"] or install[:4] == ["pip", "install", "-q", "-e"]:
                 extras = re.search(r"\[(.*)\]", command).group(1).split(",")
@@ -127,45 +92,6 @@ def test_every_readme_command_is_run_here_or_by_ci() -> None:
                 assert set(extras) <= ci_extras, f"{command}: .ci/run does not install {extras}"
             else:
                 assert command in CI, f"{command} is not a step of .ci/run"
-
-
-def _agent_files(folder: Path) -> None:
-    """myagent.map / myagent.path: what the classical agent hands in after a C4 episode (seed 0)."""
-    from ciberrato_gym.policies import env_kwargs, load_factory, make_policy
-    from ciberrato_gym.rollout import run_episode
-
-    factory = load_factory("classical")
-    env = gym.make("ciberrato_gym:CiberRato-C4-v0", **env_kwargs(factory))
-    policy = make_policy(factory, env)
-    run_episode(env, policy, 0)
-    (folder / "myagent.map").write_text(policy.map_text())
-    (folder / "myagent.path").write_text(policy.path_text())
-
-
-@pytest.fixture(scope="module")
-def workdir(tmp_path_factory) -> Path:
-    """A folder as a user has it: the shipped mazes beside them and their agent's files."""
-    folder = tmp_path_factory.mktemp("readme")
-    (folder / "mazes").symlink_to(ROOT / "mazes")
-    pytest.importorskip("filterpy")
-    _agent_files(folder)
-    return folder
-
-
-@pytest.mark.parametrize("command", [c for c in readme_commands() if _how(c) == "here"])
-def test_each_readme_command_runs_as_written(command: str, workdir: Path) -> None:
-    words = shlex.split(command)
-    if words[1] not in cli.COMMANDS:
-        pytest.skip(f"ciberrato-gym {words[1]} is another part's command, not merged here yet")
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    run = subprocess.run([sys.executable, "-m", "ciberrato_gym", *words[1:]], cwd=workdir, env=env,
-                         capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    # A "# last line: …" comment on the command's line says what it prints last.
-    line = next(x for x in _bash_lines() if command in shlex.join(shlex.split(x, comments=True)))
-    expected = re.search(r"# last line: (.*)$", line)
-    if expected:
-        assert run.stdout.strip().splitlines()[-1] == expected.group(1).strip()
 
 
 def test_ci_builds_the_docs_in_strict_mode_without_changing_the_test_command() -> None:

@@ -58,7 +58,18 @@ def _guide_block(heading: str) -> str:
 def test_the_shipped_policies_are_known_by_name() -> None:
     known = available()
     assert {"wander", "classical"} <= set(known)
-    assert callable(load_factory("wander")) and callable(load_factory("classical"))
+    assert callable(load_factory("wander"))  # classical's: tests/baselines/test_policies_classical.py
+
+
+def test_without_the_classical_extra_rollout_runs_wander_and_says_so(monkeypatch, capsys) -> None:
+    monkeypatch.setitem(sys.modules, "filterpy", None)  # as if the classical extra were not installed
+    assert rollout.default_policy() == "wander"
+    capsys.readouterr()
+    assert cli.main(["rollout", "--env", "CiberRato-C2-v0"]) == 0
+    captured = capsys.readouterr()
+    assert ", policy wander, seed 0" in captured.out.splitlines()[0]
+    note = captured.err.strip().splitlines()
+    assert len(note) == 1 and "filterpy" in note[0] and 'pip install -e ".[classical]"' in note[0]
 
 
 def test_installed_packages_register_policies_by_entry_point(monkeypatch) -> None:
@@ -123,20 +134,6 @@ def test_rollout_summary_fits_the_task(env_id, present, absent, capsys) -> None:
     assert all(p in out for p in present) and not any(a in out for a in absent)
 
 
-def test_rollout_classical_gives_the_runners_grade(capsys) -> None:
-    """rollout and baselines.classical.run grade the same episode the same way."""
-    from baselines.classical.run import run_episode
-    from ciberrato_gym.mazegen import named_mazes
-
-    result = run_episode(named_mazes()["rmi-2425-C4"], seed=0)
-    assert rollout.main(["--env", "CiberRato-C4-v0", "--policy", "classical", "--seed", "0"]) == 0
-    out = capsys.readouterr().out
-    assert f"after {result['cycles']} cycles, {result['collisions']} collisions" in out
-    assert f"map score {result['map_score']:g} / {result['map_max']:g}" in out
-    assert f"path score {result['path_score']:g} / 1" in out
-    assert f"finished at the start: {'yes' if result['finished_at_start'] else 'no'}" in out
-
-
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -191,12 +188,3 @@ def test_the_core_never_imports_the_baselines() -> None:
     )
     out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
-
-
-def test_the_udp_client_is_importable_beside_the_agent_module() -> None:
-    """baselines/classical/agent.py no longer shadows the client's folder (now udp/)."""
-    import baselines.classical.agent as agent
-    import baselines.classical.udp.client as client
-
-    assert hasattr(agent, "ClassicalAgent") and callable(client.main)
-    assert (ROOT / "baselines" / "classical" / "udp" / "run.sh").is_file()
