@@ -9,7 +9,7 @@ quietly, as it ends any Unix tool.
 Every command, here and in the baselines, spells a flag of the same meaning the same way:
 ``--param FILE`` (a parameters XML), ``--jobs N`` (processes at once), ``-o/--out PATH`` (what it
 writes). A renamed flag's old spelling (:data:`RENAMED_FLAGS`) still works, hidden from ``--help``
-(:func:`keep_old_spelling`), so existing scripts keep running; ``tests/test_cli_convention.py``
+(:func:`keep_old_spelling`), so existing scripts keep running; ``tests/core/test_cli_convention.py``
 walks every parser.
 """
 

@@ -5,7 +5,7 @@ all) in a ``python3`` kernel with ``notebooks/`` as the working folder; ``--fast
 ``CIBERRATO_NB_FAST=1``; ``--save`` writes each executed notebook, outputs included, next to its
 script as ``NAME.ipynb`` (git-ignored). After each notebook it prints the figures (and videos) it
 wrote, with their paths: ``notebooks/figures/`` unless ``CIBERRATO_NB_FIGURES`` names another folder.
-``tests/test_notebooks.py`` runs it.
+``tests/baselines/test_notebooks.py`` runs it.
 """
 
 from __future__ import annotations

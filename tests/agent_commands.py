@@ -1,5 +1,5 @@
 """The classical agent's actions on a fixed noisy scenario: how the reach tests see whether a tuned
-parameter changes what the agent does (tests/test_rl_gains_reach.py, tests/test_rl_space.py)."""
+parameter changes what the agent does (tests/baselines/test_rl_gains_reach.py, tests/baselines/test_rl_space.py)."""
 
 from __future__ import annotations
 

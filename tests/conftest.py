@@ -10,7 +10,7 @@ A team data folder ``../shared`` beside the clone, when present, is read too: it
 to the repository's, or override them, by relative path, so newer data there is tested as well.
 Both are merged into one read-only view (a folder of links, :data:`REFERENCE_DIR`) with the layout
 ``labs/``, ``reference-traces/``, ``reference-outputs/``, ``reference-logs/``; every helper below
-points into it. Nothing skips for missing data: ``tests/test_reference_data.py`` fails if a data
+points into it. Nothing skips for missing data: ``tests/core/test_reference_data.py`` fails if a data
 set is absent, and an empty parametrization fails the collection (``empty_parameter_set_mark``).
 """
 

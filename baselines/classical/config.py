@@ -3,7 +3,7 @@
 The controller gains live in ``control.Gains``; everything else the agent's behaviour depends on
 that is a choice rather than a fact of the simulator is a field here, with a documented range
 (``RANGES``: what the tuner may try). The defaults are exactly the values the agent was written
-with, so ``AgentConfig()`` drives exactly as before (``tests/test_rl_space.py`` checks every
+with, so ``AgentConfig()`` drives exactly as before (``tests/baselines/test_rl_space.py`` checks every
 field reaches the agent). Distances are in robot diameters (a cell is 2), angles in degrees,
 powers as fractions of ``MAX_POWER``, speeds per cycle.
 """

@@ -4,7 +4,7 @@ The line sensor and the line scorers ask, for a point, whether any wall polygon 
 (even-odd rule per polygon). A polygon can only contain points of its bounding box, so each
 grid cell keeps the polygons whose box meets it, once per lab, and a query runs the exact
 inside test on that cell's few polygons instead of all of them. The answer is the same as the
-test over every polygon (tests/test_speed_exact.py).
+test over every polygon (tests/core/test_speed_exact.py).
 """
 
 from __future__ import annotations

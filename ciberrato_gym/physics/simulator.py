@@ -2,7 +2,7 @@
 
 It knows nothing of Gymnasium, sockets or files: the env, the UDP server and the trace replay
 are thin faces over this class. The env's observation is built from the same Measures the
-server sends (``ciberrato_gym.protocol.measures_to_obs``), which ``tests/test_protocol_obs.py``
+server sends (``ciberrato_gym.protocol.measures_to_obs``), which ``tests/core/test_protocol_obs.py``
 checks on every registered id. All randomness comes from one seeded
 ``numpy.random.Generator`` with a fixed number of draws per robot per cycle.
 """

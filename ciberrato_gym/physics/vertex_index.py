@@ -11,7 +11,7 @@ is in the cell, so building a world stays cheap, and worlds of the same lab shar
 cell of the 2024/25 C4 lab).
 
 The distance and cone test are the same float operations, in the same order, as the
-all-vertex rule, so the result is identical bit for bit (tests/test_speed_exact.py); the
+all-vertex rule, so the result is identical bit for bit (tests/core/test_speed_exact.py); the
 bounds only leave out vertices that the test could not accept. (Splitting each list by
 direction sector as well was measured: no faster on robot trajectories, so not done.)
 """

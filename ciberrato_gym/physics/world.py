@@ -37,7 +37,7 @@ class _RawQueries:
     lookup and two ``Vec2d`` per call; the sensors make ~20 such queries a cycle and only need
     the hit fraction or the distance, so this calls the same Chipmunk functions directly with
     one preallocated result struct. Falls back to the public API (``raw=False``, also chosen
-    when pymunk's internals move); both paths give the same answers (tests/test_world.py).
+    when pymunk's internals move); both paths give the same answers (tests/core/test_world.py).
     """
 
     def __init__(self, space: pymunk.Space, raw: bool = True) -> None:
@@ -229,7 +229,7 @@ def balanced_order(points: np.ndarray) -> list[int]:
     medians of each half, breadth first, builds a balanced tree: O(n log n) instead.
 
     The order changes no answer: every query takes the minimum fraction or distance over the
-    edges it reaches, and each edge's own value does not depend on the tree (tests/test_world.py).
+    edges it reaches, and each edge's own value does not depend on the tree (tests/core/test_world.py).
     """
     if len(points) == 0:
         return []
