@@ -105,16 +105,15 @@ def lab_label(task: Any, lab: Path | None) -> str:
     return f"lab {shown} ({of_year}named {task.lab.name!r})"
 
 
-def default_policy() -> str:
-    """The policy when ``--policy`` is not given: classical if its extra is installed, else wander (said on stderr)."""
+def default_policy() -> tuple[str, str | None]:
+    """The policy when ``--policy`` is not given, and what to say of it on stderr (``None``: nothing).
+
+    The classical agent if its extra (filterpy) is installed, else the core's own wander.
+    """
     if importlib.util.find_spec("filterpy") is not None:
-        return DEFAULT_POLICY
-    print(
-        f"rollout: policy {FALLBACK_POLICY}: the default, {DEFAULT_POLICY}, needs filterpy; "
-        f"install it with: {install_extra('classical')}",
-        file=sys.stderr,
-    )
-    return FALLBACK_POLICY
+        return DEFAULT_POLICY, None
+    note = f"rollout: policy {FALLBACK_POLICY}: the default, {DEFAULT_POLICY}, needs filterpy; "
+    return FALLBACK_POLICY, note + f"install it with: {install_extra('classical')}"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -141,15 +140,16 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     # Bad input raises here, before the episode; ciberrato_gym.errors prints it as one line (exit 2).
     check_output_path(args.png, "--png", IMAGE_SUFFIXES)
-    full_id = env_id(args.env)  # a bad --env is the one error line, before any note on the policy
-    args.policy = args.policy or default_policy()
+    args.policy, note = (args.policy, None) if args.policy else default_policy()
     factory = load_factory(args.policy)
     kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
     kwargs = {k: v for k, v in kwargs.items() if v is not None}
-    env = gym.make(full_id, render_mode="rgb_array" if args.png else None, **kwargs)
+    env = gym.make(env_id(args.env), render_mode="rgb_array" if args.png else None, **kwargs)
     task: Any = env.unwrapped
     require_finite_run(task.params, "rollout")
     policy = make_policy(factory, env)
+    if note:  # after the input's checks: bad input stays one error line
+        print(note, file=sys.stderr)
     official, info, terminated, wall = run_episode(env, policy, args.seed)
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
     print(f"{args.env}, {lab_label(task, args.lab)}, policy {args.policy}, seed {args.seed}")

@@ -16,10 +16,10 @@ def test_the_classical_policy_loads_by_name() -> None:
     assert callable(load_factory("classical"))
 
 
-def test_with_the_classical_extra_the_default_policy_is_classical(capsys) -> None:
+def test_with_the_classical_extra_the_default_policy_is_classical() -> None:
     import filterpy  # noqa: F401 - the classical extra, installed
 
-    assert rollout.default_policy() == "classical" and capsys.readouterr().err == ""
+    assert rollout.default_policy() == ("classical", None)
 
 
 def test_rollout_classical_gives_the_runners_grade(capsys) -> None:

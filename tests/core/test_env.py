@@ -25,7 +25,9 @@ ENV_ID = "ciberrato_gym:CiberRato-v0"
     ids=["default", "leds-gps", "noise-free"],
 )
 def test_gymnasium_check_env_passes(kwargs):
-    check_env(gym.make(ENV_ID, **kwargs).unwrapped)
+    # Its render check opens every render mode, "human" too (pygame, the render extra):
+    # tests/web/test_render_human.py runs it.
+    check_env(gym.make(ENV_ID, **kwargs).unwrapped, skip_render_check=True)
 
 
 def test_gym_make_rollout_stays_in_the_spaces():
@@ -93,14 +95,6 @@ def test_rgb_array_render_is_an_hxwx3_uint8_frame():
     assert frame.ndim == 3 and frame.shape[2] == 3
     assert frame.shape[1] > frame.shape[0]  # the 28 x 14 arena is twice as wide as high
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3  # walls, background, robot drawn
-    env.close()
-
-
-def test_human_render_runs_headless():  # SDL_VIDEODRIVER=dummy (conftest)
-    env = CiberRatoEnv(render_mode="human")
-    env.reset(seed=0)
-    env.step(np.ones(2, np.float32))
-    assert env.render() is None
     env.close()
 
 

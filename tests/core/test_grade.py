@@ -203,22 +203,21 @@ def test_an_existing_results_file_is_not_mixed_without_resume(tmp_path: Path, ca
     assert capsys.readouterr().err.count("\n") == 1
 
 
-def test_results_table_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+def test_results_table(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     perfect_runs, wandering = tmp_path / "oracle.jsonl", tmp_path / "wander.jsonl"
     episodes = plan("test", episodes=2)[:4]  # two mazes x two seeds
     run_campaign(agent("oracle"), episodes, perfect_runs, jobs=2, progress=False)
     run_campaign(agent("wander", env={"WANDER_CYCLES": "30"}), episodes, wandering, jobs=2, progress=False)
     lines = perfect_runs.read_text().splitlines()
     assert len(lines) == 4 and all(json.loads(line)["agent"] == "oracle" for line in lines)
-    png = tmp_path / "cycles.png"
-    assert main(["--report", f"perfect={perfect_runs}", f"wanderer={wandering}", "--png", str(png)]) == 0
+    # The --png plot needs matplotlib (an extra): tests/baselines/test_grade_plot.py.
+    assert main(["--report", f"perfect={perfect_runs}", f"wanderer={wandering}"]) == 0
     text = capsys.readouterr().out
     assert "perfect: 4 runs: 4 ok" in text and "wanderer: 4 runs: 4 ok" in text
     rows = [line.split("|")[1:-1] for line in text.splitlines() if line.startswith(("| generated/", "| all"))]
     perfect_rows, wander_rows = rows[:3], rows[3:]
     assert [r[4].strip() for r in perfect_rows] == ["2", "2", "4"]  # perfect runs per maze and overall
     assert all(r[4].strip() == "0" and r[5].strip() == "-" for r in wander_rows)  # never home: no finish time
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 # --- bad input: one line, exit 2 --------------------------------------------------------------------

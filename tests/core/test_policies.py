@@ -63,8 +63,7 @@ def test_the_shipped_policies_are_known_by_name() -> None:
 
 def test_without_the_classical_extra_rollout_runs_wander_and_says_so(monkeypatch, capsys) -> None:
     monkeypatch.setitem(sys.modules, "filterpy", None)  # as if the classical extra were not installed
-    assert rollout.default_policy() == "wander"
-    capsys.readouterr()
+    assert rollout.default_policy()[0] == "wander"
     assert cli.main(["rollout", "--env", "CiberRato-C2-v0"]) == 0
     captured = capsys.readouterr()
     assert ", policy wander, seed 0" in captured.out.splitlines()[0]
