@@ -34,6 +34,7 @@ OPTIONAL_EXTRAS = {
     "torch": "rl",
     "optuna": "rl",
     "cma": "rl",
+    "tomli": "rl",  # baselines.rl reads its TOML search spaces with it on Python 3.10
     "matplotlib": "rl",
     "pygame": "render",
     "nbclient": "notebooks",
