@@ -1,8 +1,8 @@
 """Every command-line parser of the project, caught as the command's ``main`` builds it.
 
-For the convention tests (``tests/core/test_cli_convention.py``, the core's commands, and
-``tests/baselines/test_cli_convention_baselines.py``, the baselines'): a command is a
-``ciberrato-gym`` sub-command (:data:`ciberrato_gym.cli.COMMANDS`) or a module with an
+For tests/core/test_cli.py and the convention tests (tests/core/test_cli_convention.py, the
+core's commands, and tests/baselines/test_cli_convention_baselines.py, the baselines'): a command
+is a ``ciberrato-gym`` sub-command (:data:`ciberrato_gym.cli.COMMANDS`) or a module with an
 ``if __name__ == "__main__":`` block. Its ``main`` runs until it asks argparse to parse; the
 parser is taken there, before anything runs.
 """

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_parsers import parser_of
 
 import ciberrato_gym
 from ciberrato_gym import bench, cli, rollout
@@ -21,25 +22,6 @@ ROOT = Path(__file__).resolve().parents[2]
 OWN = ("rollout", "replay", "fidelity", "bench", "reference", "score", "generate")
 RUNNERS = ("baselines.classical.run", "baselines.line.run")
 REST_MARKUP = re.compile(r"``|:(?:mod|func|class|data|meth|attr):`")
-
-
-class _ParsedError(Exception):
-    """Raised instead of parsing: carries the parser a command built."""
-
-    def __init__(self, parser: argparse.ArgumentParser) -> None:
-        self.parser = parser
-
-
-def parser_of(main, monkeypatch) -> argparse.ArgumentParser:
-    """The argparse parser a command's ``main`` builds (caught at its ``parse_args``)."""
-
-    def capture(self, *args, **kwargs):
-        raise _ParsedError(self)
-
-    monkeypatch.setattr(argparse.ArgumentParser, "parse_args", capture)
-    with pytest.raises(_ParsedError) as caught:
-        main(["x", "y", "z"])
-    return caught.value.parser
 
 
 def _command_main(name: str):
@@ -75,6 +57,8 @@ def test_every_option_has_a_help_text_with_its_default(monkeypatch) -> None:
         for action in parser._actions:
             if not action.option_strings or isinstance(action, argparse._HelpAction):
                 continue
+            if action.help == argparse.SUPPRESS and set(action.option_strings) <= set(cli.RENAMED_FLAGS):
+                continue  # an old spelling, hidden on purpose (tests/core/test_cli_convention.py)
             flag = f"{command} {action.option_strings[-1]}"
             assert action.help and action.help != argparse.SUPPRESS, f"{flag} has no help text"
             if (
