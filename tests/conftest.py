@@ -1,4 +1,11 @@
-"""Shared fixtures and small helpers for the core's tests.
+"""Shared fixtures and small helpers for the tests.
+
+The tests are in three folders: ``core/`` (the core alone, no extra: ``.ci/run`` runs it in a venv
+of the core), ``baselines/`` (the classical and line agents, tuning, notebooks) and ``web/`` (the
+viewers). This file and the other shared helpers (``clients/``, ``agents/``, ``data/``,
+``agent_commands.py``, ``log_measures.py``, ``cli_parsers.py``, ``readme_commands.py``) stay in
+``tests/``, which pyproject's ``pythonpath`` puts on the path of every test file; test file names
+must differ across the folders (pytest imports them by their bare names).
 
 Expected values in the tests are derived by hand from docs/spec.md or taken from the reference data
 of the real simulator; never from the code under test. Helpers here only build inputs (labs, grids,
