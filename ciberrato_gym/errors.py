@@ -1,7 +1,7 @@
 """How every command ends on bad input: one ``error: …`` line on stderr and exit status 2.
 
 ``ciberrato-gym COMMAND`` (``cli.main``) and every ``python -m ciberrato_gym.X`` /
-``python -m baselines.…`` entry point (:func:`run_cli`; ``tests/test_cleanup.py`` checks every
+``python -m baselines.…`` entry point (:func:`run_cli`; ``tests/core/test_cleanup.py`` checks every
 ``__main__``) run their ``main`` through :func:`guarded`, so a
 :class:`~ciberrato_gym.formats.FormatError`, a ``ValueError`` or ``OSError`` raised for the
 user's input, or a missing optional dependency prints one line instead of a traceback; Ctrl-C
@@ -34,6 +34,7 @@ OPTIONAL_EXTRAS = {
     "torch": "rl",
     "optuna": "rl",
     "cma": "rl",
+    "tomli": "rl",  # baselines.rl reads its TOML search spaces with it on Python 3.10
     "matplotlib": "rl",
     "pygame": "render",
     "nbclient": "notebooks",

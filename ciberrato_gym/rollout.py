@@ -10,6 +10,8 @@ map score, C3 the path score, C4 both and whether the robot finished at the star
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -17,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 
 import ciberrato_gym
-from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, run_cli
+from ciberrato_gym.errors import IMAGE_SUFFIXES, check_output_path, install_extra, run_cli
 from ciberrato_gym.formats.params import require_finite_run
 from ciberrato_gym.helptext import at_least, description
 from ciberrato_gym.policies import available, env_kwargs, load_factory, make_policy
@@ -25,6 +27,7 @@ from ciberrato_gym.resources import labs_dir, preset
 
 DEFAULT_ENV = "CiberRato-C4-v0"
 DEFAULT_POLICY = "classical"
+FALLBACK_POLICY = "wander"  # the core's own: the default without the classical extra (filterpy)
 # Mode 7's loop is a chain of points 0.5 apart on the 45° lines (§8.5.4); the other loops are cells.
 LOOP_UNITS = {7: "points"}
 
@@ -110,10 +113,23 @@ def lab_label(task: Any, lab: Path | None) -> str:
     return f"lab {shown} ({of_year}named {task.lab.name!r})"
 
 
+def default_policy() -> tuple[str, str | None]:
+    """The policy when ``--policy`` is not given, and what to say of it on stderr (``None``: nothing).
+
+    The classical agent if its extra (filterpy) is installed, else the core's own wander.
+    """
+    if importlib.util.find_spec("filterpy") is not None:
+        return DEFAULT_POLICY, None
+    note = f"rollout: policy {FALLBACK_POLICY}: the default, {DEFAULT_POLICY}, needs filterpy; "
+    return FALLBACK_POLICY, note + f"install it with: {install_extra('classical')}"
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="ciberrato-gym rollout", description=description(__doc__))
     ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
-    ap.add_argument("--policy", default=DEFAULT_POLICY, help="a policy name or MODULE:NAME (default classical)")
+    ap.add_argument(
+        "--policy", help="a policy name or MODULE:NAME (default classical; wander without the classical extra)"
+    )
     ap.add_argument("--list-policies", action="store_true", help="list the policies known by name and exit")
     ap.add_argument("--lab", type=Path, help="lab file (default: the task's shipped lab)")
     ap.add_argument("--grid", type=Path, help="grid file (default: the task's shipped grid)")
@@ -132,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     # Bad input raises here, before the episode; ciberrato_gym.errors prints it as one line (exit 2).
     check_output_path(args.png, "--png", IMAGE_SUFFIXES)
+    args.policy, note = (args.policy, None) if args.policy else default_policy()
     factory = load_factory(args.policy)
     kwargs = {"lab": args.lab, "grid": args.grid, "params": args.param, **env_kwargs(factory)}
     kwargs = {k: v for k, v in kwargs.items() if v is not None}
@@ -139,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     task: Any = env.unwrapped
     require_finite_run(task.params, "rollout")
     policy = make_policy(factory, env)
+    if note:  # after the input's checks: bad input stays one error line
+        print(note, file=sys.stderr)
     official, info, terminated, wall = run_episode(env, policy, args.seed)
     status = "finished (Finish sent)" if terminated else "ran out of time (SimTime)"
     print(f"{args.env}, {lab_label(task, args.lab)}, policy {args.policy}, seed {args.seed}")

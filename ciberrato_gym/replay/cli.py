@@ -15,6 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..cli import keep_old_spelling
 from ..formats import FormatError
 from ..helptext import description
 from ..trace import Comparison, Trace, compare_records, read_trace, write_trace
@@ -36,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--labs", type=Path, default=None,
                     help="folder the header's lab/grid paths are relative to "
                          "(default: ../labs beside the trace's folder, else the shipped labs)")  # fmt: skip
-    ap.add_argument("-o", "--output", type=Path, help="write the replayed trace here")
+    keep_old_spelling(ap, ap.add_argument("-o", "--out", dest="output", type=Path, metavar="FILE",
+                                          help="write the replayed trace here"))  # fmt: skip
     ap.add_argument("--check", action="store_true", help="compare with the input; exit 1 beyond tolerance")
     ap.add_argument("--seed", type=int, default=0, help="noise seed, noisy parameters only (default 0)")
     args = ap.parse_args(argv)
