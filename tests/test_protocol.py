@@ -9,7 +9,7 @@ import pytest
 from ciberrato_gym import protocol as P
 from ciberrato_gym.formats import SimParams, params_to_xml
 from ciberrato_gym.physics.robot import Action, Measures, ScoreInfo
-from ciberrato_gym.server.server import Complaints
+from ciberrato_gym.server.transport import Complaints
 
 
 def _measures(**changes: object) -> Measures:

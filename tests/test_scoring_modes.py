@@ -78,7 +78,7 @@ def test_server_tasks_and_reference_read_the_table(mode: int, recorded, tmp_path
         assert server.sim.scorer is recorded[mode][-1]
         marker = f"from the table, mode {mode}\n"
         if modes.MODES[mode].writer is not None:
-            assert server._slot1_reference == (modes.MODES[mode].reference, marker)
+            assert server.session._slot1_reference == (modes.MODES[mode].reference, marker)
     finally:
         server.close()
     env = gym.make(f"ciberrato_gym:CiberRato-{ENV_FOR_MODE[mode]}-v0", year=YEAR_FOR_MODE[mode], scoring=mode)

@@ -21,8 +21,8 @@ from ciberrato_gym.formats.params import params_to_xml
 from ciberrato_gym.logread import read_log
 from ciberrato_gym.resources import preset
 from ciberrato_gym.server import Server
-from ciberrato_gym.server import server as server_module
-from ciberrato_gym.server.server import PENDING_CAP
+from ciberrato_gym.server import session as server_module
+from ciberrato_gym.server.transport import PENDING_CAP
 from ciberrato_gym.server.listen import reach_warning
 from ciberrato_gym.formats.xmlio import xml_attr
 from ciberrato_gym.protocol import format_reply

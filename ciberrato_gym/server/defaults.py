@@ -6,4 +6,4 @@ SYNC_ANSWER_TIMEOUT_MS = 1000.0  # > a 200 ms planning pause, well below pClient
 SYNC_SILENCE_S = 2.0  # sync mode stops waiting for a robot silent this long: pClient's own time-out
 GRACE_S = 1.0  # served after the run has finished, before exiting
 AUTOSTART_ROBOTS = 1
-WEB_PORT = 8000  # the browser viewer's, as ``ciberrato-gym view``'s
+DEFAULT_WEB_PORT = 8000  # the browser viewer's: ``serve --web`` and ``ciberrato-gym view --port``

@@ -19,7 +19,7 @@ import socket
 import sys
 
 from ..constants import DEFAULT_PORT, GLIBC_DEFAULT_GPS_OFFSET
-from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S, WEB_PORT
+from .defaults import AUTOSTART_ROBOTS, DEFAULT_HOST, DEFAULT_WEB_PORT, GRACE_S, SYNC_ANSWER_TIMEOUT_MS, SYNC_SILENCE_S
 from .listen import bind_public
 
 MAX_PORT = 65535
@@ -160,9 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--web",
         type=int,
         nargs="?",
-        const=WEB_PORT,
+        const=DEFAULT_WEB_PORT,
         metavar="PORT",
-        help=f"watch the run in a browser on PORT (default: off; PORT default {WEB_PORT}; the web extra)",
+        help=f"watch the run in a browser on PORT (default: off; PORT default {DEFAULT_WEB_PORT}; the web extra)",
     )
     return ap
 

@@ -15,7 +15,8 @@ import threading
 import webbrowser
 from typing import Any
 
-DEFAULT_WEB_PORT = 8000
+from ..server.defaults import DEFAULT_WEB_PORT
+
 PROG = "ciberrato-gym view"
 
 
