@@ -167,10 +167,11 @@ class Server:
         """Sync mode: read until the clock says every robot has finished answering (or the timeout)."""
         clock, pump = self.clock, self.transport.pump
         deadline = clock.begin_wait(time.monotonic())
+        robots = self.session.answering()  # only a cycle changes them
         yields = 0
         while not self._stop.is_set():
             now = time.monotonic()
-            wake = clock.until_answered(self.session.answering(), now, deadline)
+            wake = clock.until_answered(robots, now, deadline)
             if wake is None:
                 break
             if yields:  # just after a datagram: let the agent, maybe on this CPU, reach its recv

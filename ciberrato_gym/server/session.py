@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -132,12 +132,11 @@ class Session:
             self.dropped_registrations += 1  # the oldest waiting one gets no Reply
         self.registrations.append((reg, addr))
 
-    def answering(self) -> Iterator[tuple[RobotState, Hearing]]:
-        """Each robot's state and what was heard from it, for the sync clock."""
-        for rid, link in self.robots.items():
-            robot = self.sim.robots.get(rid)
-            if robot is not None:
-                yield robot.state, link.hearing
+    def answering(self) -> list[tuple[RobotState, Hearing]]:
+        """Each robot's state and what was heard from it, for the sync clock (both change only in a
+        cycle: the list holds while the server waits for answers)."""
+        robots = self.sim.robots
+        return [(robots[rid].state, link.hearing) for rid, link in self.robots.items() if rid in robots]
 
     def close(self) -> None:
         """End the log and close every client's link."""
