@@ -2,12 +2,13 @@
 and (``--launch N``) how soon a freshly launched ``serve`` binds its port, answers a
 registration and says it listens, beside a bare ``python -c pass`` launched just before each.
 
-The server runs in this process (a thread); the agent, a small reactive wanderer that parses
-every Measures with ElementTree as pClient does, runs in a child process so the two do not
-share one interpreter lock. It answers each Measures with one datagram (``driveMotors``) or,
-with two datagrams, ``setVisitingLed`` then ``driveMotors`` as real agents do, so the server's
-rule for a finished answer (``answers.py``) is part of what is timed. For comparison it also
-times the bare in-process ``step()``.
+The server runs in this process (a thread); the agent, a small reactive wanderer that reads
+and writes every message through :mod:`ciberrato_gym.protocol` (as the classical agent's UDP
+client does), runs in a child process so the two do not share one interpreter lock. It answers
+each Measures with one datagram (``driveMotors``) or, with two datagrams, ``setVisitingLed``
+then ``driveMotors`` as real agents do, so the server's rule for a finished answer
+(``answers.py``) is part of what is timed. For comparison it also times the bare in-process
+``step()``.
 """
 
 from __future__ import annotations
@@ -21,14 +22,14 @@ import subprocess
 import sys
 import threading
 import time
-import xml.etree.ElementTree as ET
 
+from .. import protocol as P
 from ..formats import parse_grid, parse_lab, parse_params
 from ..physics import Simulator
+from ..physics.robot import Action
 from ..resources import preset
 from .server import Server, ServerConfig
-
-LED = ("On", "Off")
+from .transport import RECV_BYTES
 
 
 def agent(port: int, datagrams: int = 1, timeout: float = 5.0) -> None:
@@ -36,24 +37,28 @@ def agent(port: int, datagrams: int = 1, timeout: float = 5.0) -> None:
     print ``cycles seconds gaps``."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.settimeout(timeout)
-    sock.sendto(b'<Robot Name="bench" Id="0"/>', ("127.0.0.1", port))
-    reply, addr = sock.recvfrom(4096)
-    sim_time = int(ET.fromstring(reply.rstrip(b"\0")).find("Parameters").get("SimTime"))  # type: ignore[union-attr, arg-type]
+    sock.sendto(P.encode(P.format_registration(P.Registration("robot", "bench"))), ("127.0.0.1", port))
+    data, addr = sock.recvfrom(RECV_BYTES)
+    params = P.parse_reply(data).params
+    if params is None:
+        raise SystemExit("bench agent: the server refused the registration")
+    sim_time = params.sim_time
     began, first, last, skipped = 0.0, 0, -1, 0
     while True:
-        root = ET.fromstring(sock.recv(4096).rstrip(b"\0"))
-        t = int(root.get("Time"))  # type: ignore[arg-type]
+        m = P.parse_measures(sock.recv(RECV_BYTES))
+        t = m.time
         if not began:
             began, first = time.perf_counter(), t
         skipped += last >= 0 and t != last + 1 and t != last
         last = t
         if t >= sim_time:
             break
-        ir = {el.get("Id"): float(el.get("Value")) for el in root.iter("IRSensor")}  # type: ignore[arg-type]
-        left, right = (0.15, -0.05) if ir.get("0", 0.0) > 1.5 or ir.get("1", 0.0) > 2.5 else (0.15, 0.15)
+        front, left_ir = m.ir[0] or 0.0, m.ir[1] or 0.0
+        left, right = (0.15, -0.05) if front > 1.5 or left_ir > 2.5 else (0.15, 0.15)
         if datagrams > 1:  # pClient's setVisitingLed, then the motors
-            sock.sendto(f'<Actions LeftMotor="0.0" RightMotor="0.0" VisitingLed="{LED[t % 2]}"/>'.encode(), addr)
-        sock.sendto(f'<Actions LeftMotor="{left}" RightMotor="{right}"/>'.encode(), addr)
+            led = Action(0.0, 0.0, visiting_led=t % 2 == 0)
+            sock.sendto(P.encode(P.format_actions(led)), addr)
+        sock.sendto(P.encode(P.format_actions(Action(left, right))), addr)
     print(t - first, time.perf_counter() - began, skipped, flush=True)
 
 
@@ -113,6 +118,7 @@ def launch_once(command: list[str], timeout: float = 10.0) -> tuple[float, float
     probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     probe.bind(("127.0.0.1", 0))
     probe.settimeout(0.005)
+    registration = P.encode(P.format_registration(P.Registration("robot", "launch", 1)))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     began = time.perf_counter()
     proc = subprocess.Popen([*command, "--port", str(port), "--max-seconds", str(timeout)],
@@ -126,11 +132,11 @@ def launch_once(command: list[str], timeout: float = 10.0) -> tuple[float, float
         while time.perf_counter() - began < timeout and reply != reply:
             if bound != bound and _bound(port):
                 bound = time.perf_counter() - began
-            probe.sendto(b'<Robot Name="launch" Id="1"/>', ("127.0.0.1", port))
+            probe.sendto(registration, ("127.0.0.1", port))
             try:
-                if b"Ok" in probe.recvfrom(4096)[0]:
+                if P.parse_reply(probe.recvfrom(RECV_BYTES)[0]).ok:
                     reply = time.perf_counter() - began
-            except (TimeoutError, ConnectionRefusedError):
+            except (TimeoutError, ConnectionRefusedError, P.ProtocolError):
                 pass
     finally:
         proc.send_signal(signal.SIGTERM)
