@@ -48,6 +48,11 @@ class Server:
         self.session = Session(config, self.complain, self.clock)  # the world is built here
         self.transport = Transport(config.host, sock, config.port, self.complain, self.session.register)
         self.session.attach(self.transport)
+        # the session's own objects, never rebound by it: the world, the clients, the silent robots
+        self.sim: Simulator = self.session.sim
+        self.robots: dict[int, Peer] = self.session.robots
+        self.viewers: list[Peer] = self.session.viewers
+        self.silent: dict[int, int] = self.session.silent  # robot id -> the cycle since which it was silent
         self._stop = threading.Event()
         self._finished_at: float | None = None
         self._closed = False
@@ -60,18 +65,6 @@ class Server:
         return self.transport.port
 
     @property
-    def sim(self) -> Simulator:
-        return self.session.sim
-
-    @property
-    def robots(self) -> dict[int, Peer]:
-        return self.session.robots
-
-    @property
-    def viewers(self) -> list[Peer]:
-        return self.session.viewers
-
-    @property
     def cycles(self) -> int:
         """Steps performed since start-up."""
         return self.session.cycles
@@ -82,24 +75,9 @@ class Server:
         return self.clock.timeouts
 
     @property
-    def silent(self) -> dict[int, int]:
-        """Robot id -> the cycle since which it was silent."""
-        return self.session.silent
-
-    @property
-    def exited(self) -> dict[int, int]:
-        """Robot id -> the cycle at which ``/proc`` saw its agent's process exit."""
-        return self.session.exited
-
-    @property
     def dropped_registrations(self) -> int:
         """Registrations that got no Reply (more came between two cycles than are kept)."""
         return self.session.dropped_registrations
-
-    @property
-    def written(self) -> list[str]:
-        """The files written (log, reference file)."""
-        return self.session.written
 
     def summary(self) -> list[str]:
         """One line per robot (cycles, state, score, collisions), then the files written."""
