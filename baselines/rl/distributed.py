@@ -342,10 +342,21 @@ def _terminated(signum: int, frame: Any) -> None:
     raise SystemExit(128 + signum)
 
 
+def _unraisable(hook: Any) -> None:
+    """A SIGTERM that lands inside a C callback (pymunk's ffi.gc freeing a body) cannot unwind
+    from there: Python reports the SystemExit as "Exception ignored" and goes on. Ask again, so
+    the stop unwinds at the next bytecode, silently; anything else goes to the usual hook."""
+    if isinstance(hook.exc_value, SystemExit) and _TERMINATED:
+        os.kill(os.getpid(), _TERMINATED[-1])
+        return
+    sys.__unraisablehook__(hook)
+
+
 def _child(target: Callable[..., Any], args: tuple[Any, ...]) -> None:
     """A worker process: Ctrl-C is the main process's to report; SIGTERM unwinds (failing the running trial)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminated)
+    sys.unraisablehook = _unraisable
     try:
         target(*args)
     except BaseException:

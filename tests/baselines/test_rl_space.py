@@ -6,8 +6,8 @@ the motor commands must change. A short ``sim_time`` makes the return-home time 
 within the scenario (with 5000 cycles it only acts near the end of a run); ``visit_radius`` first
 matters after ~1200 cycles of rmi-2425-C4, ``turn_cost`` needs a maze with a cheaper way round
 (training maze gen-1000); the exploration order (``home_weight``, ``endgame_cells``) and the arc
-options (``reverse_arcs``, ``long_arc_radius``) are checked on 800 cycles of gen-1000, where the
-route has reversed runs that turn and turns followed by straight runs; ``quick_reverse`` (with a
+option ``long_arc_radius`` on 800 cycles of gen-1000, where the route has turns followed by
+straight runs, and ``reverse_arcs`` on 1200, by when it has reversed runs that turn; ``quick_reverse`` (with a
 visit radius that lets it act) on 1500 cycles of gen-1000.
 """
 
@@ -29,7 +29,8 @@ DEFAULT_SCENARIO = ("rmi-2425-C4", 600, 700)  # maze, cycles, the agent's sim_ti
 SCENARIOS = {
     "visit_radius": ("rmi-2425-C4", 1300, 5000),
     "turn_cost": ("gen-1000", 600, 5000),
-    **{name: ("gen-1000", 800, 5000) for name in ("home_weight", "endgame_cells", "reverse_arcs", "long_arc_radius")},
+    **{name: ("gen-1000", 800, 5000) for name in ("home_weight", "endgame_cells", "long_arc_radius")},
+    "reverse_arcs": ("gen-1000", 1200, 5000),
     "quick_reverse": ("gen-1000", 1500, 5000),
 }
 # Parameters that act only together with another one: a turn-back reverses at once only in a

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shlex
 import signal
 import subprocess
@@ -86,7 +87,9 @@ def test_a_folder_of_an_older_version_is_protected_too(tmp_path: Path, short_par
 def test_the_best_reward_is_explained_in_cycles(tmp_path: Path, short_params: str, capsys) -> None:
     assert tune.main(args(tmp_path / "run", short_params)) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("best reward"))
-    assert "−cycles/1000" in line and "400 cycles" in line  # the short config's SimTime
+    # the mean episode length, at most the short config's SimTime (the agent knows it and may end sooner)
+    cycles = re.search(r"mean (\d+) cycles", line)
+    assert "−cycles/1000" in line and cycles is not None and 0 < int(cycles.group(1)) <= 400
 
 
 def test_ctrl_c_prints_how_to_resume_and_keeps_the_logged_evaluations(tmp_path: Path, short_params: str) -> None:
