@@ -21,6 +21,7 @@ from .formats.grid import Grid, Position, grid_to_xml
 from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
 from .linegen import generate_line_lab
 from .resources import labs_dir, official_challenges
+from .mazestats import inner_passages
 from .scoring.cells import DIRECTIONS, cell_centre
 
 MAZE_COLUMNS = 14
@@ -43,10 +44,8 @@ Passage = tuple[Cell, Cell]  # (cell, its east or north neighbour)
 
 
 def _inner_passages() -> list[Passage]:
-    """Every pair of 4-neighbouring cells, in a fixed order (east pairs, then north pairs)."""
-    east = [((i, j), (i + 1, j)) for j in range(MAZE_ROWS) for i in range(MAZE_COLUMNS - 1)]
-    north = [((i, j), (i, j + 1)) for j in range(MAZE_ROWS - 1) for i in range(MAZE_COLUMNS)]
-    return east + north
+    """Every pair of 4-neighbouring cells of the maze, in a fixed order (east pairs, then north pairs)."""
+    return inner_passages(MAZE_COLUMNS, MAZE_ROWS)
 
 
 def _neighbours(cell: Cell) -> list[Cell]:
@@ -72,8 +71,8 @@ def _spanning_tree(rng: np.random.Generator) -> set[Passage]:
     return opened
 
 
-def _carve(rng: np.random.Generator, loops: float) -> set[Passage]:
-    opened = _spanning_tree(rng)
+def _open_share(rng: np.random.Generator, opened: set[Passage], loops: float) -> set[Passage]:
+    """Open a fraction ``loops`` of the walls still closed (the ``loops`` argument of every family)."""
     closed = [p for p in _inner_passages() if p not in opened]
     count = round(loops * len(closed))
     for k in sorted(rng.choice(len(closed), size=count, replace=False).tolist()):
@@ -103,18 +102,21 @@ def _target_cells(rng: np.random.Generator, beacons: int) -> list[Cell]:
     return [MAZE_START_CELL] + [others[k] for k in picks]
 
 
-def generate_lab(seed: int, beacons: int = 4, loops: float = 0.0) -> tuple[Lab, Grid]:
-    """A random maze lab (``beacons`` targets, a fraction ``loops`` of tree walls opened) and its grid."""
+def generate_lab(seed: int, beacons: int = 4, loops: float = 0.0, family: str = "classic") -> tuple[Lab, Grid]:
+    """A random maze lab of ``family`` (``ciberrato_gym.mazefamilies``; ``classic``: today's),
+    ``beacons`` targets, a fraction ``loops`` of the walls the family leaves opened, and its grid."""
+    from .mazefamilies import carve
+
     if not 1 <= beacons <= MAX_BEACONS:
         raise ValueError(f"beacons must be 1..{MAX_BEACONS} (planning.out marks targets by one digit), got {beacons}")
     if not 0.0 <= loops <= 1.0:
         raise ValueError(f"loops is a fraction of walls to remove, 0..1, got {loops}")
     rng = np.random.default_rng(seed)
-    opened = _carve(rng, loops)
+    opened = _open_share(rng, carve(family, rng, seed), loops)
     centres = [cell_centre(c) for c in _target_cells(rng, beacons)]
     heights = [START_BEACON_HEIGHT] + [BEACON_HEIGHT] * (beacons - 1)
     lab = Lab(
-        name=f"ciberrato-gym maze seed {seed} ({beacons} beacons, loops {loops:g})",
+        name=f"ciberrato-gym {'' if family == 'classic' else family + ' '}maze seed {seed} ({beacons} beacons, loops {loops:g})",
         width=MAZE_WIDTH,
         height=MAZE_HEIGHT,
         beacons=tuple(Beacon(x, y, h) for (x, y), h in zip(centres, heights)),
