@@ -192,7 +192,10 @@ def _fit(stats: MazeStats) -> tuple[float, float, int, int]:
     """The official family's recipe for one shipped lab: its wall and dead-end counts, and the
     (newest, straight) tree shape on a fixed grid whose mazes (fixed seeds) come closest to its
     statistics (``mazestats.stats_distance``)."""
-    profile = (round(stats.wall_density * len(_inner_passages())), round(stats.dead_end_share * MAZE_COLUMNS * MAZE_ROWS))
+    profile = (
+        round(stats.wall_density * len(_inner_passages())),
+        round(stats.dead_end_share * MAZE_COLUMNS * MAZE_ROWS),
+    )
 
     def distance(shape: tuple[float, float]) -> float:
         made = [_official_carve(np.random.default_rng([seed, 99]), *shape, profile) for seed in CALIBRATION_SEEDS]

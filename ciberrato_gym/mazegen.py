@@ -11,6 +11,7 @@ walls; the others 2) and target Radius 1.0. Everything is drawn from
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +21,8 @@ from .formats.errors import FormatError
 from .formats.grid import Grid, Position, grid_to_xml
 from .formats.lab import Beacon, Lab, Row, Target, lab_to_xml
 from .linegen import generate_line_lab
-from .resources import labs_dir, official_challenges
 from .mazestats import inner_passages
+from .resources import labs_dir, official_challenges
 from .scoring.cells import DIRECTIONS, cell_centre
 
 MAZE_COLUMNS = 14
@@ -102,6 +103,10 @@ def _target_cells(rng: np.random.Generator, beacons: int) -> list[Cell]:
     return [MAZE_START_CELL] + [others[k] for k in picks]
 
 
+def _kind(family: str) -> str:
+    return "" if family == "classic" else f"{family} "  # classic labs keep today's name, byte for byte
+
+
 def generate_lab(seed: int, beacons: int = 4, loops: float = 0.0, family: str = "classic") -> tuple[Lab, Grid]:
     """A random maze lab of ``family`` (``ciberrato_gym.mazefamilies``; ``classic``: today's),
     ``beacons`` targets, a fraction ``loops`` of the walls the family leaves opened, and its grid."""
@@ -116,7 +121,7 @@ def generate_lab(seed: int, beacons: int = 4, loops: float = 0.0, family: str = 
     centres = [cell_centre(c) for c in _target_cells(rng, beacons)]
     heights = [START_BEACON_HEIGHT] + [BEACON_HEIGHT] * (beacons - 1)
     lab = Lab(
-        name=f"ciberrato-gym {'' if family == 'classic' else family + ' '}maze seed {seed} ({beacons} beacons, loops {loops:g})",
+        name=f"ciberrato-gym {_kind(family)}maze seed {seed} ({beacons} beacons, loops {loops:g})",
         width=MAZE_WIDTH,
         height=MAZE_HEIGHT,
         beacons=tuple(Beacon(x, y, h) for (x, y), h in zip(centres, heights)),
@@ -147,11 +152,20 @@ def benchmark_set(split: str) -> list[Path]:
 
 
 def write_maze(
-    seed: int, lab_path: Path, grid_path: Path, beacons: int, loops: float, line: dict[str, float] | None = None
+    seed: int,
+    lab_path: Path,
+    grid_path: Path,
+    beacons: int,
+    loops: float,
+    line: dict[str, float] | None = None,
+    family: str = "classic",
 ) -> None:
-    """Write a wall maze, or with ``line`` (keyword arguments of
+    """Write a wall maze of ``family``, or with ``line`` (keyword arguments of
     :func:`~ciberrato_gym.linegen.generate_line_lab`) a line-following lab."""
-    lab, grid = generate_lab(seed, beacons, loops) if line is None else generate_line_lab(seed, beacons, **line)  # type: ignore[arg-type]
+    if line is None:
+        lab, grid = generate_lab(seed, beacons, loops, family)
+    else:
+        lab, grid = generate_line_lab(seed, beacons, **line)  # type: ignore[arg-type]
     lab_path.write_text(lab_to_xml(lab), encoding="utf-8")
     grid_path.write_text(grid_to_xml(grid), encoding="utf-8")
 
@@ -166,6 +180,63 @@ def write_benchmark_set(folder: Path) -> list[Path]:
             write_maze(seed, lab_path, benchmark_file(seed, "grid", folder), BENCHMARK_BEACONS, BENCHMARK_LOOPS)
             written.append(lab_path)
     return written
+
+
+# --- family sets, generated on demand ---------------------------------------------------------------
+
+FAMILY_SET_PREFIX = "gen:"  # gen:FAMILY:A-B, the maze-set name (ciberrato_gym.mazesets)
+CACHE_ENV = "CIBERRATO_GYM_CACHE"
+
+
+def family_loops(family: str) -> float:
+    """The ``loops`` of a family set: the benchmark's for classic (``gen:classic:1000-1039`` is the
+    shipped train set), none for the others (their kind is their own carving)."""
+    return BENCHMARK_LOOPS if family == "classic" else 0.0
+
+
+def family_dir(family: str) -> Path:
+    """Where a family set's files are written: ``$CIBERRATO_GYM_CACHE`` (default
+    ``$XDG_CACHE_HOME/ciberrato-gym``, else ``~/.cache/ciberrato-gym``) ``/mazes/<family>``."""
+    root = (
+        os.environ.get(CACHE_ENV) or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ciberrato-gym"
+    )
+    return Path(root) / "mazes" / family
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    """Atomic (rename) and only when the bytes differ: parallel workers resolving one set never see half a file."""
+    if path.is_file() and path.read_text(encoding="utf-8") == text:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    temp.write_text(text, encoding="utf-8")
+    os.replace(temp, path)
+
+
+def family_set(family: str, seeds: range) -> list[Path]:
+    """Lab paths of mazes ``seeds`` of ``family`` (``BENCHMARK_BEACONS`` beacons, ``family_loops``),
+    written to :func:`family_dir` as ``gen-<seed>-lab.xml`` / ``-grid.xml`` if not there yet."""
+    folder = family_dir(family)
+    paths = []
+    for seed in seeds:
+        lab, grid = generate_lab(seed, BENCHMARK_BEACONS, family_loops(family), family)
+        _write_if_changed(benchmark_file(seed, "lab", folder), lab_to_xml(lab))
+        _write_if_changed(benchmark_file(seed, "grid", folder), grid_to_xml(grid))
+        paths.append(benchmark_file(seed, "lab", folder))
+    return paths
+
+
+def parse_family_set(spec: str) -> tuple[str, range]:
+    """``gen:FAMILY:A-B`` (seeds A to B, both included) or ``gen:FAMILY:N`` -> (family, seeds); ValueError otherwise."""
+    from .mazefamilies import FAMILIES
+
+    _, family, seeds = (spec.split(":") + ["", ""])[:3]
+    if family not in FAMILIES:
+        raise ValueError(f"unknown maze family {family!r} in {spec!r}; expected one of {', '.join(FAMILIES)}")
+    first, _, last = seeds.partition("-")
+    if not first.isdigit() or not (last or first).isdigit() or int(last or first) < int(first):
+        raise ValueError(f"{spec!r}: expected {FAMILY_SET_PREFIX}{family}:A-B with seeds 0 <= A <= B, or :N")
+    return family, range(int(first), int(last or first) + 1)
 
 
 # --- the official and seed mazes by name ---------------------------------------------------------------
@@ -211,10 +282,20 @@ def grid_for(lab_path: Path) -> Path:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from .mazefamilies import FAMILIES
+
     parser = argparse.ArgumentParser(prog="ciberrato-gym generate", description=__doc__.split("\n")[0])
     parser.add_argument("--seed", type=int, help="random seed (same seed, same files)")
     parser.add_argument("--beacons", type=int, default=4, help=f"targets and beacons, 1..{MAX_BEACONS} (default 4)")
-    parser.add_argument("--loops", type=float, default=0.0, help="fraction of tree walls removed, 0..1 (default 0)")
+    parser.add_argument(
+        "--loops", type=float, default=0.0, help="fraction of the remaining walls removed, 0..1 (default 0)"
+    )
+    parser.add_argument(
+        "--family",
+        default="classic",
+        choices=tuple(FAMILIES),
+        help="kind of wall maze (ciberrato_gym.mazefamilies; default classic, today's)",
+    )
     parser.add_argument("--line", action="store_true", help="a line-following lab (the 2022/23, 2023/24 kind) instead")
     parser.add_argument("--squares", type=int, default=20, help="--line: 2x2 squares inside the loop (default 20)")
     parser.add_argument(
@@ -238,7 +319,8 @@ def default_grid_path(lab_path: Path) -> Path:
 
 
 def main(argv: list[str]) -> int:
-    """``ciberrato-gym generate --seed N --beacons K [--loops P | --line [--squares S] [--diagonals D]] -o lab.xml``."""
+    """``ciberrato-gym generate --seed N --beacons K [--family F] [--loops P | --line [--squares S]
+    [--diagonals D]] -o lab.xml``."""
     parser = _parser()
     args = parser.parse_args(argv)
     if args.benchmark is not None:
@@ -249,7 +331,9 @@ def main(argv: list[str]) -> int:
     grid_path = args.grid_out or default_grid_path(args.output)
     try:
         line = {"squares": args.squares, "diagonals": args.diagonals} if args.line else None
-        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops, line)
+        if line is not None and args.family != "classic":
+            raise ValueError("--family makes wall mazes; --line makes a line lab: give one of them")
+        write_maze(args.seed, args.output, grid_path, args.beacons, args.loops, line, args.family)
     except ValueError as err:
         parser.error(str(err))
     except OSError as err:  # printed as one "error:" line by ciberrato_gym.errors

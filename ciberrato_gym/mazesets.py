@@ -2,7 +2,9 @@
 
 A maze spec is a lab file, a folder of labs, a maze name (``rmi-2425-C4``, ``seed-1`` …,
 :func:`ciberrato_gym.mazegen.named_mazes`), ``named`` (the six named C4 mazes) or ``test`` /
-``train`` (the generated benchmark sets). The classical baseline's runner, the tuners and
+``train`` (the generated benchmark sets), ``gen:FAMILY:A-B`` (seeds A…B of a maze family,
+``ciberrato_gym.mazefamilies``, generated on first use), or several of these joined by commas
+(``gen:classic:1000-1013,gen:braided:1000-1013``). The classical baseline's runner, the tuners and
 ``ciberrato-gym grade`` all resolve it here.
 """
 
@@ -23,10 +25,18 @@ def default_params(lab_path: Path) -> Path:
 
 
 def resolve_mazes(spec: str) -> list[Path]:
-    """Lab paths for a file, folder, maze name, ``named``, ``test`` or ``train``."""
+    """Lab paths for a file, folder, maze name, ``named``, ``test``, ``train``, ``gen:FAMILY:A-B``,
+    or a comma-separated list of these."""
     from ciberrato_gym.formats import FormatError
-    from ciberrato_gym.mazegen import benchmark_set, named_mazes
+    from ciberrato_gym.mazegen import FAMILY_SET_PREFIX, benchmark_set, family_set, named_mazes, parse_family_set
 
+    if "," in spec and not Path(spec).exists():
+        return [lab for part in spec.split(",") for lab in resolve_mazes(part.strip())]
+    if spec.startswith(FAMILY_SET_PREFIX):
+        try:
+            return family_set(*parse_family_set(spec))
+        except ValueError as err:
+            raise FormatError(spec, str(err)) from None
     names = named_mazes()
     if spec == "named":
         return [names[n] for n in NAMED_C4]
@@ -43,7 +53,7 @@ def resolve_mazes(spec: str) -> list[Path]:
     if path.is_file():
         return [path]
     choices = ", ".join(sorted(names))
-    raise FormatError(spec, f"not a lab file, folder or maze name ({choices}, named, test, train)")
+    raise FormatError(spec, f"not a lab file, folder or maze name ({choices}, named, test, train, gen:FAMILY:A-B)")
 
 
 def episode_files(lab: Path, grid: Path | None, params: Path | None) -> tuple[Path, Path, Path]:

@@ -102,6 +102,16 @@ def passage_stats(opened: set[Passage], columns: int, rows: int) -> MazeStats:
     )
 
 
+def open_blocks(opened: set[Passage], columns: int, rows: int) -> int:
+    """2 × 2 blocks of cells with all four passages between them open (rooms have them, trees never)."""
+    return sum(
+        {((i, j), (i + 1, j)), ((i, j + 1), (i + 1, j + 1)), ((i, j), (i, j + 1)), ((i + 1, j), (i + 1, j + 1))}
+        <= opened
+        for i in range(columns - 1)
+        for j in range(rows - 1)
+    )
+
+
 def lab_stats(lab: Lab) -> MazeStats:
     """The statistics of a lab, measured on its walls."""
     return passage_stats(lab_passages(lab), lab.columns, lab.cell_rows)
