@@ -1,10 +1,14 @@
 """Compare gain sets on held-out mazes: ``python -m baselines.rl.evaluate GAINS... --set test``.
 
-Each GAINS is ``hand``, a ``best.json``, a tune folder (its ``best.json``) or a JSON dict of gain
-values, optionally labelled ``label=GAINS``. Every gain set runs the same episodes: ``--seeds``
-seeds on each maze of the generated ``--set`` and on the six named C4 mazes. Per gain set and maze
-group: success rate, cycles mean and median with 95 % bootstrap CIs, the paired mean cycle
+Each GAINS is ``hand``, a named parameter set (``tuned``, … of ``baselines/classical/parameter_sets.json``),
+a ``best.json``, a tune folder (its ``best.json``) or a JSON dict of gain values, optionally labelled
+``label=GAINS``. Every gain set runs the same episodes: ``--seeds`` seeds on each maze of the
+generated ``--set`` and on the six named C4 mazes, or of every ``--group NAME=MAZES`` (e.g. one
+per maze family: ``--group braided=gen:braided:2000-2009``). Per gain set and maze group: success
+rate, perfect runs, cycles mean and median with 95 % bootstrap CIs, the paired mean cycle
 difference to the first gain set (same maze and seed), collisions, map and path scores.
+``--choose median|worst`` picks one set by the rule of ``baselines.rl.selection`` (the first set
+is the baseline of ``worst``: the lowest worst-group median ratio to it).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from ciberrato_gym.scoring.grading import perfect
 
 from .episodes import success
 from .gains import HAND, gains_to_dict
+from .selection import RULES, choose, validation_row
 from .space import params_from_dict, params_to_dict
 
 BOOTSTRAP = 2000
@@ -36,12 +41,23 @@ def load_gains(spec: str) -> tuple[str, dict[str, float]]:
     label, _, body = spec.partition("=") if "=" in spec and not spec.lstrip().startswith("{") else ("", "", spec)
     if body == "hand":
         return label or "hand", gains_to_dict(HAND)
+    named = _named_set(body)
+    if named is not None:
+        return label or body, named
     if body.lstrip().startswith("{"):
         return label or body, params_to_dict(*params_from_dict(json.loads(body)))
     path = Path(body)
     path = path / "best.json" if path.is_dir() else path
     best = json.loads(path.read_text(encoding="utf-8"))
     return label or best.get("method", path.parent.name), params_to_dict(*params_from_dict(best["gains"]))
+
+
+def _named_set(name: str) -> dict[str, float] | None:
+    """A named parameter set of ``baselines/classical/parameter_sets.json`` as a flat dict, or None."""
+    from baselines.classical.config import PARAMETER_SETS
+
+    found = PARAMETER_SETS.get(name)
+    return None if found is None else params_to_dict(*found)
 
 
 def groups(split: str) -> dict[str, list[str]]:
@@ -82,6 +98,7 @@ def summarise(results: list[dict[str, Any]], reference: list[dict[str, Any]], se
         "collisions_mean": statistics.fmean(r["collisions"] for r in results),
         "map_ratio_mean": statistics.fmean(r["map_score"] / r["map_max"] if r["map_max"] else 0.0 for r in results),
         "path_score_mean": statistics.fmean(r["path_score"] for r in results),
+        "cycles": cycles,  # every episode's, for box plots (baselines.rl.plots --families)
     }
 
 
@@ -120,6 +137,10 @@ def evaluate(
         }
         for label, rs in by_label.items()
     }
+    group_of = {m: group for group, ms in mazes.items() for m in ms}
+    selection = [
+        validation_row(label, gains, by_label[label], lambda r: group_of[r["maze"]]) for label, gains in gain_sets
+    ]
     return {
         "split": split,
         "seeds": seeds,
@@ -127,6 +148,7 @@ def evaluate(
         "named": list(NAMED_C4),
         "rows": rows,
         "per_maze_median_cycles": per_maze,
+        "selection": selection,
     }
 
 
@@ -156,6 +178,26 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _groups_of(specs: list[str], parser: argparse.ArgumentParser) -> dict[str, list[str]]:
+    """``NAME=MAZES`` flags -> group name -> lab paths (one ``error:`` line for a bad one)."""
+    mazes: dict[str, list[str]] = {}
+    for spec in specs:
+        name, _, maze = spec.partition("=")
+        if not name or not maze or name in mazes:
+            parser.error(f"--group {spec}: expected a new NAME=MAZES")
+        mazes[name] = [str(p) for p in resolve_mazes(maze)]
+    return mazes
+
+
+def _selection_lines(rows: list[dict[str, Any]], rule: str, chosen: str) -> str:
+    """Each set's perfect runs, median and per-group medians (ratio to the first set), then the choice."""
+    lines = []
+    for r in rows:
+        per = ", ".join(f"{g} {m:.0f} ({m / rows[0]['group_medians'][g]:.3f})" for g, m in r["group_medians"].items())
+        lines.append(f"{r['label']}: {r['perfect']}/{r['episodes']} perfect, median {r['median_cycles']:.0f}; {per}")
+    return "\n".join(lines) + f"\nchosen ({rule}): {chosen}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.evaluate", description=description(__doc__))
     parser.add_argument("gains", nargs="+", help="hand, a best.json, a tune folder or a JSON dict (label=… optional)")
@@ -164,6 +206,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0, help="the first seed of every maze (default 0)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--no-named", action="store_true", help="only the generated split, not the named C4 mazes")
+    parser.add_argument("--group", action="append", metavar="NAME=MAZES", default=[],
+                        help="a maze group (repeatable; instead of --set and the named mazes), e.g. "
+                        "braided=gen:braided:2000-2009")  # fmt: skip
+    parser.add_argument("--choose", choices=RULES, help="pick one set: lowest median, or lowest worst-group ratio")
     parser.add_argument("--out", type=Path, help="write the report as JSON")
     parser.add_argument("--markdown", type=Path, help="write the table as markdown")
     args = parser.parse_args(argv)
@@ -171,9 +217,14 @@ def main(argv: list[str] | None = None) -> int:
     if len({label for label, _ in gain_sets}) < len(gain_sets):
         parser.error("gain set labels must be unique (use label=GAINS)")
     mazes = {args.set: groups(args.set)[args.set]} if args.no_named else None
+    if args.group:
+        mazes = _groups_of(args.group, parser)
     report = evaluate(gain_sets, args.set, args.seeds, args.first_seed, args.jobs, mazes)
     table = markdown(report)
     print(table)
+    if args.choose is not None:
+        report["chosen"] = chosen = choose(report["selection"], args.choose)["label"]
+        print(_selection_lines(report["selection"], args.choose, chosen))
     if args.out is not None:
         args.out.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
     if args.markdown is not None:

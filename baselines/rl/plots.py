@@ -3,6 +3,8 @@
 Reads a ``baselines.rl.evaluate`` report and draws, per parameter set, the held-out median cycles
 with its 95 % bootstrap interval (left; the hand set as a line, imperfect sets marked) and the
 per-maze medians of the hand set against one chosen set (right; below the diagonal = faster).
+With ``--families`` (a report of ``evaluate --group …``, one group per maze family): the cycles
+of every episode per group, one box per parameter set.
 """
 
 from __future__ import annotations
@@ -48,13 +50,48 @@ def heldout_figure(report: dict[str, Any], out: Path, against: str, group: str =
     plt.close(fig)
 
 
+def families_figure(report: dict[str, Any], out: Path) -> None:
+    """Cycles per maze group (family), one box per parameter set (episodes from ``evaluate``'s rows)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = report["rows"]
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    labels = list(dict.fromkeys(r["gains_label"] for r in rows))
+    width = 0.8 / len(labels)
+    fig, ax = plt.subplots(figsize=(1.6 * len(groups) + 2, 3.6))
+    for k, label in enumerate(labels):
+        by_group = {r["group"]: r for r in rows if r["gains_label"] == label}
+        place = [g + (k - (len(labels) - 1) / 2) * width for g in range(len(groups))]
+        boxes = ax.boxplot([by_group[g]["cycles"] for g in groups], positions=place, widths=width * 0.9,
+                           patch_artist=True, showfliers=True, flierprops={"markersize": 3})  # fmt: skip
+        for box in boxes["boxes"]:
+            box.set_facecolor(f"C{k}")
+        ax.plot([], [], color=f"C{k}", linewidth=6, label=label)
+    ax.set_xticks(range(len(groups)), groups)
+    ax.set_ylabel("cycles per episode")
+    ax.legend(loc="upper right", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=description(__doc__))
     parser.add_argument("report", type=Path, help="a baselines.rl.evaluate --out JSON report")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--against", default="tpe-370-s2", help="the set compared per maze (default tpe-370-s2)")
+    parser.add_argument("--families", action="store_true", help="boxes of cycles per maze group, one per set")
     args = parser.parse_args(argv)
     report = json.loads(args.report.read_text(encoding="utf-8"))
+    if args.families:
+        if any("cycles" not in r for r in report["rows"]):
+            parser.error(f"{args.report}: rows without per-episode cycles (written before --families existed)")
+        families_figure(report, args.out)
+        print(f"wrote {args.out}")
+        return 0
     if args.against not in report["per_maze_median_cycles"]:
         parser.error(f"--against {args.against}: not in the report ({', '.join(report['per_maze_median_cycles'])})")
     heldout_figure(report, args.out, args.against)

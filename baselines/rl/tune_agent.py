@@ -12,7 +12,8 @@ The protocol of the classical tuning (docs/tuning.md), on the agent's command th
 2. **Validation**: the defaults and the ``--finalists`` best complete candidates on
    ``--validation`` fresh episodes of the same mazes (seeds the race never drew); the chosen set
    is the one with the lowest validation median among those perfect on every validation episode
-   (none: the one with the lowest median cost).
+   (none: the one with the lowest median cost); ``--choose worst`` takes instead the one whose worst
+   maze family (per-family median over the defaults') is best (``baselines.rl.selection``).
 3. **Held-out test, once**: the defaults and the chosen set on ``--test-maze`` × ``--test-seeds``,
    medians with 95 % bootstrap intervals and the paired difference (``baselines.rl.evaluate``).
 
@@ -25,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import statistics
 import sys
 from pathlib import Path
 from typing import Any, NoReturn
@@ -43,9 +43,10 @@ from ciberrato_gym.mazesets import short_name
 from .agent_evaluator import AgentEvaluator, graded, values_of
 from .distributed import JOURNAL_PREFIX, make_storage, spent
 from .evaluate import markdown, summarise
-from .evaluator import EpisodeSpec, episode_cost
+from .evaluator import EpisodeSpec
 from .param_space import defaults, load_space
 from .racing import RaceConfig, race, race_episodes
+from .selection import RULES, choose, validation_row
 
 PROG = "ciberrato-gym tune-agent"
 DESCRIPTION = "Tune your own agent's parameters: racing on common episodes, validation, a held-out test."
@@ -78,6 +79,13 @@ def build_parser() -> argparse.ArgumentParser:
     sel = ap.add_argument_group("validation and the held-out test")
     sel.add_argument("--finalists", type=int, default=3, help="best complete candidates validated (default 3)")
     sel.add_argument("--validation", type=int, default=20, help="validation episodes per candidate (default 20)")
+    sel.add_argument(
+        "--choose",
+        choices=RULES,
+        default="median",
+        help="selection rule: lowest validation median (default), or worst: lowest worst-family "
+        "median ratio to the defaults (families: the labs' folders, e.g. --maze gen:classic:0-9,gen:rooms:0-9)",
+    )
     sel.add_argument("--test-maze", default="test", help="held-out mazes, as grade's --maze (default test)")
     sel.add_argument("--test-seeds", type=int, default=3, help="seeds per held-out maze (default 3)")
     runs = ap.add_argument_group("the runs and the agent (as grade's flags)")
@@ -168,19 +176,9 @@ def campaign(agent: AgentSpec, plan: list[Episode], out: Path, jobs: int, values
     return [graded(r) for r in outcome.records]
 
 
-def validation_row(label: str, params: dict[str, Any], records: list[dict[str, Any]]) -> dict[str, Any]:
-    perfect = sum(bool(r.get("perfect")) for r in records)
-    return {"label": label, "params": params, "episodes": len(records), "perfect": perfect,
-            "median_cycles": statistics.median(r["cycles"] for r in records),
-            "median_cost": statistics.median(episode_cost(r) for r in records)}  # fmt: skip
-
-
-def choose(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The lowest validation median among the sets perfect on every validation episode; else the lowest median cost."""
-    clean = [r for r in rows if r["perfect"] == r["episodes"]]
-    if clean:
-        return min(clean, key=lambda r: r["median_cycles"])
-    return min(rows, key=lambda r: r["median_cost"])
+def family_of(record: dict[str, Any]) -> str:
+    """A run's maze family for the ``worst`` rule: its lab's folder (``gen:FAMILY:…`` sets are one folder each)."""
+    return Path(record["lab"]).parent.name
 
 
 def plan_of(pairs: list[tuple[str, int]], args: argparse.Namespace) -> list[Episode]:
@@ -235,12 +233,12 @@ def select_and_test(args: argparse.Namespace, agent: AgentSpec, cfg: RaceConfig)
                        values_of(params, cfg.space), not args.no_progress)  # fmt: skip
         if isinstance(got, int):
             return got
-        rows.append(validation_row(label, params, got))
+        rows.append(validation_row(label, params, got, family_of))
     for r in rows:
         print(
             f"validation {r['label']}: median {r['median_cycles']:.0f} cycles, {r['perfect']}/{r['episodes']} perfect"
         )
-    best = choose(rows)
+    best = choose(rows, args.choose)
     test_plan = plan_of([(str(m), FIRST_TEST_SEED + k) for m in resolve_labs(args.test_maze)
                          for k in range(args.test_seeds)], args)  # fmt: skip
     sets = [r for r in rows if r["label"] == DEFAULT_LABEL and r is not best] + [best]
