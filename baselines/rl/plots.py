@@ -80,18 +80,24 @@ def families_figure(report: dict[str, Any], out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.rl.plots", description=description(__doc__))
-    parser.add_argument("report", type=Path, help="a baselines.rl.evaluate --out JSON report")
+    parser.add_argument(
+        "report", type=Path, nargs="+", help="a baselines.rl.evaluate --out JSON report (--families: one or more)"
+    )
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--against", default="tpe-370-s2", help="the set compared per maze (default tpe-370-s2)")
     parser.add_argument("--families", action="store_true", help="boxes of cycles per maze group, one per set")
     args = parser.parse_args(argv)
-    report = json.loads(args.report.read_text(encoding="utf-8"))
+    reports = [json.loads(path.read_text(encoding="utf-8")) for path in args.report]
     if args.families:
-        if any("cycles" not in r for r in report["rows"]):
-            parser.error(f"{args.report}: rows without per-episode cycles (written before --families existed)")
-        families_figure(report, args.out)
+        rows = [r for report in reports for r in report["rows"]]  # the reports' groups side by side
+        if any("cycles" not in r for r in rows):
+            parser.error(f"{' '.join(map(str, args.report))}: rows without per-episode cycles (older reports)")
+        families_figure({"rows": rows}, args.out)
         print(f"wrote {args.out}")
         return 0
+    if len(reports) > 1:
+        parser.error("one report without --families")
+    report = reports[0]
     if args.against not in report["per_maze_median_cycles"]:
         parser.error(f"--against {args.against}: not in the report ({', '.join(report['per_maze_median_cycles'])})")
     heldout_figure(report, args.out, args.against)

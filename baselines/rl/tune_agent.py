@@ -263,11 +263,18 @@ def select_and_test(args: argparse.Namespace, agent: AgentSpec, cfg: RaceConfig)
 
 def heldout(args: argparse.Namespace, by_label: dict[str, list[dict[str, Any]]],
             values: dict[str, dict[str, str]]) -> dict[str, Any]:  # fmt: skip
-    """The held-out statistics of every set (``baselines.rl.evaluate``'s), paired with the first set's runs."""
+    """The held-out statistics of every set (``baselines.rl.evaluate``'s), paired with the first set's runs;
+    per maze family too when the held-out mazes hold several (their labs' folders)."""
     labels = list(by_label)
     reference = by_label[labels[0]]
     rows = [{"gains_label": label, "group": args.test_maze, "gains": values[label],
              **summarise(by_label[label], reference)} for label in labels]  # fmt: skip
+    families = list(dict.fromkeys(family_of(r) for r in reference))
+    if len(families) > 1:  # and one row per maze family: a set is judged on every kind of maze (issue 21)
+        rows += [{"gains_label": label, "group": family, "gains": values[label],
+                  **summarise([r for r in by_label[label] if family_of(r) == family],
+                              [r for r in reference if family_of(r) == family])}
+                 for label in labels for family in families]  # fmt: skip
     per_run = {
         label: {f"{short_name(r['lab'])} s{r['seed']}": r["cycles"] for r in rs} for label, rs in by_label.items()
     }
