@@ -52,13 +52,21 @@ def test_unknown_rule_is_refused() -> None:
         choose([HAND], "mean")
 
 
-def test_the_families_figure_is_one_box_per_set_and_family(tmp_path: Path) -> None:
+def test_the_families_figure_and_table(tmp_path: Path) -> None:
     from baselines.rl.plots import main
 
-    rows = [{"gains_label": s, "group": g, "cycles": [2000 + k * 10 for k in range(5)]}
-            for s in ("hand", "tuned") for g in ("classic", "rooms")]  # fmt: skip
-    report = tmp_path / "report.json"
+    def row(label: str, group: str, shift: int) -> dict[str, Any]:
+        return {"gains_label": label, "group": group, "perfect": 1.0, "episodes": 5,
+                "cycles": [2000 + k * 10 - shift for k in range(5)]}  # fmt: skip
+
+    report = tmp_path / "report.json"  # the second set is 100 cycles faster on every episode
+    rows = [row(s, g, shift) for s, shift in (("hand", 0), ("tuned", 100)) for g in ("classic", "rooms")]
     report.write_text(json.dumps({"rows": rows}), encoding="utf-8")
-    out = tmp_path / "fig.png"
-    assert main([str(report), "--families", "--out", str(out)]) == 0
+    out, table = tmp_path / "fig.png", tmp_path / "table.md"
+    assert main([str(report), "--families", "--out", str(out), "--markdown", str(table)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    lines = table.read_text(encoding="utf-8").splitlines()
+    assert [line.split(" | ")[0] for line in lines[2:]] == ["| classic", "| rooms", "| all"]
+    change = f"{100 * (1920 / 2020 - 1):+.1f} %"  # medians 2020 and 1920
+    assert all(f"| {change} | -100 [-100, -100] | 5/5, 5/5 |" in line for line in lines[2:4])
+    assert "| 10/10, 10/10 |" in lines[4]
