@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
 
 from baselines.rl.selection import choose, validation_row, worst_ratio
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(family: str, cycles: int, perfect: bool = True) -> dict[str, Any]:
@@ -70,3 +74,14 @@ def test_the_families_figure_and_table(tmp_path: Path) -> None:
     change = f"{100 * (1920 / 2020 - 1):+.1f} %"  # medians 2020 and 1920
     assert all(f"| {change} | -100 [-100, -100] | 5/5, 5/5 |" in line for line in lines[2:4])
     assert "| 10/10, 10/10 |" in lines[4]
+
+
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [(["--group", "x"], "--group x"), (["--group", "a=gen:spiral:1-2"], "spiral"),
+     (["--group", "a=gen:rooms:1", "--group", "a=gen:rooms:2"], "--group a=gen:rooms:2")],
+)  # fmt: skip
+def test_bad_groups_are_one_error_line(flags: list[str], named: str) -> None:
+    run = subprocess.run([sys.executable, "-m", "baselines.rl.evaluate", "hand", *flags], capture_output=True,
+                         text=True, cwd=ROOT, timeout=120)  # fmt: skip
+    assert run.returncode == 2 and named in run.stderr and "Traceback" not in run.stderr
