@@ -53,10 +53,22 @@ ENV_SPECS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
+def vector_entry_point(entry_point: str) -> str:
+    """The native vector env of a scalar entry point (``gymnasium.make_vec``; docs/vector.md):
+    ``…:C4Env`` -> ``ciberrato_gym.envs.vector:C4VectorEnv``."""
+    name = entry_point.rpartition(":")[2].removesuffix("Env")
+    return f"ciberrato_gym.envs.vector:{name}VectorEnv"
+
+
 def _register() -> None:
     for env_id, (entry_point, kwargs) in ENV_SPECS.items():
         if env_id not in registry:
-            register(id=env_id, entry_point=entry_point, kwargs=dict(kwargs))
+            register(
+                id=env_id,
+                entry_point=entry_point,
+                vector_entry_point=vector_entry_point(entry_point),
+                kwargs=dict(kwargs),
+            )
 
 
 _register()

@@ -1,0 +1,239 @@
+"""The native vector envs: ``gymnasium.make_vec(id, num_envs=N)`` for every registered id.
+
+One :class:`CiberRatoVectorEnv` steps N robots, each in its own simulator, and returns what a
+``SyncVectorEnv`` of N ``gym.make(id)`` envs returns, exactly, with less of its cost: no
+wrapper stack per env, actions checked once for the whole batch, observations written straight
+into the batched arrays and infos batched in one pass (Gymnasium's ``_add_info`` rebuilds its
+masks per env and per key). Robot i is the scalar env ``gym.make(id)`` reset with the seed the
+vector env gives it (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do),
+stepped with action row i and reset on the step after its episode ends
+(``AutoresetMode.NEXT_STEP``, Gymnasium's default): ``tests/test_vector_exact.py`` checks it
+on every registered id, observation, reward, flags and info, across autoresets.
+
+The sub-envs are the task classes themselves (``env.envs[i]``, unwrapped): their task hooks,
+scorers and grades are the one copy of each rule. ``call(name, ...)`` reaches them, e.g.
+``envs.call("submit", map_text=...)``. The wrappers ``gym.make`` adds change no result here
+(no ``max_episode_steps`` is registered; the checkers only warn); the one rule they add, no
+``step`` before ``reset``, is kept (``gymnasium.error.ResetNeeded``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
+
+from . import tasks
+from . import validation as check
+from .ciberrato_env import CiberRatoEnv
+
+Info = dict[str, Any]
+
+
+class CiberRatoVectorEnv(VectorEnv):
+    """N robots of one env class, each in its own simulator, batched the Gymnasium way.
+
+    ## Arguments
+    ``num_envs`` (>= 1), then the scalar env's keyword arguments (the registration's ``kwargs``
+    and those given to ``make_vec``), the same for every sub-env.
+    ## Spaces
+    ``single_observation_space`` / ``single_action_space`` are the scalar env's;
+    ``observation_space`` / ``action_space`` their ``batch_space`` (actions: ``(N, 2 + leds)``).
+    ## Step
+    Returns the batched observation (a fresh dict of arrays), float64 rewards, bool
+    terminations and truncations and the infos as ``SyncVectorEnv`` batches them (a key's
+    array plus its ``_key`` mask; a tuple such as ``pose`` in an object array; ``rewards`` and
+    ``official`` as nested dicts). A sub-env whose episode ended in the previous step is reset
+    instead of stepped: its observation and info are the reset's, reward 0, flags False.
+    """
+
+    env_class: ClassVar[type[CiberRatoEnv]] = CiberRatoEnv
+    metadata: ClassVar[dict[str, Any]] = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": CiberRatoEnv.metadata["render_modes"],
+    }
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        self.num_envs = _check_num_envs(num_envs)
+        self.envs: list[CiberRatoEnv] = [self.env_class(**kwargs) for _ in range(self.num_envs)]
+        first = self.envs[0]
+        self.metadata = {**type(self).metadata, "render_fps": first.metadata["render_fps"]}
+        self.render_mode = first.render_mode
+        self.single_observation_space: spaces.Dict = first.observation_space  # type: ignore[assignment]
+        self.single_action_space: spaces.Box = first.action_space  # type: ignore[assignment]
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._n_actions = int(self.single_action_space.shape[0])
+        self._obs: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
+        self._was_reset = False
+
+    # --- gymnasium API -------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], Info]:
+        seeds = self._seeds(seed)
+        options = dict(options) if options is not None else None
+        mask = self._reset_mask(options)
+        infos: list[Info | None] = [None] * self.num_envs
+        for i, env in enumerate(self.envs):
+            if mask[i]:
+                self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
+        self._ended[mask] = False
+        self._was_reset = True
+        return self._batched_obs(), batch_infos(infos, self.num_envs)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
+        if not self._was_reset:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
+        rows = self._checked_actions(actions)
+        n = self.num_envs
+        rewards = np.zeros(n, dtype=np.float64)
+        terminated = np.zeros(n, dtype=np.bool_)
+        truncated = np.zeros(n, dtype=np.bool_)
+        infos: list[Info | None] = [None] * n
+        obs = self._obs
+        for i, env in enumerate(self.envs):
+            if self._ended[i]:
+                obs[i], infos[i] = env.reset()
+            else:
+                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(rows[i])
+        self._ended = terminated | truncated
+        return self._batched_obs(), rewards, terminated, truncated, batch_infos(infos, n)
+
+    def render(self) -> tuple[Any, ...] | None:
+        if self.render_mode is None:
+            return None
+        return tuple(env.render() for env in self.envs)
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of every sub-env (or read attribute ``name``), as SyncVectorEnv does."""
+        results = []
+        for env in self.envs:
+            attr = getattr(env, name)
+            results.append(attr(*args, **kwargs) if callable(attr) else attr)
+        return tuple(results)
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        return tuple(getattr(env, name) for env in self.envs)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for env in self.envs:
+            env.close()
+
+    # --- helpers -------------------------------------------------------------------------------
+
+    def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
+        """Gymnasium's vector convention: ``None`` for all, an int ``s`` as ``s, s+1, …``, or one per env."""
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            return [int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: a list of seeds must have num_envs={self.num_envs} entries, got {len(seeds)}")
+        return seeds
+
+    def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray:
+        """``options["reset_mask"]`` (removed from the options, as SyncVectorEnv does), else all."""
+        if options is None or "reset_mask" not in options:
+            return np.ones(self.num_envs, dtype=np.bool_)
+        mask = options.pop("reset_mask")
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), got {mask!r}")
+        if not self._was_reset and not mask.all():
+            raise ResetNeeded("the first reset() must reset every sub-env")
+        return mask
+
+    def _checked_actions(self, actions: Any) -> np.ndarray:
+        """The ``(N, A)`` batch, checked at once; a bad row is named by the scalar env's own check."""
+        array = np.asarray(actions)
+        shape = (self.num_envs, self._n_actions)
+        if array.shape != shape:
+            raise ValueError(f"actions must have shape {shape}, got shape {array.shape}")
+        if array.dtype.kind not in "iuf" or not np.isfinite(array).all():
+            for i, row in enumerate(array):
+                try:
+                    check.check_action(row, self._n_actions)
+                except ValueError as err:
+                    raise ValueError(f"actions[{i}]: {err}") from None
+        return array
+
+    def _batched_obs(self) -> dict[str, np.ndarray]:
+        out = create_empty_array(self.single_observation_space, self.num_envs, fn=np.empty)
+        return concatenate(self.single_observation_space, self._obs, out)  # type: ignore[return-value]
+
+
+def _check_num_envs(num_envs: Any) -> int:
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    return int(num_envs)
+
+
+def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
+    """The infos of ``n`` sub-envs (``None``: no info this call) as ``VectorEnv._add_info`` batches
+    them, env by env, but in one pass per key: the same keys in the same order, the same dtypes
+    (the first env's value decides), the same ``_key`` masks and nested dicts."""
+    keys: dict[str, None] = {}
+    for info in infos:
+        if info is not None:
+            keys.update(dict.fromkeys(info))
+    out: Info = {}
+    for key in keys:
+        present = [(i, info[key]) for i, info in enumerate(infos) if info is not None and key in info]
+        first = present[0][1]
+        mask = np.zeros(n, dtype=np.bool_)
+        if isinstance(first, dict):
+            subs: list[Info | None] = [None] * n
+            for i, value in present:
+                subs[i] = value
+                mask[i] = True
+            out[key], out[f"_{key}"] = batch_infos(subs, n), mask
+            continue
+        array = _info_array(first, n)
+        for i, value in present:
+            array[i] = value
+            mask[i] = True
+        out[key], out[f"_{key}"] = array, mask
+    return out
+
+
+def _info_array(first: Any, n: int) -> np.ndarray:
+    """The array ``_add_info`` makes for a key whose first value is ``first``."""
+    if type(first) in (int, float, bool) or isinstance(first, np.number):
+        return np.zeros(n, dtype=type(first))
+    if isinstance(first, np.ndarray):
+        return np.zeros((n, *first.shape), dtype=first.dtype)
+    return np.full(n, fill_value=None, dtype=object)
+
+
+class C1ControlVectorEnv(CiberRatoVectorEnv):
+    """N robots of :class:`~ciberrato_gym.envs.tasks.C1ControlEnv`."""
+
+    env_class = tasks.C1ControlEnv
+
+
+class C2MappingVectorEnv(CiberRatoVectorEnv):
+    """N robots of :class:`~ciberrato_gym.envs.tasks.C2MappingEnv`."""
+
+    env_class = tasks.C2MappingEnv
+
+
+class C3PlanningVectorEnv(CiberRatoVectorEnv):
+    """N robots of :class:`~ciberrato_gym.envs.tasks.C3PlanningEnv`."""
+
+    env_class = tasks.C3PlanningEnv
+
+
+class C4VectorEnv(CiberRatoVectorEnv):
+    """N robots of :class:`~ciberrato_gym.envs.tasks.C4Env`."""
+
+    env_class = tasks.C4Env
