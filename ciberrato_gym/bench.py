@@ -3,6 +3,9 @@
 Measures the ``CiberRato-v0`` env on the shipped RMI 2024/25 C4 lab with the official C4 noise
 and the full C4 observation (4 IR, compass, 4 beacons, ground, collision), one process, actions
 drawn uniformly in advance so the policy costs nothing. ``--profile`` adds where the time goes.
+``--vector N …`` measures robot-steps/s of the native vector env (default env ``CiberRato-C4-v0``)
+at each N next to CartPole-v1's, SyncVectorEnv's and the scalar env's, min / median / max of
+``--repeats`` (:mod:`ciberrato_gym.bench_vector`).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from ciberrato_gym.helptext import at_least, description
 from ciberrato_gym.rollout import env_id
 
 DEFAULT_ENV = "ciberrato_gym:CiberRato-v0"
+DEFAULT_VECTOR_ENV = "ciberrato_gym:CiberRato-C4-v0"
+VECTOR_STEPS = 5_000  # robot-steps per run and configuration in --vector mode
 
 
 def measure_steps(env: gym.Env, steps: int, seed: int) -> float:
@@ -65,17 +70,35 @@ def profile_steps(env: gym.Env, steps: int) -> str:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="ciberrato-gym bench", description=description(__doc__))
-    ap.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id to measure (default {DEFAULT_ENV})")
-    ap.add_argument("--steps", type=int, default=50_000, help="random-action steps per run, >= 1 (default 50000)")
+    ap.add_argument(
+        "--env", help=f"registered env id to measure (default {DEFAULT_ENV}; with --vector {DEFAULT_VECTOR_ENV})"
+    )
+    ap.add_argument(
+        "--steps",
+        type=int,
+        help=f"random-action steps per run, >= 1 (default 50000; with --vector robot-steps, default {VECTOR_STEPS})",
+    )
     ap.add_argument("--resets", type=int, default=500, help="reset() calls timed, >= 1 (default 500)")
     ap.add_argument("--repeats", type=int, default=3, help="report the best of this many step runs, >= 1 (default 3)")
     ap.add_argument("--profile", action="store_true", help="print the top functions by own time")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    ap.add_argument(
+        "--vector",
+        type=int,
+        nargs="+",
+        metavar="N",
+        help="measure the native vector env with N robots (several N: each), next to CartPole-v1's",
+    )
+    ap.add_argument("--leds-off", action="store_true", help="with --vector: hold the LED (Finish) channels off")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.vector is not None:
+        return _main_vector(args)
+    args.steps = 50_000 if args.steps is None else args.steps
+    args.env = args.env or DEFAULT_ENV
     for flag in ("steps", "resets", "repeats"):  # 0 would print a rate of 0, a negative count a numpy error
         at_least(f"--{flag}", getattr(args, flag), 1)
     args.env = env_id(args.env)  # an unknown id is one error line, not gymnasium's traceback
@@ -100,6 +123,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gym.make       {result['make_ms']:.1f} ms")
     if args.profile:
         print(profile_steps(env, min(args.steps, 20_000)))
+    return 0
+
+
+def _main_vector(args: argparse.Namespace) -> int:
+    from ciberrato_gym import bench_vector
+
+    sizes = bench_vector.check_sizes(args.vector)
+    steps = at_least("--steps", VECTOR_STEPS if args.steps is None else args.steps, 1)
+    at_least("--repeats", args.repeats, 1)
+    name = env_id(args.env or DEFAULT_VECTOR_ENV).split(":", 1)[1]
+    result = bench_vector.run(name, sizes, steps, args.repeats, args.leds_off)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        bench_vector.print_table(result)
     return 0
 
 
