@@ -180,39 +180,66 @@ def _check_num_envs(num_envs: Any) -> int:
 
 def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
     """The infos of ``n`` sub-envs (``None``: no info this call) as ``VectorEnv._add_info`` batches
-    them, env by env, but in one pass per key: the same keys in the same order, the same dtypes
+    them env by env, but one array per key: the same keys in the same order, the same dtypes
     (the first env's value decides), the same ``_key`` masks and nested dicts."""
+    first = infos[0]
+    if first is not None and all(info is not None and info.keys() == first.keys() for info in infos):
+        return _batch_same_keys(infos, n)  # type: ignore[arg-type]
     keys: dict[str, None] = {}
     for info in infos:
         if info is not None:
             keys.update(dict.fromkeys(info))
     out: Info = {}
     for key in keys:
-        present = [(i, info[key]) for i, info in enumerate(infos) if info is not None and key in info]
-        first = present[0][1]
+        index = [i for i, info in enumerate(infos) if info is not None and key in info]
+        values = [infos[i][key] for i in index]  # type: ignore[index]
         mask = np.zeros(n, dtype=np.bool_)
-        if isinstance(first, dict):
+        mask[index] = True
+        if isinstance(values[0], dict):
             subs: list[Info | None] = [None] * n
-            for i, value in present:
+            for i, value in zip(index, values):
                 subs[i] = value
-                mask[i] = True
-            out[key], out[f"_{key}"] = batch_infos(subs, n), mask
-            continue
-        array = _info_array(first, n)
-        for i, value in present:
-            array[i] = value
-            mask[i] = True
-        out[key], out[f"_{key}"] = array, mask
+            out[key] = batch_infos(subs, n)
+        else:
+            out[key] = _info_array(values, index, n)
+        out[f"_{key}"] = mask
     return out
 
 
-def _info_array(first: Any, n: int) -> np.ndarray:
-    """The array ``_add_info`` makes for a key whose first value is ``first``."""
+def _batch_same_keys(infos: Sequence[Info], n: int) -> Info:
+    """The common step: every sub-env has the same keys, so every mask is all True."""
+    out: Info = {}
+    everyone = list(range(n))
+    for key in infos[0]:
+        values = [info[key] for info in infos]
+        if isinstance(values[0], dict):
+            out[key] = batch_infos(values, n)
+        else:
+            out[key] = _info_array(values, everyone, n)
+        out[f"_{key}"] = np.ones(n, dtype=np.bool_)
+    return out
+
+
+def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
+    """The array ``_add_info`` makes of one key's ``values`` at ``index``: zeros of the first
+    value's type for numbers and arrays (the others cast to it), else an object array."""
+    first = values[0]
     if type(first) in (int, float, bool) or isinstance(first, np.number):
-        return np.zeros(n, dtype=type(first))
-    if isinstance(first, np.ndarray):
-        return np.zeros((n, *first.shape), dtype=first.dtype)
-    return np.full(n, fill_value=None, dtype=object)
+        dtype: Any = type(first)
+    elif isinstance(first, np.ndarray):
+        dtype = first.dtype
+    else:  # tuples and anything else: one object per env, never unpacked into the array
+        objects = np.fromiter(values, dtype=object, count=len(values))
+        if len(index) == n:
+            return objects
+        array = np.full(n, fill_value=None, dtype=object)
+        array[index] = objects
+        return array
+    if len(index) == n:
+        return np.array(values, dtype=dtype)
+    array = np.zeros((n, *np.shape(first)), dtype=dtype)
+    array[index] = np.array(values, dtype=dtype)
+    return array
 
 
 class C1ControlVectorEnv(CiberRatoVectorEnv):
