@@ -63,6 +63,7 @@ nav:
       - C4 localisation, mapping, planning: tasks/c4.md
       - The line years (2022/23, 2023/24): tasks/line.md
   - Sensors: sensors.md
+  - Vector envs: vector.md
   - Command line: cli.md
   - Run your agent:
       - The UDP server: server.md

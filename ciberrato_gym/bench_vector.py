@@ -24,7 +24,7 @@ import gymnasium as gym
 
 from .bench_speed import CARTPOLE, draw_actions, spread, steps_per_second
 
-CARTPOLE_FACTOR = 10  # CartPole is some 20-100 times faster: more steps keep its timing above noise
+CARTPOLE_FACTOR = 4  # CartPole is 10-20 times faster per step: more steps keep its timing above noise
 
 
 def rss_mb() -> float:
