@@ -101,6 +101,11 @@ def test_registered_c4_default_run_with_finish_autoresets() -> None:
     assert counts["terminated"] >= N  # Finish ends episodes (§2.4), then the next step resets
 
 
+def test_max_episode_steps_truncates_as_time_limit_does() -> None:
+    counts = _compare("CiberRato-C1-v0", {"max_episode_steps": 7}, seed=9)
+    assert counts["truncated"] >= N * (STEPS // 8)
+
+
 def test_make_vec_uses_the_native_env_by_default() -> None:
     for env_id in ENV_IDS:
         spec = gym.spec(env_id)
@@ -149,6 +154,8 @@ def test_api_rules() -> None:
         vec.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="num_envs"):
         gym.make_vec("CiberRato-C4-v0", num_envs=0)
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        gym.make_vec("CiberRato-C4-v0", num_envs=1, max_episode_steps=0)
     vec.close()
 
 

@@ -2,9 +2,9 @@
 
 One :class:`CiberRatoVectorEnv` steps N robots, each in its own simulator, and returns what a
 ``SyncVectorEnv`` of N ``gym.make(id)`` envs returns, exactly, with less of its cost: no
-wrapper stack per env, actions checked once for the whole batch, observations written straight
-into the batched arrays and infos batched in one pass (Gymnasium's ``_add_info`` rebuilds its
-masks per env and per key). Robot i is the scalar env ``gym.make(id)`` reset with the seed the
+wrapper stack per env, actions checked once for the whole batch, no copy of the batched
+observation, and infos batched one array per key (Gymnasium's ``_add_info`` merges them env by
+env and rebuilds each mask every time). Robot i is the scalar env ``gym.make(id)`` reset with the seed the
 vector env gives it (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do),
 stepped with action row i and reset on the step after its episode ends
 (``AutoresetMode.NEXT_STEP``, Gymnasium's default): ``tests/test_vector_exact.py`` checks it
@@ -14,7 +14,8 @@ The sub-envs are the task classes themselves (``env.envs[i]``, unwrapped): their
 scorers and grades are the one copy of each rule. ``call(name, ...)`` reaches them, e.g.
 ``envs.call("submit", map_text=...)``. The wrappers ``gym.make`` adds change no result here
 (no ``max_episode_steps`` is registered; the checkers only warn); the one rule they add, no
-``step`` before ``reset``, is kept (``gymnasium.error.ResetNeeded``).
+``step`` before ``reset``, is kept (``gymnasium.error.ResetNeeded``), and a
+``max_episode_steps`` given to ``make_vec`` truncates as ``gym.make``'s ``TimeLimit`` does.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
+from gymnasium.vector.utils import batch_space
 
 from . import tasks
 from . import validation as check
@@ -39,8 +40,10 @@ class CiberRatoVectorEnv(VectorEnv):
     """N robots of one env class, each in its own simulator, batched the Gymnasium way.
 
     ## Arguments
-    ``num_envs`` (>= 1), then the scalar env's keyword arguments (the registration's ``kwargs``
-    and those given to ``make_vec``), the same for every sub-env.
+    ``num_envs`` (>= 1), ``max_episode_steps`` (truncate each episode after that many steps,
+    as ``gym.make(id, max_episode_steps=k)`` does; default none), then the scalar env's keyword
+    arguments (the registration's ``kwargs`` and those given to ``make_vec``), the same for
+    every sub-env.
     ## Spaces
     ``single_observation_space`` / ``single_action_space`` are the scalar env's;
     ``observation_space`` / ``action_space`` their ``batch_space`` (actions: ``(N, 2 + leds)``).
@@ -58,8 +61,12 @@ class CiberRatoVectorEnv(VectorEnv):
         "render_modes": CiberRatoEnv.metadata["render_modes"],
     }
 
-    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        self.num_envs = _check_num_envs(num_envs)
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+        self.num_envs = _check_count("num_envs", num_envs)
+        self.max_episode_steps = (
+            None if max_episode_steps is None else _check_count("max_episode_steps", max_episode_steps)
+        )
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)  # steps of each episode (TimeLimit's count)
         self.envs: list[CiberRatoEnv] = [self.env_class(**kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
         self.metadata = {**type(self).metadata, "render_fps": first.metadata["render_fps"]}
@@ -70,6 +77,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._n_actions = int(self.single_action_space.shape[0])
         self._obs: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
 
@@ -86,12 +94,11 @@ class CiberRatoVectorEnv(VectorEnv):
             if mask[i]:
                 self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
         self._ended[mask] = False
+        self._elapsed[mask] = 0
         self._was_reset = True
         return self._batched_obs(), batch_infos(infos, self.num_envs)
 
-    def step(
-        self, actions: Any
-    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
+    def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
         if not self._was_reset:
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         rows = self._checked_actions(actions)
@@ -106,6 +113,9 @@ class CiberRatoVectorEnv(VectorEnv):
                 obs[i], infos[i] = env.reset()
             else:
                 obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(rows[i])
+        if self.max_episode_steps is not None:
+            self._elapsed = np.where(self._ended, 0, self._elapsed + 1)
+            truncated |= self._elapsed >= self.max_episode_steps
         self._ended = terminated | truncated
         return self._batched_obs(), rewards, terminated, truncated, batch_infos(infos, n)
 
@@ -168,14 +178,17 @@ class CiberRatoVectorEnv(VectorEnv):
         return array
 
     def _batched_obs(self) -> dict[str, np.ndarray]:
-        out = create_empty_array(self.single_observation_space, self.num_envs, fn=np.empty)
-        return concatenate(self.single_observation_space, self._obs, out)  # type: ignore[return-value]
+        """The sub-envs' observations as one fresh array per key: what ``concatenate`` writes into
+        ``create_empty_array(...)``, built with one ``np.array`` per key (``np.stack``, which
+        ``concatenate`` calls, costs more than the rest of the step's batching at small N)."""
+        obs = self._obs
+        return {key: np.array([o[key] for o in obs], dtype=dtype) for key, dtype in self._obs_dtypes}
 
 
-def _check_num_envs(num_envs: Any) -> int:
-    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    return int(num_envs)
+def _check_count(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
 
 
 def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
@@ -206,17 +219,24 @@ def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
     return out
 
 
-def _batch_same_keys(infos: Sequence[Info], n: int) -> Info:
-    """The common step: every sub-env has the same keys, so every mask is all True."""
+def _batch_same_keys(infos: Sequence[Info], n: int, everyone: np.ndarray | None = None) -> Info:
+    """The common step: every sub-env has the same keys, so every mask is all True; they share
+    one read-only mask array (one allocation a step instead of one per key)."""
+    if everyone is None:
+        everyone = np.ones(n, dtype=np.bool_)
+        everyone.flags.writeable = False
     out: Info = {}
-    everyone = list(range(n))
+    index = list(range(n))
     for key in infos[0]:
         values = [info[key] for info in infos]
-        if isinstance(values[0], dict):
+        first = values[0]
+        if isinstance(first, dict) and all(isinstance(v, dict) and v.keys() == first.keys() for v in values):
+            out[key] = _batch_same_keys(values, n, everyone)
+        elif isinstance(first, dict):
             out[key] = batch_infos(values, n)
         else:
-            out[key] = _info_array(values, everyone, n)
-        out[f"_{key}"] = np.ones(n, dtype=np.bool_)
+            out[key] = _info_array(values, index, n)
+        out[f"_{key}"] = everyone
     return out
 
 
@@ -229,11 +249,9 @@ def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
     elif isinstance(first, np.ndarray):
         dtype = first.dtype
     else:  # tuples and anything else: one object per env, never unpacked into the array
-        objects = np.fromiter(values, dtype=object, count=len(values))
-        if len(index) == n:
-            return objects
-        array = np.full(n, fill_value=None, dtype=object)
-        array[index] = objects
+        array = np.empty(n, dtype=object)  # every element None
+        for i, value in zip(index, values):
+            array[i] = value
         return array
     if len(index) == n:
         return np.array(values, dtype=dtype)
