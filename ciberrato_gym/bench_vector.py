@@ -14,6 +14,7 @@ is read after each repeat (the first includes the warm-up's allocations): with a
 from __future__ import annotations
 
 import gc
+import os
 import platform
 import resource
 import time
@@ -107,6 +108,8 @@ def run(env_id: str, sizes: Sequence[int], steps: int, repeats: int, leds_off: b
         "repeats": repeats,
         "leds_off": leds_off,
         "rss_mb_after_repeat": rss,
+        # The machine may be shared: its load during the run tells how far to trust the figures.
+        "load_average": [round(v, 2) for v in os.getloadavg()] if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cases": {
@@ -133,6 +136,8 @@ def print_table(result: dict[str, Any]) -> None:
         print(f"{name:48} {fmt(c['robot_steps_per_s'], ',.0f'):>30} {fmt(c['vs_scalar'], '.2f'):>22}")
     rss = result["rss_mb_after_repeat"]
     print(f"RSS after each repeat (MB): {', '.join(f'{v:.1f}' for v in rss)}")
+    if result["load_average"] is not None:
+        print(f"load average at the end (1, 5, 15 min): {', '.join(map(str, result['load_average']))}")
 
 
 def check_sizes(sizes: Sequence[int]) -> list[int]:

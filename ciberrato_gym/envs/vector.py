@@ -56,7 +56,7 @@ class CiberRatoVectorEnv(VectorEnv):
     """
 
     env_class: ClassVar[type[CiberRatoEnv]] = CiberRatoEnv
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata: dict[str, Any] = {
         "autoreset_mode": AutoresetMode.NEXT_STEP,
         "render_modes": CiberRatoEnv.metadata["render_modes"],
     }
@@ -145,7 +145,7 @@ class CiberRatoVectorEnv(VectorEnv):
         """Gymnasium's vector convention: ``None`` for all, an int ``s`` as ``s, s+1, …``, or one per env."""
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if isinstance(seed, (int, np.integer)):
             return [int(seed) + i for i in range(self.num_envs)]
         seeds = list(seed)
         if len(seeds) != self.num_envs:
