@@ -150,6 +150,7 @@ def test_api_rules() -> None:
     bad[1, 0] = np.nan
     with pytest.raises(ValueError, match=r"actions\[1\].*NaN"):
         vec.step(bad)
+    assert [env.sim.time for env in vec.unwrapped.envs] == [0, 0]  # no sub-env stepped
     with pytest.raises(ValueError, match="seed"):
         vec.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="num_envs"):

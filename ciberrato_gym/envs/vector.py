@@ -2,13 +2,13 @@
 
 One :class:`CiberRatoVectorEnv` steps N robots, each in its own simulator, and returns what a
 ``SyncVectorEnv`` of N ``gym.make(id)`` envs returns, exactly, with less of its cost: no
-wrapper stack per env, actions checked once for the whole batch, no copy of the batched
-observation, and infos batched one array per key (Gymnasium's ``_add_info`` merges them env by
-env and rebuilds each mask every time). Robot i is the scalar env ``gym.make(id)`` reset with the seed the
-vector env gives it (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do),
-stepped with action row i and reset on the step after its episode ends
-(``AutoresetMode.NEXT_STEP``, Gymnasium's default): ``tests/test_vector_exact.py`` checks it
-on every registered id, observation, reward, flags and info, across autoresets.
+wrapper stack per env, no copy of the batched observation, and infos batched one array per key
+(Gymnasium's ``_add_info`` merges them env by env and rebuilds each mask every time). Robot i
+is the scalar env ``gym.make(id)`` reset with the seed the vector env gives it
+(``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do), stepped with action
+row i and reset on the step after its episode ends (``AutoresetMode.NEXT_STEP``, Gymnasium's
+default): ``tests/test_vector_exact.py`` checks it on every registered id, observation, reward,
+flags and info, across autoresets.
 
 The sub-envs are the task classes themselves (``env.envs[i]``, unwrapped): their task hooks,
 scorers and grades are the one copy of each rule. ``call(name, ...)`` reaches them, e.g.
@@ -16,6 +16,8 @@ scorers and grades are the one copy of each rule. ``call(name, ...)`` reaches th
 (no ``max_episode_steps`` is registered; the checkers only warn); the one rule they add, no
 ``step`` before ``reset``, is kept (``gymnasium.error.ResetNeeded``), and a
 ``max_episode_steps`` given to ``make_vec`` truncates as ``gym.make``'s ``TimeLimit`` does.
+The batch of actions is checked before any sub-env steps, so a bad row leaves every sub-env
+as it was.
 """
 
 from __future__ import annotations
