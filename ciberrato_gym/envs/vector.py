@@ -7,7 +7,7 @@ wrapper stack per env, no copy of the batched observation, and infos batched one
 is the scalar env ``gym.make(id)`` reset with the seed the vector env gives it
 (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do), stepped with action
 row i and reset on the step after its episode ends (``AutoresetMode.NEXT_STEP``, Gymnasium's
-default): ``tests/test_vector_exact.py`` checks it on every registered id, observation, reward,
+default): ``tests/core/test_vector_exact.py`` checks it on every registered id, observation, reward,
 flags and info, across autoresets.
 
 The sub-envs are the task classes themselves (``env.envs[i]``, unwrapped): their task hooks,
