@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from interrupt import interrupted
 
 from baselines.rl.episodes import training_mazes
 from baselines.rl.evaluator import IMPERFECT_COST, episode_cost
@@ -113,8 +114,6 @@ def _live_in_group(pgid: int) -> list[str]:
 
 def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_budget(tmp_path: Path) -> None:
     import json
-    import signal
-    import time
 
     from baselines.rl.episodes import write_config
 
@@ -122,26 +121,12 @@ def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_bud
     cmd = [sys.executable, "-m", "baselines.rl.racing", "--budget", str(budget), "--episodes", "2",
            "--jobs", "2", "--out", str(out), "--param", short]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    # Its own process group, which gets the SIGINT as a terminal's Ctrl-C would send it.
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True,  # fmt: skip
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as a terminal would
-    try:
-        end = time.monotonic() + 180
-        episodes = out / "episodes.jsonl"
-        while not (episodes.exists() and episodes.read_text().strip()):
-            assert time.monotonic() < end and proc.poll() is None, "no episode was run"
-            time.sleep(0.1)
-        os.killpg(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130
+    episodes = out / "episodes.jsonl"
+    code, err, group = interrupted(cmd, ROOT, env, lambda: episodes.exists() and bool(episodes.read_text().strip()), 180)
+    assert code == 130
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("racing: interrupted;") and "--out" in lines[0], err
-    assert not _live_in_group(proc.pid), "a worker outlived the interrupted run"
+    assert not _live_in_group(group), "a worker outlived the interrupted run"
     import optuna
     from optuna.trial import TrialState
 

@@ -7,13 +7,11 @@ import json
 import os
 import re
 import shlex
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from interrupt import interrupted
 
 from baselines.rl import tune
 from baselines.rl.episodes import write_config
@@ -96,27 +94,20 @@ def test_ctrl_c_prints_how_to_resume_and_keeps_the_logged_evaluations(tmp_path: 
     out = tmp_path / "run"
     command = [sys.executable, "-m", "baselines.rl.tune", *args(out, short_params, budget=400)]
     command[command.index("--jobs") + 1] = "2"
-    proc = subprocess.Popen(
-        command,
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,  # its own process group, as a terminal's foreground job
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
     log = out / "evaluations.jsonl"
-    deadline = time.monotonic() + 120
-    while not (log.exists() and log.read_text(encoding="utf-8").count("\n") >= 2) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    logged = len(RunLog(out, "random").records())
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends: the main process and its workers
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "Traceback" not in err, err
+    logged: list[int] = []
+
+    def ready() -> bool:  # two evaluations logged: note how many, then interrupt
+        if log.exists() and log.read_text(encoding="utf-8").count("\n") >= 2:
+            logged.append(len(RunLog(out, "random").records()))
+            return True
+        return False
+
+    code, err, _ = interrupted(command, ROOT, {**os.environ, "PYTHONPATH": str(ROOT)}, ready, 120)
+    assert code == 130 and "Traceback" not in err, err
     message = [line for line in err.splitlines() if "resume with:" in line]
     assert len(message) == 1
-    assert len(RunLog(out, "random").records()) >= logged >= 2
+    assert len(RunLog(out, "random").records()) >= logged[0] >= 2
     resume = shlex.split(message[0].split("resume with: ")[1])
     assert resume[:3] == ["python", "-m", "baselines.rl.tune"]
     cfg = tune.parse_args(resume[3:])

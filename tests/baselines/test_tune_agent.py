@@ -14,13 +14,13 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from interrupt import interrupted
 from test_rl_distributed import postgres_url  # noqa: F401 - the temporary PostgreSQL server fixture
 
 from baselines.rl.agent_evaluator import AgentEvaluator, values_of
@@ -150,29 +150,11 @@ def test_an_interrupted_tuning_completes_its_budget_without_repeating(tmp_path: 
     out, budget = tmp_path / "run", 12
     cmd = tune_command(tmp_path, out, budget=budget)
     delayed = {**ENV, "AGENT_DELAY_S": "0.5"}  # room for the interruption between two episodes
-    proc = subprocess.Popen(
-        cmd,
-        cwd=ROOT,
-        env=delayed,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,  # fmt: skip
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # as a terminal would
     episodes = out / "episodes.jsonl"
-    try:
-        end = time.monotonic() + SUBPROCESS_S
-        while not (episodes.exists() and len(episodes.read_text().splitlines()) >= 3):
-            assert time.monotonic() < end and proc.poll() is None, "no episode was run"
-            time.sleep(0.1)
-        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130
+    code, err, _ = interrupted(
+        cmd, ROOT, delayed, lambda: episodes.exists() and len(episodes.read_text().splitlines()) >= 3, SUBPROCESS_S
+    )
+    assert code == 130
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("tune-agent: interrupted;"), err
     deadline = time.monotonic() + 10
