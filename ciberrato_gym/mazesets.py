@@ -59,15 +59,8 @@ def resolve_mazes(spec: str) -> list[Path]:
 def episode_files(lab: Path, grid: Path | None, params: Path | None) -> tuple[Path, Path, Path]:
     """The (lab, grid, params) an episode uses, each parsed and cross-checked so that a bad file
     fails before any episode runs. Without ``grid``/``params``: the lab's own (naming rule)."""
-    from ciberrato_gym.formats import (
-        FormatError,
-        check_grid_in_lab,
-        parse_grid,
-        parse_lab,
-        parse_params,
-        require_finite_run,
-    )
-    from ciberrato_gym.mazegen import grid_for
+    from .formats import FormatError, check_grid_in_lab, parse_grid, parse_lab, parse_params, require_finite_run
+    from .mazegen import grid_for
 
     parsed_lab = parse_lab(lab)
     if grid is None:
