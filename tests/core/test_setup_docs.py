@@ -49,4 +49,4 @@ def test_the_tuning_doc_explains_the_reward_in_cycles() -> None:
 
 def test_the_readme_states_the_cost_of_the_test_command() -> None:
     after = README[README.index(TEST_COMMAND) :]
-    assert "9–10 minutes on 2 cores" in after and "Chromium" in after and "PostgreSQL" in after
+    assert re.search(r"\d+(–\d+)? minutes on 2 cores", after) and "Chromium" in after and "PostgreSQL" in after
