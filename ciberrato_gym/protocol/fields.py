@@ -17,18 +17,26 @@ MAX_ID = 10**6  # a robot or sensor Id beyond this is a malformed datagram, not 
 # The robot's LED fields and their attribute names, in the order Measures write them.
 LED_FIELDS = (("end_led", "EndLed"), ("returning_led", "ReturningLed"), ("visiting_led", "VisitingLed"))
 LED_ATTRS = tuple(attr for _, attr in LED_FIELDS)
+_NUMBERS: dict[str, float] = {}  # finite numbers already read: a robot's readings repeat cycle after cycle
+_NUMBERS_CAP = 4096  # emptied when full, so that a flood of distinct values costs no memory
 
 
 def number(raw: str | None, what: str) -> float | None:
     """A finite number attribute, ``None`` when absent."""
     if raw is None:
         return None
+    known = _NUMBERS.get(raw)
+    if known is not None:
+        return known
     try:
         value = parse_number(raw)
     except ValueError:
         raise ProtocolError(f"{what}={raw!r} is not a number") from None
     if not math.isfinite(value):
         raise ProtocolError(f"{what}={raw!r} is not finite")
+    if len(_NUMBERS) >= _NUMBERS_CAP:
+        _NUMBERS.clear()
+    _NUMBERS[raw] = value
     return value
 
 

@@ -30,8 +30,8 @@ def decode(data: bytes, limit: int) -> ET.Element:
     data = data.rstrip(b"\0")
     if not data.strip():
         raise ProtocolError("empty datagram")
-    upper = data.upper()
-    if any(word in upper for word in _FORBIDDEN):
+    # every forbidden word begins with "<!", which upper() leaves alone: most datagrams skip the scan
+    if b"<!" in data and any(word in data.upper() for word in _FORBIDDEN):
         raise ProtocolError("DTDs and entity declarations are not accepted")
     try:
         data.decode("utf-8")
