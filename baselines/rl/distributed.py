@@ -344,19 +344,30 @@ def _terminated(signum: int, frame: Any) -> None:
 
 def _unraisable(hook: Any) -> None:
     """A SIGTERM that lands inside a C callback (pymunk's ffi.gc freeing a body) cannot unwind
-    from there: Python reports the SystemExit as "Exception ignored" and goes on. Ask again, so
-    the stop unwinds at the next bytecode, silently; anything else goes to the usual hook."""
+    from there: Python would report the SystemExit as "Exception ignored" and go on. Swallow it
+    and ask again in 10 ms (SIGALRM, :func:`_stop_again`), when the worker is back in Python code;
+    anything else goes to the usual hook. (Re-sending SIGTERM here would raise inside this hook.)"""
     if isinstance(hook.exc_value, SystemExit) and _TERMINATED:
-        os.kill(os.getpid(), _TERMINATED[-1])
+        signal.setitimer(signal.ITIMER_REAL, 0.01)
         return
     sys.__unraisablehook__(hook)
+
+
+def _stop_again(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + _TERMINATED[0])
+
+
+def _stop_on_sigterm() -> None:
+    """A worker's stop: SIGTERM unwinds (failing the running trial), even from inside a C callback."""
+    signal.signal(signal.SIGTERM, _terminated)
+    signal.signal(signal.SIGALRM, _stop_again)
+    sys.unraisablehook = _unraisable
 
 
 def _child(target: Callable[..., Any], args: tuple[Any, ...]) -> None:
     """A worker process: Ctrl-C is the main process's to report; SIGTERM unwinds (failing the running trial)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _terminated)
-    sys.unraisablehook = _unraisable
+    _stop_on_sigterm()
     try:
         target(*args)
     except BaseException:

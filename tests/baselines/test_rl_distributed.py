@@ -269,3 +269,20 @@ def test_a_trial_of_another_machine_is_failed_when_its_heartbeat_stops(postgres_
     time.sleep(2.5)  # past the grace period, with no heartbeat since the claim
     fail_stale(study)
     assert study.get_trials(deepcopy=False)[0].state == TrialState.FAIL
+
+
+def test_a_stop_that_lands_inside_a_c_callback_still_ends_the_worker_silently() -> None:
+    # A SIGTERM raised inside pymunk's ffi.gc callback reaches Python as an unraisable SystemExit;
+    # the worker must still end with 128 + SIGTERM and print nothing (the Ctrl-C line stays alone).
+    code = (
+        "import sys, time, types\n"
+        "from baselines.rl import distributed as d\n"
+        "d._stop_on_sigterm()\n"
+        "d._TERMINATED.append(15)\n"
+        "sys.unraisablehook(types.SimpleNamespace(exc_value=SystemExit(143), exc_type=SystemExit,\n"
+        "    exc_traceback=None, err_msg=None, object=None))\n"
+        "time.sleep(10)\n"
+        "sys.exit(0)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 128 + 15 and done.stderr == "", done.stderr
