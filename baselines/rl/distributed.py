@@ -302,6 +302,7 @@ class Worker:
 
         heartbeat, values = _Heartbeat(self.study, trial), []
         try:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOPS)  # a stop held by run() lands here
             for k in range(self.n_steps):
                 if k > 0 and not self._may_step():
                     trial.set_user_attr("cut_by_budget", True)
@@ -325,8 +326,12 @@ class Worker:
         """Work until the study's budget is spent; returns the trials this worker ran."""
         n = 0
         while not self.finished():
+            # A stop asked for while a trial is being created waits until the trial is ours to
+            # fail (run_trial lets it in), so that no stop leaves a trial RUNNING with no owner.
+            signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)
             trial = self._ask()
             if trial is None:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOPS)
                 time.sleep(POLL_S)
                 continue
             self.run_trial(trial)
@@ -335,6 +340,7 @@ class Worker:
 
 
 _TERMINATED: list[int] = []  # the signal that asked this worker to stop, once it has
+_STOPS = {signal.SIGTERM, signal.SIGALRM}  # a worker's stop, and its repeat (_unraisable)
 
 
 def _terminated(signum: int, frame: Any) -> None:
