@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -126,14 +127,21 @@ def test_ctrl_c_stops_racing_with_one_line_and_the_same_command_finishes_the_bud
     assert code == 130
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("racing: interrupted;") and "--out" in lines[0], err
+    deadline = time.monotonic() + 5  # the spawn context's helper ends when it sees the main process gone
+    while _live_in_group(group) and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert not _live_in_group(group), "a worker outlived the interrupted run"
     import optuna
     from optuna.trial import TrialState
 
-    from baselines.rl.distributed import make_storage
+    from baselines.rl.distributed import OWNER, make_storage, owner_gone
 
     study = optuna.load_study(study_name="ciberrato-racing", storage=make_storage(f"journal://{out / 'optuna.log'}"))
-    assert not study.get_trials(states=(TrialState.RUNNING,)), "the stopped workers left trials running"
+    # A stop that lands inside the storage's own write can leave its trial RUNNING; then with no
+    # owner or one that is gone, which the rerun fails (distributed.fail_stale).
+    running = study.get_trials(states=(TrialState.RUNNING,))
+    left = [t for t in running if OWNER in t.user_attrs and not owner_gone(t.user_attrs[OWNER])]
+    assert not left, "the stopped workers left trials running with a live owner"
     rerun = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr
     best = json.loads((out / "best.json").read_text())
