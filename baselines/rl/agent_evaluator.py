@@ -5,7 +5,7 @@
 parameters, Python's shortest float text otherwise) go to the agent's environment and fill the
 ``{NAME}`` placeholders of its command. Every run binds its own free loopback address, so several
 worker processes evaluate at once. A crash, a hang or a run the grader could not do comes back as
-an imperfect result (cost SimTime + ``IMPERFECT_COST``), never as an exception: one bad candidate
+an imperfect result (cost SimTime + ``IMPERFECT_COST`` × (1 + shortfall)), never as an exception: one bad candidate
 must not stop a study.
 """
 

@@ -26,9 +26,26 @@ from .space import HAND_VECTOR, PARAM_NAMES, params_to_dict, vector_to_params
 IMPERFECT_COST = 5000.0  # a whole C4 run's time
 
 
+def shortfall(result: dict[str, Any]) -> float:
+    """How far an episode is from perfect, in [0, 1]: the mean of its four shortfalls (not finished at the
+    start, the map score's missing share, the path score's, collisions up to 10)."""
+    map_share = result["map_score"] / result["map_max"] if result["map_max"] > 0 else 0.0
+    terms = (
+        0.0 if result["finished_at_start"] else 1.0,
+        1.0 - min(max(map_share, 0.0), 1.0),
+        1.0 - min(max(result["path_score"], 0.0), 1.0),
+        min(result["collisions"], 10) / 10,
+    )
+    return sum(terms) / len(terms)
+
+
 def episode_cost(result: dict[str, Any]) -> float:
-    """Cycles, plus ``IMPERFECT_COST`` unless the episode is perfect: one imperfect episode outweighs any saving."""
-    return result["cycles"] + (0.0 if perfect(result) else IMPERFECT_COST)
+    """Cycles, plus ``IMPERFECT_COST`` × (1 + ``shortfall``) unless the episode is perfect: one imperfect
+    episode outweighs any saving, and the shortfall tells failures apart (a crash costs more than one
+    collision), so that successive halving is not left with ties among failing candidates."""
+    if perfect(result):
+        return float(result["cycles"])
+    return result["cycles"] + IMPERFECT_COST * (1.0 + shortfall(result))
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,10 @@ The protocol (docs/tuning.md, "Racing"):
 
 * **Common random numbers.** ``--episodes`` (maze, seed) pairs are drawn once with ``--seed``
   from the training split (distinct mazes); every candidate runs them in the same order.
-* **Cost that requires perfection.** An episode costs its cycles, plus ``IMPERFECT_COST`` unless
-  it finished at the start with the full map score, path score 1 and no collision — so one
-  imperfect episode outweighs any saving the others can make (``baselines.rl.evaluator``).
+* **Cost that requires perfection.** An episode costs its cycles, plus ``IMPERFECT_COST`` × (1 +
+  its shortfall, 0…1) unless it finished at the start with the full map score, path score 1 and no
+  collision — so one imperfect episode outweighs any saving the others can make, and failures are
+  told apart rather than tied (``baselines.rl.evaluator``).
 * **Racing.** A candidate reports its mean cost after each episode; optuna's
   ``SuccessiveHalvingPruner`` (asynchronous, reduction factor 3, first rung after one episode)
   stops it at a rung unless it is in the best third there. The budget counts episodes,

@@ -41,7 +41,19 @@ def test_a_perfect_episode_costs_its_cycles() -> None:
 )
 def test_every_imperfection_costs_more_than_any_perfect_run(flaw: dict) -> None:
     # the slowest perfect run takes the whole SimTime of C4 (5000 cycles)
-    assert episode_cost({**PERFECT, **flaw}) == 2400 + IMPERFECT_COST > episode_cost({**PERFECT, "cycles": 5000})
+    cost = episode_cost({**PERFECT, **flaw})
+    assert 2400 + IMPERFECT_COST < cost <= 2400 + 2 * IMPERFECT_COST
+    assert cost > episode_cost({**PERFECT, "cycles": 5000})
+
+
+def test_a_worse_failure_costs_more_than_a_lesser_one() -> None:
+    # the same cycles: one collision < ten collisions < ten collisions and half the map < no run at all
+    one = {**PERFECT, "collisions": 1}
+    ten = {**PERFECT, "collisions": 10}
+    half = {**ten, "map_score": 1575.0}
+    nothing = {**PERFECT, "finished_at_start": False, "map_score": 0.0, "path_score": 0.0, "collisions": 0}
+    assert episode_cost(one) < episode_cost(ten) < episode_cost(half)
+    assert episode_cost(one) < episode_cost(nothing) <= 2400 + 2 * IMPERFECT_COST
 
 
 def test_race_episodes_are_fixed_by_the_seed_and_spread_over_training_mazes() -> None:
