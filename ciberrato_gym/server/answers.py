@@ -24,10 +24,17 @@ Either way the server stops waiting after the answer timeout.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import platform
 from dataclasses import dataclass
 from enum import Enum
+
+try:  # POSIX only: elsewhere the watch is never made (no /proc)
+    import fcntl
+    import termios
+except ImportError:  # pragma: no cover - Windows
+    fcntl = termios = None  # type: ignore[assignment]
 
 QUIET_FLOOR_S = 0.005  # the shortest quiet period of the clock rule
 QUIET_CAP_S = 0.1  # the longest one
@@ -67,9 +74,9 @@ def _udp_inode(port: int) -> str | None:
     return None
 
 
-def find_owner(port: int) -> tuple[int, str] | None:
-    """The PID of the local process whose UDP socket is bound to ``port``, and the socket's
-    inode; or None."""
+def find_owner(port: int) -> tuple[int, str, int] | None:
+    """The PID of the local process whose UDP socket is bound to ``port``, the socket's inode and
+    its file descriptor number in that process; or None."""
     inode = _udp_inode(port)
     if inode is None or inode == "0":
         return None
@@ -84,10 +91,59 @@ def find_owner(port: int) -> tuple[int, str] | None:
         for fd in fds:
             try:
                 if os.readlink(f"/proc/{pid}/fd/{fd}") == target:
-                    return int(pid), inode
+                    return int(pid), inode, int(fd)
             except OSError:
                 continue
     return None
+
+
+_SYS_PIDFD_GETFD = 438  # the same number on x86_64 and aarch64 (Linux ≥ 5.6)
+
+
+class _SocketQueue:
+    """The agent's own socket, duplicated into the server with ``pidfd_getfd``, so that its receive
+    queue is one ``FIONREAD`` (about 2 µs) instead of a parse of ``/proc/net/udp`` (about 60 µs, half
+    of a sync cycle's wait). Where the kernel or its permissions refuse, ``fd`` stays None and the
+    watch reads ``/proc/net/udp`` as before. The duplicate is close-on-exec and is closed with the watch.
+    """
+
+    def __init__(self, pid: int, fd: int) -> None:
+        self.fd: int | None = None
+        self._link, self._inode_text = f"/proc/{pid}/fd/{fd}", ""
+        self._buf = bytearray(4)
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            pidfd = os.pidfd_open(pid)
+            try:
+                dup = libc.syscall(_SYS_PIDFD_GETFD, pidfd, fd, 0)
+            finally:
+                os.close(pidfd)
+            if dup >= 0:
+                self.fd = dup
+                self._inode_text = os.readlink(self._link)
+
+    def unread(self) -> bool | None:
+        """Is a datagram queued unread on the agent's socket (False once the agent has closed it)?
+        None: cannot tell (no duplicate)."""
+        if self.fd is None:
+            return None
+        try:
+            fcntl.ioctl(self.fd, termios.FIONREAD, self._buf)
+        except OSError:
+            return None
+        if self._buf == b"\0\0\0\0":
+            return False
+        try:  # something is queued: is the agent still holding the socket, or has it closed it
+            # (our duplicate keeps a closed socket's queue alive: the agent will never read it)?
+            return os.readlink(self._link) == self._inode_text
+        except OSError:
+            return False
+
+    def close(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
 
 
 class _ProcFile:
@@ -153,10 +209,11 @@ class ProcessWatch:
     ``exclude`` is the server's own thread id, for agents that run in the server's process.
     """
 
-    def __init__(self, pid: int, inode: str, exclude: int | None = None) -> None:
+    def __init__(self, pid: int, inode: str, exclude: int | None = None, fd: int | None = None) -> None:
         self.pid, self.exclude = pid, exclude
         self._inode = f" {inode} "
         self._udp = _ProcFile("/proc/net/udp")
+        self._queue = _SocketQueue(pid, fd) if fd is not None else None
         # in the server's own process a thread waiting on a lock may wait for the interpreter
         # lock the server holds: it is busy. Elsewhere a lock waiter is a helper thread (a JVM's).
         self.own = pid == os.getpid()
@@ -170,7 +227,7 @@ class ProcessWatch:
         owner = find_owner(port)
         if owner is None:
             return None
-        watch = cls(owner[0], owner[1], exclude)
+        watch = cls(owner[0], owner[1], exclude, fd=owner[2])
         watch.snapshot()
         if any(t.syscall.read() is not None for t in watch._threads.values()):
             return watch
@@ -201,6 +258,9 @@ class ProcessWatch:
 
     def _unread(self) -> bool:
         """Is a datagram (the Measures) still queued, unread, on the agent's socket?"""
+        queued = self._queue.unread() if self._queue is not None else None
+        if queued is not None:
+            return queued
         table = self._udp.read()
         at = table.find(self._inode) if table else -1
         if table is None or at < 0:
@@ -256,6 +316,8 @@ class ProcessWatch:
             thread.close()
         self._threads.clear()
         self._udp.close()
+        if self._queue is not None:
+            self._queue.close()
 
 
 @dataclass
