@@ -343,6 +343,18 @@ _TERMINATED: list[int] = []  # the signal that asked this worker to stop, once i
 _STOPS = {signal.SIGTERM, signal.SIGALRM}  # a worker's stop, and its repeat (_unraisable)
 
 
+@contextmanager
+def stops_held() -> Iterator[None]:
+    """Hold a worker's stop (SIGTERM, and its SIGALRM repeat) while a trial is created and labelled:
+    a stop between optuna's ``ask`` and the trial's labels would leave a RUNNING trial that no rerun
+    knows to fail. The held stop lands as the block ends."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOPS)
+
+
 def _terminated(signum: int, frame: Any) -> None:
     _TERMINATED.append(signum)
     raise SystemExit(128 + signum)

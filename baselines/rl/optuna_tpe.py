@@ -22,7 +22,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .config import RunConfig, evaluate_action, record
-from .distributed import spawn_workers
+from .distributed import spawn_workers, stops_held
 from .gains import GAIN_NAMES, HAND_ACTION
 from .log import RunLog
 
@@ -105,7 +105,7 @@ def _machine_lock(cfg: RunConfig):
 def _ask(cfg: RunConfig, study: Any) -> Any | None:
     from optuna.distributions import FloatDistribution
 
-    with _machine_lock(cfg):
+    with _machine_lock(cfg), stops_held():  # the trial is labelled with this run before a stop lands
         if _live_trials(study) >= cfg.evaluations:
             return None
         trial = study.ask({name: FloatDistribution(-1.0, 1.0) for name in trial_params(HAND_ACTION)})

@@ -286,3 +286,22 @@ def test_a_stop_that_lands_inside_a_c_callback_still_ends_the_worker_silently() 
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 128 + 15 and done.stderr == "", done.stderr
+
+
+def test_a_stop_sent_while_a_trial_is_labelled_lands_after_the_labels() -> None:
+    """optuna_tpe's ``_ask`` holds stops (``stops_held``): a SIGTERM sent between ``ask`` and the trial's
+    labels lands once they are set, so a rerun can tell the stopped run's RUNNING trial by its label."""
+    code = """
+import os, signal, sys
+from baselines.rl.distributed import stops_held
+def stop(signum, frame):
+    print("stopped", flush=True)
+    raise SystemExit(143)
+signal.signal(signal.SIGTERM, stop)
+with stops_held():
+    os.kill(os.getpid(), signal.SIGTERM)
+    print("labelled", flush=True)
+print("not reached", flush=True)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert done.stdout.split() == ["labelled", "stopped"] and done.returncode == 143
