@@ -237,6 +237,15 @@ class CiberRatoEnv(gym.Env):
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        repeated = self._step_begin(action)
+        if repeated is not None:
+            return repeated
+        self.sim.step()
+        return self._step_end()
+
+    def _step_begin(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]] | None:
+        """A step up to the simulator's cycle: the action checked and queued; after the end,
+        the repeated outcome instead (the vector env runs the cycles of N envs in between)."""
         if self._robot is None:
             raise RuntimeError("call reset() before step()")
         a = check.check_action(action, self._n_actions)  # checked after the end too
@@ -253,7 +262,10 @@ class CiberRatoEnv(gym.Env):
         for name, value in zip(self.leds, a[2:]):
             setattr(act, f"{name}_led", bool(value > 0))
         self.sim.queue_action(1, act)
-        self.sim.step()
+        return None
+
+    def _step_end(self) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """A step after the simulator's cycle: outcome, info, reward and observation."""
         robot = self.robot
         self.trail.append((robot.x, robot.y))
         terminated = self._terminated()

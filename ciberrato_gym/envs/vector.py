@@ -22,15 +22,20 @@ as it was.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
+import pymunk
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..physics.batch_ir import BatchIR
+from ..physics.robot import Robot
+from ..physics.simulator import Simulator
+from ..physics.world import World
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -63,7 +68,13 @@ class CiberRatoVectorEnv(VectorEnv):
         "render_modes": CiberRatoEnv.metadata["render_modes"],
     }
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        ir_kernel: Callable[[World], IRKernel] | None = BatchIR,
+        **kwargs: Any,
+    ) -> None:
         self.num_envs = _check_count("num_envs", num_envs)
         self.max_episode_steps = (
             None if max_episode_steps is None else _check_count("max_episode_steps", max_episode_steps)
@@ -82,6 +93,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
+        self.ir_kernel = ir_kernel
 
     # --- gymnasium API -------------------------------------------------------------------------
 
@@ -110,11 +122,19 @@ class CiberRatoVectorEnv(VectorEnv):
         truncated = np.zeros(n, dtype=np.bool_)
         infos: list[Info | None] = [None] * n
         obs = self._obs
+        stepping: list[int] = []  # sub-envs whose simulator takes a cycle this step
         for i, env in enumerate(self.envs):
             if self._ended[i]:
                 obs[i], infos[i] = env.reset()
+                continue
+            repeated = env._step_begin(rows[i])
+            if repeated is None:
+                stepping.append(i)
             else:
-                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(rows[i])
+                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
+        self._cycle([self.envs[i].sim for i in stepping])
+        for i in stepping:
+            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = self.envs[i]._step_end()
         if self.max_episode_steps is not None:
             self._elapsed = np.where(self._ended, 0, self._elapsed + 1)
             truncated |= self._elapsed >= self.max_episode_steps
@@ -140,6 +160,62 @@ class CiberRatoVectorEnv(VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
             env.close()
+
+    # --- the simulators' cycle, batched ---------------------------------------------------------
+
+    @property
+    def ir_kernel(self) -> Callable[[World], IRKernel] | None:
+        """The IR cone distances of many lone robots in one world: ``ir_kernel(world).distances(
+        poses, angles)`` is ``ir_distances(world, x, y, theta, angles)`` for each ``(x, y, theta)``,
+        bit for bit (default :class:`~ciberrato_gym.physics.batch_ir.BatchIR`, numpy). ``None``:
+        each simulator senses on its own, the scalar path."""
+        return self._ir_kernel
+
+    @ir_kernel.setter
+    def ir_kernel(self, factory: Callable[[World], IRKernel] | None) -> None:
+        if factory is not None and not callable(factory):
+            raise ValueError(f"ir_kernel must be None or a callable world -> kernel, got {factory!r}")
+        self._ir_kernel = factory
+        self._kernels: list[IRKernel] = []  # built per lab geometry on first use
+        self._kernel_of_world: dict[int, int] = {}
+        self._kernel_of_geometry: dict[tuple[object, ...], int] = {}
+        self._worlds: list[World] = []
+
+    def _cycle(self, sims: Sequence[Simulator]) -> None:
+        """``Simulator.step()`` of each of ``sims``, phase by phase: every motion, then the IR
+        distances of all lone robots at once per lab (``ir_kernel``), then each sim's sensing
+        (its own noise draws, in its own order) and its scoring and states."""
+        cycles = [sim.step_motion() for sim in sims]
+        known: list[dict[int, list[float]] | None] = [None] * len(sims)
+        if self._ir_kernel is not None:
+            groups: dict[tuple[int, tuple[float, ...]], list[tuple[int, Robot]]] = {}
+            for k, (sim, cycle) in enumerate(zip(sims, cycles)):
+                robot = sim.lone_sensing(cycle)
+                if robot is not None:
+                    key = (self._kernel_index(sim.world), robot.ir_angles)
+                    groups.setdefault(key, []).append((k, robot))
+            for (index, angles), members in groups.items():
+                poses = [(r.x, r.y, r.theta) for _, r in members]
+                for (k, robot), dists in zip(members, self._kernels[index].distances(poses, angles)):
+                    known[k] = {robot.id: dists}
+        for sim, cycle, ir in zip(sims, cycles, known):
+            sim.step_sense(cycle, ir)
+            sim.step_finish(cycle)
+
+    def _kernel_index(self, world: World) -> int:
+        """The IR kernel of ``world``'s geometry: sub-envs in the same lab share one (each
+        simulator builds its own World, so worlds are matched by their walls)."""
+        index = self._kernel_of_world.get(id(world))
+        if index is None:
+            key = _geometry(world)
+            index = self._kernel_of_geometry.get(key)
+            if index is None:
+                assert self._ir_kernel is not None
+                index = self._kernel_of_geometry[key] = len(self._kernels)
+                self._kernels.append(self._ir_kernel(world))
+            self._kernel_of_world[id(world)] = index
+            self._worlds.append(world)  # keeps id(world) unique while it is a key
+        return index
 
     # --- helpers -------------------------------------------------------------------------------
 
@@ -185,6 +261,22 @@ class CiberRatoVectorEnv(VectorEnv):
         ``concatenate`` calls, costs more than the rest of the step's batching at small N)."""
         obs = self._obs
         return {key: np.array([o[key] for o in obs], dtype=dtype) for key, dtype in self._obs_dtypes}
+
+
+class IRKernel(Protocol):
+    """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface)."""
+
+    def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]: ...
+
+
+def _geometry(world: World) -> tuple[object, ...]:
+    """What an IR kernel depends on: the solid edges in their order, the vertices, the ray length."""
+    edges = tuple(
+        (s.a.x, s.a.y, s.b.x, s.b.y, s.normal.x, s.normal.y)
+        for s in world.space.shapes
+        if isinstance(s, pymunk.Segment)
+    )
+    return (edges, world.vertices.shape, world.vertices.tobytes(), world.ray_length)
 
 
 def _check_count(name: str, value: Any) -> int:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol
 
@@ -82,6 +83,15 @@ class _Noise:
             self.u = self._u[i : i + _CHUNK].tolist()
         self.i += 1
         return self.z[k], self.u[k]
+
+
+@dataclass
+class Cycle:
+    """One cycle between its phases: the robots it steps and their noise draws (Simulator.step)."""
+
+    robots: list[Robot]
+    draws: dict[int, tuple[list[float], list[float]]]
+    at_start: bool  # Time 0: every robot stands on its grid slot
 
 
 class Simulator:
@@ -195,7 +205,20 @@ class Simulator:
             self._pending[robot_id].append(action)
 
     def step(self) -> None:
-        """One simulation cycle (§2.2 steps 1 and 5–8; network I/O belongs to the caller)."""
+        """One simulation cycle (§2.2 steps 1 and 5–8; network I/O belongs to the caller).
+
+        The composition of three phases, so that a vector env can run each phase for many
+        simulators in turn and compute the sensing queries of all of them at once in between:
+        :meth:`step_motion` (actions, noise draws, motion, collisions, commit), :meth:`step_sense`
+        (the sensors) and :meth:`step_finish` (messages, scoring, states).
+        """
+        cycle = self.step_motion()
+        self.step_sense(cycle)
+        self.step_finish(cycle)
+
+    def step_motion(self) -> Cycle:
+        """Phase A of a cycle: this cycle's actions, every robot's noise draws (in robot order,
+        always the same count), and if running the move, the collisions and the commit."""
         robots = list(self.active_robots())
         for robot in robots:
             robot.requests.clear()
@@ -215,9 +238,24 @@ class Simulator:
             self._check_collisions(robots)
             for robot in robots:
                 robot.commit()
-        at_start = self.time == 0  # before the first move every robot stands on its grid slot
-        for robot in robots:
-            self._sense(robot, draws[robot.id], start=at_start)
+        return Cycle(robots, draws, self.time == 0)  # before the first move every robot stands on its slot
+
+    def lone_sensing(self, cycle: Cycle) -> Robot | None:
+        """The robot whose IR distances a caller may compute for this cycle's :meth:`step_sense`
+        (``ir_distances`` of its pose, no other robot: the batched kernels' case), else ``None``."""
+        if len(cycle.robots) != 1 or len(self.robots) != 1 or cycle.at_start:
+            return None
+        return cycle.robots[0]
+
+    def step_sense(self, cycle: Cycle, ir: dict[int, list[float]] | None = None) -> None:
+        """Phase B: every robot's sensors from its committed pose and this cycle's draws.
+        ``ir``: robot id → IR cone distances already computed for it (see :meth:`lone_sensing`)."""
+        for robot in cycle.robots:
+            self._sense(robot, cycle.draws[robot.id], cycle.at_start, None if ir is None else ir.get(robot.id))
+
+    def step_finish(self, cycle: Cycle) -> None:
+        """Phase C: messages, collision counts and the live score, then the robot states."""
+        robots = cycle.robots
         self._deliver_messages(robots)
         if self.state is SimState.RUNNING:
             for robot in robots:
@@ -230,12 +268,17 @@ class Simulator:
                 robot.score.collision = robot.collided
         self._update_state(robots)
 
-    def _sense(self, robot: Robot, draws: tuple[list[float], list[float]], start: bool = False) -> None:
+    def _sense(
+        self,
+        robot: Robot,
+        draws: tuple[list[float], list[float]],
+        start: bool = False,
+        dists: list[float] | None = None,
+    ) -> None:
         """Update one robot's sensors with this cycle's noise draws (also at registration, so
-        the Time 0 Measures are as noisy as every later one)."""
+        the Time 0 Measures are as noisy as every later one); ``dists``: its IR distances if known."""
         others = [(o.x, o.y) for o in self.active_robots() if o is not robot] if len(self.robots) > 1 else ()
-        dists = None
-        if start and not others:
+        if dists is None and start and not others:
             key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
             cached = self._start_ir.get(key)
             if cached is None:
