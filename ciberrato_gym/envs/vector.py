@@ -26,12 +26,12 @@ from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
-import pymunk
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..formats.lab import Lab
 from ..physics.batch_ir import BatchIR
 from ..physics.robot import Robot
 from ..physics.simulator import Simulator
@@ -107,6 +107,9 @@ class CiberRatoVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             if mask[i]:
                 self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
+        if self._ir_kernel is not None:  # built here, once per lab, not in the first step
+            for env in self.envs:
+                self._kernel_index(env.sim.world)
         self._ended[mask] = False
         self._elapsed[mask] = 0
         self._was_reset = True
@@ -178,7 +181,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self._ir_kernel = factory
         self._kernels: list[IRKernel] = []  # built per lab geometry on first use
         self._kernel_of_world: dict[int, int] = {}
-        self._kernel_of_geometry: dict[tuple[object, ...], int] = {}
+        self._kernel_of_lab: dict[Lab, int] = {}
         self._worlds: list[World] = []
 
     def _cycle(self, sims: Sequence[Simulator]) -> None:
@@ -203,15 +206,14 @@ class CiberRatoVectorEnv(VectorEnv):
             sim.step_finish(cycle)
 
     def _kernel_index(self, world: World) -> int:
-        """The IR kernel of ``world``'s geometry: sub-envs in the same lab share one (each
-        simulator builds its own World, so worlds are matched by their walls)."""
+        """The IR kernel of ``world``'s lab: sub-envs in the same lab share one (each simulator
+        builds its own World, a pure function of its lab, so worlds are matched by lab value)."""
         index = self._kernel_of_world.get(id(world))
         if index is None:
-            key = _geometry(world)
-            index = self._kernel_of_geometry.get(key)
+            index = self._kernel_of_lab.get(world.lab)
             if index is None:
                 assert self._ir_kernel is not None
-                index = self._kernel_of_geometry[key] = len(self._kernels)
+                index = self._kernel_of_lab[world.lab] = len(self._kernels)
                 self._kernels.append(self._ir_kernel(world))
             self._kernel_of_world[id(world)] = index
             self._worlds.append(world)  # keeps id(world) unique while it is a key
@@ -267,16 +269,6 @@ class IRKernel(Protocol):
     """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface)."""
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]: ...
-
-
-def _geometry(world: World) -> tuple[object, ...]:
-    """What an IR kernel depends on: the solid edges in their order, the vertices, the ray length."""
-    edges = tuple(
-        (s.a.x, s.a.y, s.b.x, s.b.y, s.normal.x, s.normal.y)
-        for s in world.space.shapes
-        if isinstance(s, pymunk.Segment)
-    )
-    return (edges, world.vertices.shape, world.vertices.tobytes(), world.ray_length)
 
 
 def _check_count(name: str, value: Any) -> int:

@@ -44,11 +44,11 @@ from ..constants import IR_APERTURE, ROBOT_RADIUS
 from .world import World
 
 CELL = 1.0  # arena units: a corridor is 2 wide
-REACH = 2.5  # candidates within this of a cell; a sensor whose rays find nothing nearer falls back
+REACH = 4.0  # candidates within this of a cell; a sensor whose rays find nothing nearer falls back (2.5 left 1 in 7 sensors of a C4 run to the per-sensor path, 4 none, at the same cost)
 _MARGIN = 1e-6  # far more than any rounding of the distances and cell lookups involved
 _TOUCH = 1e-9  # a sensor this near an edge's line, between its ends, goes the per-sensor way
 _HALF_DIAGONAL = CELL * math.sqrt(0.5)
-CHUNK = 64  # sensors per array pass: the (sensors × 3 rays × edges) temporaries stay in cache
+CHUNK = 128  # sensors per array pass: the (sensors × 3 rays × edges) temporaries stay in cache
 
 
 class BatchIR:
@@ -77,6 +77,8 @@ class BatchIR:
         self.nx = max(1, math.ceil((float(xs.max()) - self.x0) / CELL))
         self.ny = max(1, math.ceil((float(ys.max()) - self.y0) / CELL))
         self._edges, self._vertices = self._candidates(len(segments), vertices)
+        self._edge_counts = (self._edges != len(segments)).sum(axis=1)  # real entries per cell
+        self._vertex_counts = (self._vertices != len(vertices)).sum(axis=1)
         self.last_fallbacks = 0  # sensors of the last call computed the per-sensor way
 
     def _candidates(self, n_edges: int, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,17 +117,25 @@ class BatchIR:
         geo = np.array(sensors)
         px, py, c, s = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
         dirs = np.array(rays).reshape(-1, 3, 2)
-        result: list[float] = []
-        fallbacks = []
+        n = len(sensors)
+        best = np.empty(n)
+        fallback = np.empty(n, dtype=np.bool_)
+        cell, outside = self._cells(px, py)
+        # Sensors in cells with few candidates go together: each pass is as wide as its own
+        # cells' longest list (the tables are left-packed), not the lab's.
+        order = np.argsort(self._edge_counts[cell], kind="stable")
         with np.errstate(invalid="ignore", divide="ignore"):  # NaN pads and non-finite poses
-            for lo in range(0, len(sensors), CHUNK):
-                part = slice(lo, lo + CHUNK)
-                cell, outside = self._cells(px[part], py[part])
-                best, touching = self._ray_distances(px[part], py[part], dirs[part], self._edges[cell])
-                best = self._vertex_rule(px[part], py[part], c[part], s[part], best, self._vertices[cell])
-                fallbacks.append(outside | touching | ~(best < self.reach - _MARGIN))
-                result += best.tolist()
-        fallback = np.concatenate(fallbacks)
+            for lo in range(0, n, CHUNK):
+                part = order[lo : lo + CHUNK]
+                cells = cell[part]
+                edges = self._edges[cells, : max(1, int(self._edge_counts[cells].max()))]
+                vertices = self._vertices[cells, : max(1, int(self._vertex_counts[cells].max()))]
+                ppx, ppy = px[part], py[part]
+                rays_best, touching = self._ray_distances(ppx, ppy, dirs[part], edges)
+                found = self._vertex_rule(ppx, ppy, c[part], s[part], rays_best, vertices)
+                best[part] = found
+                fallback[part] = outside[part] | touching | ~(found < self.reach - _MARGIN)
+        result: list[float] = best.tolist()
         slow = np.flatnonzero(fallback).tolist()
         for k in slow:
             result[k] = self._one_sensor(*sensors[k])
