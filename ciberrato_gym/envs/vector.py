@@ -23,7 +23,7 @@ as it was.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar, Protocol, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -33,6 +33,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..formats.lab import Lab
 from ..physics.batch_ir import BatchIR
+from ..physics.batch_los import BatchLOS
 from ..physics.robot import Robot
 from ..physics.simulator import Simulator
 from ..physics.world import World
@@ -73,6 +74,7 @@ class CiberRatoVectorEnv(VectorEnv):
         num_envs: int = 1,
         max_episode_steps: int | None = None,
         ir_kernel: Callable[[World], IRKernel] | None = BatchIR,
+        los_kernel: Callable[[World], LOSKernel] | None = BatchLOS,
         **kwargs: Any,
     ) -> None:
         self.num_envs = _check_count("num_envs", num_envs)
@@ -93,7 +95,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
-        self.ir_kernel = ir_kernel
+        self.ir_kernel, self.los_kernel = ir_kernel, los_kernel
 
     # --- gymnasium API -------------------------------------------------------------------------
 
@@ -107,7 +109,7 @@ class CiberRatoVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             if mask[i]:
                 self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
-        if self._ir_kernel is not None:  # built here, once per lab, not in the first step
+        if self._ir_kernel is not None or self._los_kernel is not None:  # built here, once per lab
             for env in self.envs:
                 self._kernel_index(env.sim.world)
         self._ended[mask] = False
@@ -176,45 +178,67 @@ class CiberRatoVectorEnv(VectorEnv):
 
     @ir_kernel.setter
     def ir_kernel(self, factory: Callable[[World], IRKernel] | None) -> None:
-        if factory is not None and not callable(factory):
-            raise ValueError(f"ir_kernel must be None or a callable world -> kernel, got {factory!r}")
-        self._ir_kernel = factory
-        self._kernels: list[IRKernel] = []  # built per lab geometry on first use
+        self._ir_kernel = _checked_kernel("ir_kernel", factory)
+        self._clear_kernels()
+
+    @property
+    def los_kernel(self) -> Callable[[World], LOSKernel] | None:
+        """The beacons' line of sight of many robots in one world: ``los_kernel(world).blocked(
+        points)`` is, per point and beacon, ``world.segment_blocked(point, beacon, its filter)``
+        (default :class:`~ciberrato_gym.physics.batch_los.BatchLOS`). ``None``: the scalar path."""
+        return self._los_kernel
+
+    @los_kernel.setter
+    def los_kernel(self, factory: Callable[[World], LOSKernel] | None) -> None:
+        self._los_kernel = _checked_kernel("los_kernel", factory)
+        self._clear_kernels()
+
+    def _clear_kernels(self) -> None:
+        self._kernels: list[tuple[IRKernel | None, LOSKernel | None]] = []  # per lab, built on first use
         self._kernel_of_world: dict[int, int] = {}
         self._kernel_of_lab: dict[Lab, int] = {}
         self._worlds: list[World] = []
 
     def _cycle(self, sims: Sequence[Simulator]) -> None:
         """``Simulator.step()`` of each of ``sims``, phase by phase: every motion, then the IR
-        distances of all lone robots at once per lab (``ir_kernel``), then each sim's sensing
-        (its own noise draws, in its own order) and its scoring and states."""
+        distances and beacon lines of sight of all lone robots at once per lab (the kernels),
+        then each sim's sensing (its own noise draws, in its own order), scoring and states."""
         cycles = [sim.step_motion() for sim in sims]
-        known: list[dict[int, list[float]] | None] = [None] * len(sims)
-        if self._ir_kernel is not None:
+        ir: list[dict[int, list[float]] | None] = [None] * len(sims)
+        blocked: list[dict[int, list[bool]] | None] = [None] * len(sims)
+        if self._ir_kernel is not None or self._los_kernel is not None:
             groups: dict[tuple[int, tuple[float, ...]], list[tuple[int, Robot]]] = {}
             for k, (sim, cycle) in enumerate(zip(sims, cycles)):
                 robot = sim.lone_sensing(cycle)
                 if robot is not None:
-                    key = (self._kernel_index(sim.world), robot.ir_angles)
-                    groups.setdefault(key, []).append((k, robot))
+                    groups.setdefault((self._kernel_index(sim.world), robot.ir_angles), []).append((k, robot))
             for (index, angles), members in groups.items():
-                poses = [(r.x, r.y, r.theta) for _, r in members]
-                for (k, robot), dists in zip(members, self._kernels[index].distances(poses, angles)):
-                    known[k] = {robot.id: dists}
-        for sim, cycle, ir in zip(sims, cycles, known):
-            sim.step_sense(cycle, ir)
+                ir_kernel, los_kernel = self._kernels[index]
+                if ir_kernel is not None:
+                    poses = [(r.x, r.y, r.theta) for _, r in members]
+                    for (k, robot), dists in zip(members, ir_kernel.distances(poses, angles)):
+                        ir[k] = {robot.id: dists}
+                if los_kernel is not None:
+                    for (k, robot), hidden in zip(members, los_kernel.blocked([(r.x, r.y) for _, r in members])):
+                        blocked[k] = {robot.id: hidden}
+        for sim, cycle, known_ir, known_blocked in zip(sims, cycles, ir, blocked):
+            sim.step_sense(cycle, known_ir, known_blocked)
             sim.step_finish(cycle)
 
     def _kernel_index(self, world: World) -> int:
-        """The IR kernel of ``world``'s lab: sub-envs in the same lab share one (each simulator
+        """The kernels of ``world``'s lab: sub-envs in the same lab share them (each simulator
         builds its own World, a pure function of its lab, so worlds are matched by lab value)."""
         index = self._kernel_of_world.get(id(world))
         if index is None:
             index = self._kernel_of_lab.get(world.lab)
             if index is None:
-                assert self._ir_kernel is not None
                 index = self._kernel_of_lab[world.lab] = len(self._kernels)
-                self._kernels.append(self._ir_kernel(world))
+                self._kernels.append(
+                    (
+                        None if self._ir_kernel is None else self._ir_kernel(world),
+                        None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
+                    )
+                )
             self._kernel_of_world[id(world)] = index
             self._worlds.append(world)  # keeps id(world) unique while it is a key
         return index
@@ -269,6 +293,21 @@ class IRKernel(Protocol):
     """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface)."""
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]: ...
+
+
+class LOSKernel(Protocol):
+    """What ``CiberRatoVectorEnv.los_kernel`` builds per world (``batch_los.BatchLOS``'s interface)."""
+
+    def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]: ...
+
+
+K = TypeVar("K")
+
+
+def _checked_kernel(name: str, factory: K) -> K:
+    if factory is not None and not callable(factory):
+        raise ValueError(f"{name} must be None or a callable world -> kernel, got {factory!r}")
+    return factory
 
 
 def _check_count(name: str, value: Any) -> int:

@@ -44,7 +44,9 @@ from ..constants import IR_APERTURE, ROBOT_RADIUS
 from .world import World
 
 CELL = 1.0  # arena units: a corridor is 2 wide
-REACH = 4.0  # candidates within this of a cell; a sensor whose rays find nothing nearer falls back (2.5 left 1 in 7 sensors of a C4 run to the per-sensor path, 4 none, at the same cost)
+REACH = (
+    4.0  # candidates within this of a cell; sensors whose rays find nothing nearer fall back (2.5: 1 in 7 in a C4 run)
+)
 _MARGIN = 1e-6  # far more than any rounding of the distances and cell lookups involved
 _TOUCH = 1e-9  # a sensor this near an edge's line, between its ends, goes the per-sensor way
 _HALF_DIAGONAL = CELL * math.sqrt(0.5)
@@ -60,14 +62,7 @@ class BatchIR:
         self.length = world.ray_length
         self.cos_aperture = world.vertex_index.cos_aperture
         segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]
-        # One NaN edge and vertex pad the candidate lists: every comparison with NaN is False.
-        nan = [math.nan]
-        self._ax = np.array([s.a.x for s in segments] + nan)
-        self._ay = np.array([s.a.y for s in segments] + nan)
-        self._bx = np.array([s.b.x for s in segments] + nan)
-        self._by = np.array([s.b.y for s in segments] + nan)
-        self._nx = np.array([s.normal.x for s in segments] + nan)
-        self._ny = np.array([s.normal.y for s in segments] + nan)
+        self._ax, self._ay, self._bx, self._by, self._nx, self._ny = segment_table(segments)
         vertices = np.asarray(world.vertices, dtype=float).reshape(-1, 2)
         self._vx = np.append(vertices[:, 0], math.nan)
         self._vy = np.append(vertices[:, 1], math.nan)
@@ -96,7 +91,7 @@ class BatchIR:
         t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
         edge_near = np.hypot(px - (ax + t * ex), py - (ay + t * ey)) <= limit
         vertex_near = np.hypot(px - vertices[None, :, 0], py - vertices[None, :, 1]) <= limit
-        return _padded(edge_near, n_edges), _padded(vertex_near, len(vertices))
+        return left_packed(edge_near, n_edges), left_packed(vertex_near, len(vertices))
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]:
         """The cone distance of each sensor (mounted at ``angles``, radians) of each robot pose
@@ -166,12 +161,8 @@ class BatchIR:
         dx, dy = (end_x - a_x)[:, :, None], (end_y - a_y)[:, :, None]  # δ = b − a
         sax, say, sbx, sby = sax[:, None], say[:, None], sbx[:, None], sby[:, None]
         nx, ny, d = nx[:, None], ny[:, None], d[:, None]
-        straddles = (dx * say - dy * sax) * (dx * sby - dy * sbx) <= 0.0
-        ad = -d
-        bd = (dx * nx + dy * ny) - d
-        crosses = straddles & (ad * bd < 0.0)
-        t = ad / (ad - bd)
-        alpha = np.where(crosses & (t < 1.0), t, np.inf).min(axis=2)  # (S, 3)
+        crosses = dx * say - dy * sax, dx * sby - dy * sbx
+        alpha = chipmunk_fractions(*crosses, nx, ny, d, dx, dy).min(axis=2)  # (S, 3)
         return (alpha * length).min(axis=1), touching
 
     def _vertex_rule(
@@ -190,7 +181,39 @@ class BatchIR:
         return world.vertex_index.nearest_in_cone(px, py, c, s, world.cone_ray_distance(px, py, phi, IR_APERTURE))
 
 
-def _padded(near: np.ndarray, pad: int) -> np.ndarray:
+def segment_table(segments: Sequence[pymunk.Segment]) -> tuple[np.ndarray, ...]:
+    """Each edge's ends a, b and unit normal n as Chipmunk stores them: six arrays ``ax, ay, bx,
+    by, nx, ny`` with one NaN edge appended, which pads candidate lists (every comparison with
+    NaN is False)."""
+    nan = [math.nan]
+    return tuple(
+        np.array([value for s in segments for value in (getattr(s, end).x, getattr(s, end).y)][axis::2] + nan)
+        for end in ("a", "b", "normal")
+        for axis in (0, 1)
+    )
+
+
+def chipmunk_fractions(
+    cross_a: np.ndarray,
+    cross_b: np.ndarray,
+    nx: np.ndarray,
+    ny: np.ndarray,
+    d: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+) -> np.ndarray:
+    """Chipmunk's radius-0 segment-vs-edge test in its own IEEE operations: the fraction ``t``
+    along a→b (δ = b − a) where it crosses the edge with ends ``A``, ``B`` relative to a,
+    normal n and ``d = A·n``, else ``inf`` (no crossing, or ``t`` not below 1). ``cross_a`` is
+    ``δx·Ay − δy·Ax``, ``cross_b`` the same of B (the ends on both sides of the segment)."""
+    straddles = cross_a * cross_b <= 0.0
+    ad = -d
+    bd = (dx * nx + dy * ny) - d
+    t = ad / (ad - bd)
+    return np.where(straddles & (ad * bd < 0.0) & (t < 1.0), t, np.inf)
+
+
+def left_packed(near: np.ndarray, pad: int) -> np.ndarray:
     """Row k: the column indices where ``near[k]`` is True, padded with ``pad`` to one width."""
     counts = near.sum(axis=1)
     width = max(1, int(counts.max()) if len(counts) else 1)

@@ -209,9 +209,10 @@ class Robot:
 
     def update_sensors(self, z: Sequence[float], u: Sequence[float], gps_offset: tuple[float, float],
                        others: Sequence[tuple[float, float]], compute_line: bool,
-                       dists: list[float] | None = None) -> None:  # fmt: skip
+                       dists: list[float] | None = None, blocked: Sequence[bool] | None = None) -> None:  # fmt: skip
         """Recompute every sensor from the committed pose (§5). ``z``: this cycle's normals;
-        ``dists``: the IR cone distances of this pose if the caller already has them."""
+        ``dists``: the IR cone distances of this pose if the caller already has them; ``blocked``:
+        per beacon, whether walls hide it from this position (``World.segment_blocked``), likewise."""
         p = self.params
         x, y, theta = self.x, self.y, self.theta
         n_ir = len(self.ir_angles)
@@ -224,7 +225,9 @@ class Robot:
         beacons: list[int | None] = []
         base = 3 + n_ir
         for b, (beacon, flt) in enumerate(zip(self.world.lab.beacons, self._beacon_filters)):
-            if flt is not None and self.world.segment_blocked((x, y), (beacon.x, beacon.y), flt):
+            if flt is not None and (
+                self.world.segment_blocked((x, y), (beacon.x, beacon.y), flt) if blocked is None else blocked[b]
+            ):
                 beacons.append(None)
                 continue
             rel = S.wrap_once(S.beacon_bearing(x, y, beacon.x, beacon.y) - theta)

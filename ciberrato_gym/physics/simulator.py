@@ -247,11 +247,24 @@ class Simulator:
             return None
         return cycle.robots[0]
 
-    def step_sense(self, cycle: Cycle, ir: dict[int, list[float]] | None = None) -> None:
+    def step_sense(
+        self,
+        cycle: Cycle,
+        ir: dict[int, list[float]] | None = None,
+        blocked: dict[int, list[bool]] | None = None,
+    ) -> None:
         """Phase B: every robot's sensors from its committed pose and this cycle's draws.
-        ``ir``: robot id → IR cone distances already computed for it (see :meth:`lone_sensing`)."""
+        ``ir``: robot id → IR cone distances already computed for it (see :meth:`lone_sensing`);
+        ``blocked``: robot id → per beacon, whether walls hide it (``World.segment_blocked``)."""
         for robot in cycle.robots:
-            self._sense(robot, cycle.draws[robot.id], cycle.at_start, None if ir is None else ir.get(robot.id))
+            rid = robot.id
+            self._sense(
+                robot,
+                cycle.draws[rid],
+                cycle.at_start,
+                None if ir is None else ir.get(rid),
+                None if blocked is None else blocked.get(rid),
+            )
 
     def step_finish(self, cycle: Cycle) -> None:
         """Phase C: messages, collision counts and the live score, then the robot states."""
@@ -274,6 +287,7 @@ class Simulator:
         draws: tuple[list[float], list[float]],
         start: bool = False,
         dists: list[float] | None = None,
+        blocked: list[bool] | None = None,
     ) -> None:
         """Update one robot's sensors with this cycle's noise draws (also at registration, so
         the Time 0 Measures are as noisy as every later one); ``dists``: its IR distances if known."""
@@ -286,7 +300,7 @@ class Simulator:
                     ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
                 )
             dists = list(cached)
-        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists)
+        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists, blocked)
 
     def _check_collisions(self, robots: list[Robot]) -> None:
         edge_distance = self.world.edge_distance
