@@ -169,3 +169,17 @@ def test_reset_mask_resets_only_the_masked_envs() -> None:
     fresh, _ = gym.make("CiberRato-C4-v0").reset(seed=8)  # env 1 gets seed + 1
     assert np.array_equal(obs["ir"][1], fresh["ir"]) and np.array_equal(obs["ir"][0], stepped["ir"][0])
     vec.close()
+
+
+def test_kernels_are_pluggable_and_the_scalar_path_stays() -> None:
+    """``ir_kernel`` / ``los_kernel`` choose the batched sensing; ``None`` is each simulator's own
+    (the scalar path): both give the same batch, step by step (a lab with beacons, noise on)."""
+    batched = gym.make_vec("CiberRato-C4-v0", num_envs=N)
+    scalar = gym.make_vec("CiberRato-C4-v0", num_envs=N, ir_kernel=None, los_kernel=None)
+    assert batched.unwrapped.ir_kernel is not None and scalar.unwrapped.ir_kernel is None
+    assert data_equivalence(batched.reset(seed=11), scalar.reset(seed=11), exact=True)
+    for actions in _actions(3, 60, 11):
+        assert data_equivalence(batched.step(actions), scalar.step(actions), exact=True)
+    with pytest.raises(ValueError, match="ir_kernel"):
+        gym.make_vec("CiberRato-C4-v0", num_envs=1, ir_kernel="numba")
+    batched.close(), scalar.close()
