@@ -110,7 +110,7 @@ class BatchIR:
         if not sensors:
             return [[] for _ in poses]
         geo = np.array(sensors)
-        px, py, c, s = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
+        px, py, cos_phi, sin_phi = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
         dirs = np.array(rays).reshape(-1, 3, 2)
         n = len(sensors)
         best = np.empty(n)
@@ -127,7 +127,7 @@ class BatchIR:
                 vertices = self._vertices[cells, : max(1, int(self._vertex_counts[cells].max()))]
                 ppx, ppy = px[part], py[part]
                 rays_best, touching = self._ray_distances(ppx, ppy, dirs[part], edges)
-                found = self._vertex_rule(ppx, ppy, c[part], s[part], rays_best, vertices)
+                found = self._vertex_rule(ppx, ppy, cos_phi[part], sin_phi[part], rays_best, vertices)
                 best[part] = found
                 fallback[part] = outside[part] | touching | ~(found < self.reach - _MARGIN)
         result: list[float] = best.tolist()
