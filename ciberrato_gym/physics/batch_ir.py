@@ -87,9 +87,7 @@ class BatchIR:
         px, py = px.reshape(-1, 1), py.reshape(-1, 1)
         limit = self.reach + _HALF_DIAGONAL + _MARGIN
         ax, ay, bx, by = (v[None, :n_edges] for v in (self._ax, self._ay, self._bx, self._by))
-        ex, ey = bx - ax, by - ay
-        t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
-        edge_near = np.hypot(px - (ax + t * ex), py - (ay + t * ey)) <= limit
+        edge_near = point_segment_distances(px, py, ax, ay, bx, by) <= limit
         vertex_near = np.hypot(px - vertices[None, :, 0], py - vertices[None, :, 1]) <= limit
         return left_packed(edge_near, n_edges), left_packed(vertex_near, len(vertices))
 
@@ -179,6 +177,16 @@ class BatchIR:
         """The scalar path of ``ir_distances`` for one sensor (rays through pymunk, vertex index)."""
         world = self.world
         return world.vertex_index.nearest_in_cone(px, py, c, s, world.cone_ray_distance(px, py, phi, IR_APERTURE))
+
+
+def point_segment_distances(
+    px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray
+) -> np.ndarray:
+    """Euclidean distance from points p to segments a–b, broadcast (not Chipmunk's operations:
+    for culling and for decisions with a margin)."""
+    ex, ey = bx - ax, by - ay
+    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
+    return np.hypot(px - (ax + t * ex), py - (ay + t * ey))
 
 
 def segment_table(segments: Sequence[pymunk.Segment]) -> tuple[np.ndarray, ...]:

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 import pymunk
 
-from .batch_ir import CELL, chipmunk_fractions, left_packed, segment_table
+from .batch_ir import CELL, chipmunk_fractions, left_packed, point_segment_distances, segment_table
 from .world import World
 
 _HALF_DIAGONAL = CELL * math.sqrt(0.5)
@@ -128,23 +128,15 @@ def _segment_distances(
     cx, cy = centres[:, 0:1], centres[:, 1:2]
     qx, qy = np.full_like(cx, beacon[0]), np.full_like(cy, beacon[1])
     ends = [
-        _point_segment(cx, cy, ax, ay, bx, by),
-        _point_segment(qx, qy, ax, ay, bx, by),
-        _point_segment(ax, ay, cx, cy, qx, qy),
-        _point_segment(bx, by, cx, cy, qx, qy),
+        point_segment_distances(cx, cy, ax, ay, bx, by),
+        point_segment_distances(qx, qy, ax, ay, bx, by),
+        point_segment_distances(ax, ay, cx, cy, qx, qy),
+        point_segment_distances(bx, by, cx, cy, qx, qy),
     ]
     distance = np.minimum.reduce(np.broadcast_arrays(*ends))
     o1 = _orient(cx, cy, qx, qy, ax, ay) * _orient(cx, cy, qx, qy, bx, by)
     o2 = _orient(ax, ay, bx, by, cx, cy) * _orient(ax, ay, bx, by, qx, qy)
     return np.where((o1 <= 0) & (o2 <= 0), 0.0, distance)
-
-
-def _point_segment(
-    px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray
-) -> np.ndarray:
-    ex, ey = bx - ax, by - ay
-    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
-    return np.hypot(px - (ax + t * ex), py - (ay + t * ey))
 
 
 def _orient(
