@@ -237,18 +237,17 @@ class CiberRatoEnv(gym.Env):
         return self._obs(), {**self._info(), "n_beacons": len(self.lab.beacons)}
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        repeated = self._step_begin(action)
+        if self._robot is None:
+            raise RuntimeError("call reset() before step()")
+        repeated = self._step_begin(check.check_action(action, self._n_actions))  # checked after the end too
         if repeated is not None:
             return repeated
         self.sim.step()
         return self._step_end()
 
-    def _step_begin(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]] | None:
-        """A step up to the simulator's cycle: the action checked and queued; after the end,
-        the repeated outcome instead (the vector env runs the cycles of N envs in between)."""
-        if self._robot is None:
-            raise RuntimeError("call reset() before step()")
-        a = check.check_action(action, self._n_actions)  # checked after the end too
+    def _step_begin(self, a: list[float]) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]] | None:
+        """A step up to the simulator's cycle, given the checked action ``a``: queued; after the
+        end, the repeated outcome instead (the vector env runs the cycles of N envs in between)."""
         if self._over is not None:  # after the end: the same outcome again, nothing earned
             if not self._warned_over:  # as Gymnasium's own envs (CartPole) do, once per episode
                 self._warned_over = True

@@ -128,11 +128,12 @@ class CiberRatoVectorEnv(VectorEnv):
         infos: list[Info | None] = [None] * n
         obs = self._obs
         stepping: list[int] = []  # sub-envs whose simulator takes a cycle this step
+        values = rows.astype(np.float64).tolist()  # each row as the scalar env's check returns it
         for i, env in enumerate(self.envs):
             if self._ended[i]:
                 obs[i], infos[i] = env.reset()
                 continue
-            repeated = env._step_begin(rows[i])
+            repeated = env._step_begin(values[i])
             if repeated is None:
                 stepping.append(i)
             else:
@@ -268,7 +269,8 @@ class CiberRatoVectorEnv(VectorEnv):
         return mask
 
     def _checked_actions(self, actions: Any) -> np.ndarray:
-        """The ``(N, A)`` batch, checked at once; a bad row is named by the scalar env's own check."""
+        """The ``(N, A)`` batch, checked at once; a bad row is named by the scalar env's own check.
+        A batch that passes has rows the scalar check passes too (shape, real, finite)."""
         array = np.asarray(actions)
         shape = (self.num_envs, self._n_actions)
         if array.shape != shape:
