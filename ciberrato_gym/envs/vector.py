@@ -215,11 +215,11 @@ class CiberRatoVectorEnv(VectorEnv):
                     groups.setdefault((self._kernel_index(sim.world), robot.ir_angles), []).append((k, robot))
             for (index, angles), members in groups.items():
                 ir_kernel, los_kernel = self._kernels[index]
-                if ir_kernel is not None:
+                if ir_kernel is not None and len(members) >= getattr(ir_kernel, "min_batch", 1):
                     poses = [(r.x, r.y, r.theta) for _, r in members]
                     for (k, robot), dists in zip(members, ir_kernel.distances(poses, angles)):
                         ir[k] = {robot.id: dists}
-                if los_kernel is not None:
+                if los_kernel is not None and len(members) >= getattr(los_kernel, "min_batch", 1):
                     for (k, robot), hidden in zip(members, los_kernel.blocked([(r.x, r.y) for _, r in members])):
                         blocked[k] = {robot.id: hidden}
         for sim, cycle, known_ir, known_blocked in zip(sims, cycles, ir, blocked):
@@ -292,7 +292,8 @@ class CiberRatoVectorEnv(VectorEnv):
 
 
 class IRKernel(Protocol):
-    """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface)."""
+    """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface);
+    an optional ``min_batch`` attribute: below that many robots the scalar path is used."""
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]: ...
 

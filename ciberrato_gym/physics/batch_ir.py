@@ -56,6 +56,10 @@ CHUNK = 128  # sensors per array pass: the (sensors × 3 rays × edges) temporar
 class BatchIR:
     """IR cone distances of lone robots (no other robot in their simulator) in one world."""
 
+    #: Fewer robots than this are better served by ``ir_distances`` one by one (measured: the
+    #: array passes' fixed cost equals 12 robots' scalar rays and vertex walks).
+    min_batch = 16
+
     def __init__(self, world: World, reach: float = REACH) -> None:
         self.world = world
         self.reach = reach

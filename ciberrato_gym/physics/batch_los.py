@@ -41,6 +41,10 @@ CHUNK = 256  # robots per array pass
 class BatchLOS:
     """Which beacons each of many robots cannot see (walls in the way), in one world."""
 
+    #: Fewer robots than this are better served by pymunk one by one (measured in a C4 lab with
+    #: 4 beacons: even at 128 robots, 10 µs a robot either way).
+    min_batch = 192
+
     def __init__(self, world: World) -> None:
         self.world = world
         segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]

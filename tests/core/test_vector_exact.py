@@ -21,8 +21,20 @@ from gymnasium.vector.utils import batch_space
 
 import ciberrato_gym  # noqa: F401  (registers the envs)
 from ciberrato_gym.envs.vector import CiberRatoVectorEnv
+from ciberrato_gym.physics.batch_ir import BatchIR
+from ciberrato_gym.physics.batch_los import BatchLOS
 
 ENV_IDS = [i for i in gym.registry if i.startswith("CiberRato")]
+
+
+@pytest.fixture(autouse=True)
+def _batched_kernels_at_any_size(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The batched sensing kernels serve only large batches by default; here they serve every
+    batch, so these N-robot runs check them against the scalar envs."""
+    monkeypatch.setattr(BatchIR, "min_batch", 1)
+    monkeypatch.setattr(BatchLOS, "min_batch", 1)
+
+
 N = 3
 STEPS = 300
 SIM_TIME = 45  # short episodes: several truncations (§2.2 SimTime) besides the Finish terminations
