@@ -66,7 +66,9 @@ class BatchIR:
         self.length = world.ray_length
         self.cos_aperture = world.vertex_index.cos_aperture
         segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]
-        self._ax, self._ay, self._bx, self._by, self._nx, self._ny = segment_table(segments)
+        table = segment_table(segments)
+        self._ax, self._ay, self._bx, self._by, self._nx, self._ny = table
+        self._stacked = np.array(table)  # the six rows at once: one gather per pass
         vertices = np.asarray(world.vertices, dtype=float).reshape(-1, 2)
         self._vx = np.append(vertices[:, 0], math.nan)
         self._vy = np.append(vertices[:, 1], math.nan)
@@ -99,22 +101,19 @@ class BatchIR:
         """The cone distance of each sensor (mounted at ``angles``, radians) of each robot pose
         ``(x, y, theta)``: what ``ir_distances(world, x, y, theta, angles)`` returns."""
         n_s = len(angles)
-        sensors = []  # (px, py, c, s, phi) per sensor, robot by robot
-        rays = []  # (cos, sin) of the three rays per sensor
-        cos, sin = math.cos, math.sin
-        for x, y, theta in poses:
-            for alpha in angles:
-                phi = theta + alpha
-                c, s = cos(phi), sin(phi)
-                sensors.append((x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s, c, s, phi))
-                right, left = phi + IR_APERTURE, phi - IR_APERTURE
-                rays.append((c, s, cos(right), sin(right), cos(left), sin(left)))
-        if not sensors:
+        if not poses or not n_s:
             return [[] for _ in poses]
-        geo = np.array(sensors)
-        px, py, cos_phi, sin_phi = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
-        dirs = np.array(rays).reshape(-1, 3, 2)
-        n = len(sensors)
+        pose = np.array(poses, dtype=float).reshape(-1, 3)
+        # Robot by robot, sensor by sensor; numpy's float64 + and × round as Python's do, but
+        # the cosines and sines are Python's ``math`` ones (numpy's may differ in the last bit).
+        phi = (pose[:, 2:3] + np.array(angles, dtype=float)[None, :]).reshape(-1)
+        cos, sin = math.cos, math.sin
+        trig = [phi.tolist(), (phi + IR_APERTURE).tolist(), (phi - IR_APERTURE).tolist()]
+        dirs = np.array([list(map(f, angle)) for angle in trig for f in (cos, sin)]).T.reshape(-1, 3, 2)
+        cos_phi, sin_phi = dirs[:, 0, 0], dirs[:, 0, 1]
+        px = np.repeat(pose[:, 0], n_s) + ROBOT_RADIUS * cos_phi
+        py = np.repeat(pose[:, 1], n_s) + ROBOT_RADIUS * sin_phi
+        n = len(phi)
         best = np.empty(n)
         fallback = np.empty(n, dtype=np.bool_)
         cell, outside = self._cells(px, py)
@@ -135,7 +134,9 @@ class BatchIR:
         result: list[float] = best.tolist()
         slow = np.flatnonzero(fallback).tolist()
         for k in slow:
-            result[k] = self._one_sensor(*sensors[k])
+            result[k] = self._one_sensor(
+                float(px[k]), float(py[k]), float(cos_phi[k]), float(sin_phi[k]), float(phi[k])
+            )
         self.last_fallbacks = len(slow)
         return [result[i : i + n_s] for i in range(0, len(result), n_s)]
 
@@ -152,11 +153,14 @@ class BatchIR:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Min over each sensor's three rays of (first-hit fraction × L), and which sensors touch an edge."""
         a_x, a_y = px[:, None], py[:, None]
-        sax, say = self._ax[edges] - a_x, self._ay[edges] - a_y  # the edge's ends relative to a
-        sbx, sby = self._bx[edges] - a_x, self._by[edges] - a_y
-        nx, ny = self._nx[edges], self._ny[edges]
+        ax, ay, bx, by, nx, ny = self._stacked[:, edges]
+        sax, say, sbx, sby = ax - a_x, ay - a_y, bx - a_x, by - a_y  # the edge's ends relative to a
         d = sax * nx + say * ny
-        touching = ((np.abs(d) <= _TOUCH) & (sax * sbx + say * sby <= _TOUCH)).any(axis=1)
+        on_line = np.abs(d) <= _TOUCH
+        if on_line.any():  # rare (a sensor on an edge's line): between the edge's ends?
+            touching = (on_line & (sax * sbx + say * sby <= _TOUCH)).any(axis=1)
+        else:
+            touching = np.zeros(len(px), dtype=np.bool_)
         length = self.length
         end_x = a_x + length * dirs[:, :, 0]  # (S, 3): a + L·(cos, sin), as the scalar code builds b
         end_y = a_y + length * dirs[:, :, 1]
