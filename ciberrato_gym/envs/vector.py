@@ -22,8 +22,8 @@ as it was.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, Protocol, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -31,6 +31,12 @@ from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..formats.lab import Lab
+from ..physics.batch_ir import BatchIR
+from ..physics.batch_los import BatchLOS
+from ..physics.robot import Robot
+from ..physics.simulator import Simulator
+from ..physics.world import World
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -63,7 +69,14 @@ class CiberRatoVectorEnv(VectorEnv):
         "render_modes": CiberRatoEnv.metadata["render_modes"],
     }
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        ir_kernel: Callable[[World], IRKernel] | None = BatchIR,
+        los_kernel: Callable[[World], LOSKernel] | None = BatchLOS,
+        **kwargs: Any,
+    ) -> None:
         self.num_envs = _check_count("num_envs", num_envs)
         self.max_episode_steps = (
             None if max_episode_steps is None else _check_count("max_episode_steps", max_episode_steps)
@@ -82,6 +95,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
+        self.ir_kernel, self.los_kernel = ir_kernel, los_kernel
 
     # --- gymnasium API -------------------------------------------------------------------------
 
@@ -95,6 +109,9 @@ class CiberRatoVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             if mask[i]:
                 self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
+        if self._ir_kernel is not None or self._los_kernel is not None:  # built here, once per lab
+            for env in self.envs:
+                self._kernel_index(env.sim.world)
         self._ended[mask] = False
         self._elapsed[mask] = 0
         self._was_reset = True
@@ -110,11 +127,20 @@ class CiberRatoVectorEnv(VectorEnv):
         truncated = np.zeros(n, dtype=np.bool_)
         infos: list[Info | None] = [None] * n
         obs = self._obs
+        stepping: list[int] = []  # sub-envs whose simulator takes a cycle this step
+        values = rows.astype(np.float64).tolist()  # each row as the scalar env's check returns it
         for i, env in enumerate(self.envs):
             if self._ended[i]:
                 obs[i], infos[i] = env.reset()
+                continue
+            repeated = env._step_begin(values[i])
+            if repeated is None:
+                stepping.append(i)
             else:
-                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(rows[i])
+                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
+        self._cycle([self.envs[i].sim for i in stepping])
+        for i in stepping:
+            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = self.envs[i]._step_end()
         if self.max_episode_steps is not None:
             self._elapsed = np.where(self._ended, 0, self._elapsed + 1)
             truncated |= self._elapsed >= self.max_episode_steps
@@ -141,6 +167,83 @@ class CiberRatoVectorEnv(VectorEnv):
         for env in self.envs:
             env.close()
 
+    # --- the simulators' cycle, batched ---------------------------------------------------------
+
+    @property
+    def ir_kernel(self) -> Callable[[World], IRKernel] | None:
+        """The IR cone distances of many lone robots in one world: ``ir_kernel(world).distances(
+        poses, angles)`` is ``ir_distances(world, x, y, theta, angles)`` for each ``(x, y, theta)``,
+        bit for bit (default :class:`~ciberrato_gym.physics.batch_ir.BatchIR`, numpy). ``None``:
+        each simulator senses on its own, the scalar path."""
+        return self._ir_kernel
+
+    @ir_kernel.setter
+    def ir_kernel(self, factory: Callable[[World], IRKernel] | None) -> None:
+        self._ir_kernel = _checked_kernel("ir_kernel", factory)
+        self._clear_kernels()
+
+    @property
+    def los_kernel(self) -> Callable[[World], LOSKernel] | None:
+        """The beacons' line of sight of many robots in one world: ``los_kernel(world).blocked(
+        points)`` is, per point and beacon, ``world.segment_blocked(point, beacon, its filter)``
+        (default :class:`~ciberrato_gym.physics.batch_los.BatchLOS`). ``None``: the scalar path."""
+        return self._los_kernel
+
+    @los_kernel.setter
+    def los_kernel(self, factory: Callable[[World], LOSKernel] | None) -> None:
+        self._los_kernel = _checked_kernel("los_kernel", factory)
+        self._clear_kernels()
+
+    def _clear_kernels(self) -> None:
+        self._kernels: list[tuple[IRKernel | None, LOSKernel | None]] = []  # per lab, built on first use
+        self._kernel_of_world: dict[int, int] = {}
+        self._kernel_of_lab: dict[Lab, int] = {}
+        self._worlds: list[World] = []
+
+    def _cycle(self, sims: Sequence[Simulator]) -> None:
+        """``Simulator.step()`` of each of ``sims``, phase by phase: every motion, then the IR
+        distances and beacon lines of sight of all lone robots at once per lab (the kernels),
+        then each sim's sensing (its own noise draws, in its own order), scoring and states."""
+        cycles = [sim.step_motion() for sim in sims]
+        ir: list[dict[int, list[float]] | None] = [None] * len(sims)
+        blocked: list[dict[int, list[bool]] | None] = [None] * len(sims)
+        if self._ir_kernel is not None or self._los_kernel is not None:
+            groups: dict[tuple[int, tuple[float, ...]], list[tuple[int, Robot]]] = {}
+            for k, (sim, cycle) in enumerate(zip(sims, cycles)):
+                robot = sim.lone_sensing(cycle)
+                if robot is not None:
+                    groups.setdefault((self._kernel_index(sim.world), robot.ir_angles), []).append((k, robot))
+            for (index, angles), members in groups.items():
+                ir_kernel, los_kernel = self._kernels[index]
+                if ir_kernel is not None and len(members) >= getattr(ir_kernel, "min_batch", 1):
+                    poses = [(r.x, r.y, r.theta) for _, r in members]
+                    for (k, robot), dists in zip(members, ir_kernel.distances(poses, angles)):
+                        ir[k] = {robot.id: dists}
+                if los_kernel is not None and len(members) >= getattr(los_kernel, "min_batch", 1):
+                    for (k, robot), hidden in zip(members, los_kernel.blocked([(r.x, r.y) for _, r in members])):
+                        blocked[k] = {robot.id: hidden}
+        for sim, cycle, known_ir, known_blocked in zip(sims, cycles, ir, blocked):
+            sim.step_sense(cycle, known_ir, known_blocked)
+            sim.step_finish(cycle)
+
+    def _kernel_index(self, world: World) -> int:
+        """The kernels of ``world``'s lab: sub-envs in the same lab share them (each simulator
+        builds its own World, a pure function of its lab, so worlds are matched by lab value)."""
+        index = self._kernel_of_world.get(id(world))
+        if index is None:
+            index = self._kernel_of_lab.get(world.lab)
+            if index is None:
+                index = self._kernel_of_lab[world.lab] = len(self._kernels)
+                self._kernels.append(
+                    (
+                        None if self._ir_kernel is None else self._ir_kernel(world),
+                        None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
+                    )
+                )
+            self._kernel_of_world[id(world)] = index
+            self._worlds.append(world)  # keeps id(world) unique while it is a key
+        return index
+
     # --- helpers -------------------------------------------------------------------------------
 
     def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
@@ -166,7 +269,8 @@ class CiberRatoVectorEnv(VectorEnv):
         return mask
 
     def _checked_actions(self, actions: Any) -> np.ndarray:
-        """The ``(N, A)`` batch, checked at once; a bad row is named by the scalar env's own check."""
+        """The ``(N, A)`` batch, checked at once; a bad row is named by the scalar env's own check.
+        A batch that passes has rows the scalar check passes too (shape, real, finite)."""
         array = np.asarray(actions)
         shape = (self.num_envs, self._n_actions)
         if array.shape != shape:
@@ -185,6 +289,28 @@ class CiberRatoVectorEnv(VectorEnv):
         ``concatenate`` calls, costs more than the rest of the step's batching at small N)."""
         obs = self._obs
         return {key: np.array([o[key] for o in obs], dtype=dtype) for key, dtype in self._obs_dtypes}
+
+
+class IRKernel(Protocol):
+    """What ``CiberRatoVectorEnv.ir_kernel`` builds per world (``batch_ir.BatchIR``'s interface);
+    an optional ``min_batch`` attribute: below that many robots the scalar path is used."""
+
+    def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]: ...
+
+
+class LOSKernel(Protocol):
+    """What ``CiberRatoVectorEnv.los_kernel`` builds per world (``batch_los.BatchLOS``'s interface)."""
+
+    def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]: ...
+
+
+K = TypeVar("K")
+
+
+def _checked_kernel(name: str, factory: K) -> K:
+    if factory is not None and not callable(factory):
+        raise ValueError(f"{name} must be None or a callable world -> kernel, got {factory!r}")
+    return factory
 
 
 def _check_count(name: str, value: Any) -> int:
