@@ -40,6 +40,7 @@ OPTIONAL_EXTRAS = {
     "nbclient": "notebooks",
     "nbformat": "notebooks",
     "jupytext": "notebooks",
+    "numba": "fast",  # the compiled IR kernel (physics.fast_ir)
 }
 
 Main = Callable[[list[str]], "int | None"]
