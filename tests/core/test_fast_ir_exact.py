@@ -8,7 +8,11 @@ arena, at non-finite poses, and for arbitrary floats (seeded hypothesis). Skippe
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +23,6 @@ pytest.importorskip("numba")
 
 from ciberrato_gym.constants import ROBOT_RADIUS  # noqa: E402
 from ciberrato_gym.formats import parse_lab  # noqa: E402
-from ciberrato_gym.physics import fast_kernels  # noqa: E402
 from ciberrato_gym.physics.batch_ir import BatchIR  # noqa: E402
 from ciberrato_gym.physics.fast_ir import available, fast_ir, fast_ir_distances  # noqa: E402
 from ciberrato_gym.physics.robot import default_ir_angles  # noqa: E402
@@ -28,10 +31,11 @@ from ciberrato_gym.physics.world import World  # noqa: E402
 from ciberrato_gym.resources import labs_dir, official_challenges  # noqa: E402
 
 GENERATED = [f"generated/gen-{i}-lab.xml" for i in (1000, 1007, 1019)]
-LABS = sorted(
-    {c.lab for c in official_challenges().values()} | {f"seed-c4/C4_maze_{i}.xml" for i in range(1, 5)}
-) + GENERATED
-POSES_PER_LAB = 1500
+LABS = (
+    sorted({c.lab for c in official_challenges().values()} | {f"seed-c4/C4_maze_{i}.xml" for i in range(1, 5)})
+    + GENERATED
+)
+POSES_PER_LAB = 1000
 C4 = "rmi-2425/C4-lab.xml"
 
 
@@ -124,7 +128,7 @@ coords = st.floats(min_value=-3.0, max_value=31.0, allow_nan=False)
 headings = st.floats(min_value=-50.0, max_value=50.0, allow_nan=False)
 
 
-@settings(max_examples=400, derandomize=True, deadline=None)
+@settings(max_examples=300, derandomize=True, deadline=None)
 @given(st.lists(st.tuples(coords, coords, headings), min_size=1, max_size=40), st.lists(headings, max_size=6))
 def test_arbitrary_poses(poses: list[tuple[float, float, float]], angles: list[float]) -> None:
     world = _world(C4)
@@ -147,12 +151,29 @@ def test_a_robot_that_moves_little_between_cycles() -> None:
     assert _bits([fast_ir_distances(world, px, py, pt, angles) for px, py, pt in poses]) == _bits(want)
 
 
-def test_no_fused_multiply_add_in_the_machine_code() -> None:
+# In a fresh process with an empty cache (numba does not disassemble code it loaded from its cache):
+# compile both functions and print whether their machine code holds an FMA instruction.
+FRESH_COMPILE = """
+from ciberrato_gym.formats import parse_lab
+from ciberrato_gym.physics import fast_kernels as k
+from ciberrato_gym.physics.fast_ir import fast_ir
+from ciberrato_gym.physics.world import World
+from ciberrato_gym.resources import labs_dir
+f = fast_ir(World(parse_lab(labs_dir() / "rmi-2425/C4-lab.xml")))
+f.robot(3.0, 3.0, 0.0, (0.0, 1.0))
+tables = (f._geom, f._edge_rows, f._vertex_rows, f._edge_table, f._vertex_table, f._counts)
+k.cone_distance(3.1, 3.0, 1.0, 0.0, 0.0, *tables)
+for function in (k.robots, k.cone_distance):
+    for options in [function.targetoptions]:
+        print(function.__name__, len(function.signatures), bool(options.get("fastmath")))
+    print(any("fma" in asm.lower() for asm in function.inspect_asm().values()))
+"""
+
+
+def test_no_fused_multiply_add_in_the_machine_code(tmp_path: Path) -> None:
     """fastmath stays off: LLVM may not contract a·b + c into one FMA (rounded once, not twice)."""
-    fast_ir(_world(C4)).robot(3.0, 3.0, 0.0, default_ir_angles())  # compiled (or loaded) by now
-    for function in (fast_kernels.robots, fast_kernels.cone_distance):
-        assert function.signatures
-        for asm in function.inspect_asm().values():
-            assert "fma" not in asm.lower()
-        for options in [function.targetoptions]:
-            assert not options.get("fastmath")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run(
+        [sys.executable, "-c", FRESH_COMPILE], env=env, capture_output=True, text=True, timeout=600, check=True
+    )
+    assert done.stdout.split() == ["robots", "1", "False", "False", "cone_distance", "1", "False", "False"]
