@@ -61,19 +61,33 @@ class FastIR(BatchIR):
     """BatchIR's tables, computed by the compiled kernel; the same answers as ``ir_distances``."""
 
     def __init__(self, world: World) -> None:
-        super().__init__(world)
-        self._geom = np.array([self.length, self.cos_aperture, self.reach - _MARGIN, self.x0, self.y0])
-        self._edge_rows = np.ascontiguousarray(np.stack([self._ax, self._ay, self._bx, self._by, self._nx, self._ny]))
-        self._vertex_rows = np.ascontiguousarray(np.stack([self._vx, self._vy]))
-        n_edges, n_vertices = len(self._ax) - 1, len(self._vx) - 1  # the last one is the NaN pad
-        self._counts = np.array([self.nx, self.ny, n_edges, n_vertices], dtype=np.intp)
-        self._edge_table = np.ascontiguousarray(self._edges)
-        self._vertex_table = np.ascontiguousarray(self._vertices)
-        self._angle_arrays: dict[tuple[float, ...], np.ndarray] = {}
         require()
         from . import fast_kernels
 
+        super().__init__(world)
         self._kernels = fast_kernels
+        self._geom = np.array([self.length, self.cos_aperture, self.reach - _MARGIN, self.x0, self.y0])
+        self._grid = np.array([self.nx, self.ny], dtype=np.intp)
+        # Row per edge (its last one the NaN pad): each cell's candidates gathered, contiguous.
+        edges = np.stack([self._ax, self._ay, self._bx, self._by, self._nx, self._ny], axis=1)
+        vertices = np.stack([self._vx, self._vy], axis=1)
+        self._cell_edges = np.ascontiguousarray(edges[self._edges])
+        self._cell_vertices = np.ascontiguousarray(vertices[self._vertices])
+        # Candidate rows end with their pads (index of the NaN row): the real ones are counted.
+        counts = [(self._edges < len(edges) - 1).sum(axis=1), (self._vertices < len(vertices) - 1).sum(axis=1)]
+        self._cell_counts = np.ascontiguousarray(np.stack(counts, axis=1), dtype=np.intp)
+        self._all_edges = np.ascontiguousarray(edges[:-1])
+        self._all_vertices = np.ascontiguousarray(vertices[:-1])
+        self._angle_arrays: dict[tuple[float, ...], np.ndarray] = {}
+        self._tables = (
+            self._geom,
+            self._grid,
+            self._cell_edges,
+            self._cell_vertices,
+            self._cell_counts,
+            self._all_edges,
+            self._all_vertices,
+        )
 
     def _angles(self, angles: Sequence[float]) -> np.ndarray:
         key = tuple(angles)
@@ -82,23 +96,15 @@ class FastIR(BatchIR):
             found = self._angle_arrays[key] = np.array(key, dtype=float)
         return found
 
-    def _sensors(self, poses: np.ndarray, angles: Sequence[float]) -> list[float]:
-        """Every sensor's distance, robot by robot; the flagged ones by the per-sensor path."""
-        out, slow, sensors = self._kernels.robots(
-            poses,
-            self._angles(angles),
-            self._geom,
-            self._edge_rows,
-            self._vertex_rows,
-            self._edge_table,
-            self._vertex_table,
-            self._counts,
-        )
+    def _finish(self, out: np.ndarray, slow: int, poses: Sequence[Sequence[float]], angles: np.ndarray) -> list[float]:
+        """``out`` as floats, the sensors the kernel flagged computed by the per-sensor path."""
         result: list[float] = out.tolist()
-        flagged = np.flatnonzero(slow).tolist()
-        for m in flagged:
-            result[m] = self._one_sensor(*sensors[m].tolist())
-        self.last_fallbacks = len(flagged)
+        self.last_fallbacks = slow
+        if slow:
+            n_s, sensor = len(angles), self._kernels.sensor
+            for m in np.flatnonzero(out == self._kernels.SLOW).tolist():
+                x, y, theta = poses[m // n_s]
+                result[m] = self._one_sensor(*sensor(float(x), float(y), float(theta), angles[m % n_s]))
         return result
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]:
@@ -106,14 +112,18 @@ class FastIR(BatchIR):
         n_s = len(angles)
         if not len(poses) or not n_s:
             return [[] for _ in poses]
-        result = self._sensors(np.asarray(poses, dtype=float).reshape(-1, 3), angles)
+        rows, mounts = np.asarray(poses, dtype=float).reshape(-1, 3), self._angles(angles)
+        out = np.empty(len(rows) * n_s)
+        slow = self._kernels.robots(rows, mounts, *self._tables, out)
+        result = self._finish(out, slow, rows, mounts)
         return [result[i : i + n_s] for i in range(0, len(result), n_s)]
 
     def robot(self, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
         """One lone robot's distances: ``ir_distances(world, x, y, theta, angles)``."""
-        if not len(angles):
-            return []
-        return self._sensors(np.array(((x, y, theta),), dtype=float), angles)
+        mounts = self._angles(angles)
+        out = np.empty(len(mounts))
+        slow = self._kernels.robot(float(x), float(y), float(theta), mounts, *self._tables, out)
+        return self._finish(out, slow, ((x, y, theta),), mounts)
 
 
 @lru_cache(maxsize=32)

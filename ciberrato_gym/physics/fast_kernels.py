@@ -21,6 +21,80 @@ from .batch_ir import _TOUCH, CELL
 
 # Indices into the kernel's float parameters (one array, so a call type-checks few arguments).
 LENGTH, COS_APERTURE, LIMIT, X0, Y0 = range(5)
+# Columns of an edge row: its ends a and b, and its unit normal as Chipmunk stores it.
+EDGE_COLUMNS = 6
+SLOW = -1.0  # written for a sensor that needs the per-sensor path (a distance is never negative)
+
+
+@numba.njit(cache=True)
+def cone_rays(
+    px: float, py: float, c: float, s: float, phi: float, length: float, edges: np.ndarray, count: int
+) -> tuple[float, bool]:
+    """min over the three cone rays of (first-hit fraction × L) over the first ``count`` edge rows,
+    and whether the sensor touches one of them (Chipmunk answers 0 there before its ray test).
+
+    One pass over the edges: each edge's terms (its ends relative to a, d) are the same for the
+    three rays, as BatchIR computes them once per edge too.
+    """
+    cl, sl = math.cos(phi + IR_APERTURE), math.sin(phi + IR_APERTURE)
+    cr, sr = math.cos(phi - IR_APERTURE), math.sin(phi - IR_APERTURE)
+    # δ = b − a, with b = a + L·(cos, sin) as the scalar code builds the ray's end
+    dx0, dy0 = (px + length * c) - px, (py + length * s) - py
+    dx1, dy1 = (px + length * cl) - px, (py + length * sl) - py
+    dx2, dy2 = (px + length * cr) - px, (py + length * sr) - py
+    t0 = t1 = t2 = math.inf
+    touching = False
+    for j in range(count):
+        edge = edges[j]
+        sax, say = edge[0] - px, edge[1] - py
+        sbx, sby = edge[2] - px, edge[3] - py
+        enx, eny = edge[4], edge[5]
+        d = sax * enx + say * eny
+        if abs(d) <= _TOUCH and sax * sbx + say * sby <= _TOUCH:
+            touching = True
+        ad = -d
+        t0 = _first_hit(dx0, dy0, sax, say, sbx, sby, enx, eny, d, ad, t0)
+        t1 = _first_hit(dx1, dy1, sax, say, sbx, sby, enx, eny, d, ad, t1)
+        t2 = _first_hit(dx2, dy2, sax, say, sbx, sby, enx, eny, d, ad, t2)
+    return min(t0 * length, t1 * length, t2 * length), touching
+
+
+@numba.njit(cache=True, inline="always")
+def _first_hit(
+    dx: float,
+    dy: float,
+    sax: float,
+    say: float,
+    sbx: float,
+    sby: float,
+    enx: float,
+    eny: float,
+    d: float,
+    ad: float,
+    best: float,
+) -> float:
+    """min(best, the fraction at which the ray δ crosses the edge, if it does and below 1)."""
+    if (dx * say - dy * sax) * (dx * sby - dy * sbx) <= 0.0:
+        bd = (dx * enx + dy * eny) - d
+        if ad * bd < 0.0:
+            t = ad / (ad - bd)
+            if t < 1.0 and t < best:
+                return t
+    return best
+
+
+@numba.njit(cache=True)
+def vertex_rule(
+    px: float, py: float, c: float, s: float, best: float, cos_aperture: float, vertices: np.ndarray, count: int
+) -> float:
+    """min(best, the nearest of the first ``count`` vertices inside the cone at (px, py), (c, s))."""
+    nearest = math.inf
+    for j in range(count):
+        rx, ry = vertices[j, 0] - px, vertices[j, 1] - py
+        dist = math.sqrt(rx * rx + ry * ry)
+        if c * rx + s * ry >= dist * cos_aperture and dist < best and dist < nearest:
+            nearest = dist
+    return min(best, nearest)
 
 
 @numba.njit(cache=True)
@@ -31,71 +105,73 @@ def cone_distance(
     s: float,
     phi: float,
     geom: np.ndarray,
-    edges: np.ndarray,
-    vertices: np.ndarray,
-    edge_table: np.ndarray,
-    vertex_table: np.ndarray,
-    counts: np.ndarray,
+    grid: np.ndarray,
+    cell_edges: np.ndarray,
+    cell_vertices: np.ndarray,
+    cell_counts: np.ndarray,
+    all_edges: np.ndarray,
+    all_vertices: np.ndarray,
 ) -> tuple[float, bool]:
-    """One sensor's cone distance, and whether it must take the per-sensor path instead.
+    """One sensor's cone distance, and whether it must take the per-sensor (pymunk) path instead.
 
-    ``counts``: grid columns, rows, real edges, real vertices (candidate rows are padded with
-    index ``n_edges`` / ``n_vertices`` at their ends, so a row stops at the first pad).
+    The sensor's cell's candidates first (``grid``: columns, rows); when they find nothing nearer
+    than the cull reach, every edge and vertex (the distance is then the unculled rule's).
     """
-    nx, ny, n_edges, n_vertices = counts[0], counts[1], counts[2], counts[3]
     q = (px - geom[X0]) / CELL
     r = (py - geom[Y0]) / CELL
     # floor(q) >= 0 ⇔ q >= 0 and floor(q) < nx ⇔ q < nx; NaN fails both, as in BatchIR._cells.
-    if not (q >= 0.0 and q < nx and r >= 0.0 and r < ny):
+    if not (q >= 0.0 and q < grid[0] and r >= 0.0 and r < grid[1]):
         return math.inf, True
-    cell = int(r) * nx + int(q)
-    for j in edge_table[cell]:
-        if j >= n_edges:
-            break
-        sax, say = edges[0, j] - px, edges[1, j] - py
-        sbx, sby = edges[2, j] - px, edges[3, j] - py
-        d = sax * edges[4, j] + say * edges[5, j]
-        if abs(d) <= _TOUCH and sax * sbx + say * sby <= _TOUCH:
-            return math.inf, True  # Chipmunk answers 0 before its ray test: the per-sensor path
-    length = geom[LENGTH]
-    best = math.inf
-    for ray in range(3):
-        if ray == 0:
-            rc, rs = c, s
-        else:
-            ang = phi + IR_APERTURE if ray == 1 else phi - IR_APERTURE
-            rc, rs = math.cos(ang), math.sin(ang)
-        dx = (px + length * rc) - px  # δ = b − a, with b = a + L·(cos, sin) as the scalar code builds it
-        dy = (py + length * rs) - py
-        alpha = math.inf
-        for j in edge_table[cell]:
-            if j >= n_edges:
-                break
-            sax, say = edges[0, j] - px, edges[1, j] - py
-            sbx, sby = edges[2, j] - px, edges[3, j] - py
-            enx, eny = edges[4, j], edges[5, j]
-            d = sax * enx + say * eny
-            if (dx * say - dy * sax) * (dx * sby - dy * sbx) <= 0.0:
-                ad = -d
-                bd = (dx * enx + dy * eny) - d
-                if ad * bd < 0.0:
-                    t = ad / (ad - bd)
-                    if t < 1.0 and t < alpha:
-                        alpha = t
-        hit = alpha * length
-        if hit < best:
-            best = hit
-    nearest = math.inf
-    cos_aperture = geom[COS_APERTURE]
-    for j in vertex_table[cell]:
-        if j >= n_vertices:
-            break
-        rx, ry = vertices[0, j] - px, vertices[1, j] - py
-        dist = math.sqrt(rx * rx + ry * ry)
-        if c * rx + s * ry >= dist * cos_aperture and dist < best and dist < nearest:
-            nearest = dist
-    best = min(best, nearest)
-    return best, not (best < geom[LIMIT])
+    cell = int(r) * grid[0] + int(q)
+    length, cos_aperture = geom[LENGTH], geom[COS_APERTURE]
+    best, touching = cone_rays(px, py, c, s, phi, length, cell_edges[cell], cell_counts[cell, 0])
+    if touching:
+        return math.inf, True
+    best = vertex_rule(px, py, c, s, best, cos_aperture, cell_vertices[cell], cell_counts[cell, 1])
+    if best < geom[LIMIT]:
+        return best, False
+    best, touching = cone_rays(px, py, c, s, phi, length, all_edges, all_edges.shape[0])
+    return vertex_rule(px, py, c, s, best, cos_aperture, all_vertices, all_vertices.shape[0]), touching
+
+
+@numba.njit(cache=True)
+def sensor(x: float, y: float, theta: float, alpha: float) -> tuple[float, float, float, float, float]:
+    """The sensor mounted at ``alpha`` on a robot at (x, y, theta): (px, py, cos φ, sin φ, φ), as
+    ``ir_distances`` computes them."""
+    phi = theta + alpha
+    c, s = math.cos(phi), math.sin(phi)
+    return x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s, c, s, phi
+
+
+@numba.njit(cache=True)
+def robot(
+    x: float,
+    y: float,
+    theta: float,
+    angles: np.ndarray,
+    geom: np.ndarray,
+    grid: np.ndarray,
+    cell_edges: np.ndarray,
+    cell_vertices: np.ndarray,
+    cell_counts: np.ndarray,
+    all_edges: np.ndarray,
+    all_vertices: np.ndarray,
+    out: np.ndarray,
+    offset: int = 0,
+) -> int:
+    """Writes the distance of each sensor of a robot at (x, y, theta) into ``out[offset:]``,
+    ``SLOW`` for a sensor that needs the per-sensor path; returns how many do."""
+    slow = 0
+    for k in range(angles.shape[0]):
+        px, py, c, s, phi = sensor(x, y, theta, angles[k])
+        d, fallback = cone_distance(
+            px, py, c, s, phi, geom, grid, cell_edges, cell_vertices, cell_counts, all_edges, all_vertices
+        )
+        if fallback:
+            d = SLOW
+            slow += 1
+        out[offset + k] = d
+    return slow
 
 
 @numba.njit(cache=True)
@@ -103,26 +179,30 @@ def robots(
     poses: np.ndarray,
     angles: np.ndarray,
     geom: np.ndarray,
-    edges: np.ndarray,
-    vertices: np.ndarray,
-    edge_table: np.ndarray,
-    vertex_table: np.ndarray,
-    counts: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The distances of every sensor of every pose (row-major), which need the per-sensor path,
-    and each sensor's (px, py, c, s, phi) for that path."""
-    n_s = angles.shape[0]
-    total = poses.shape[0] * n_s
-    out = np.empty(total)
-    slow = np.zeros(total, dtype=np.bool_)
-    sensors = np.empty((total, 5))
+    grid: np.ndarray,
+    cell_edges: np.ndarray,
+    cell_vertices: np.ndarray,
+    cell_counts: np.ndarray,
+    all_edges: np.ndarray,
+    all_vertices: np.ndarray,
+    out: np.ndarray,
+) -> int:
+    """:func:`robot` for each row (x, y, theta) of ``poses``, into ``out`` row-major."""
+    slow = 0
     for i in range(poses.shape[0]):
-        x, y, theta = poses[i, 0], poses[i, 1], poses[i, 2]
-        for k in range(n_s):
-            phi = theta + angles[k]
-            c, s = math.cos(phi), math.sin(phi)
-            px, py = x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s
-            m = i * n_s + k
-            sensors[m, 0], sensors[m, 1], sensors[m, 2], sensors[m, 3], sensors[m, 4] = px, py, c, s, phi
-            out[m], slow[m] = cone_distance(px, py, c, s, phi, geom, edges, vertices, edge_table, vertex_table, counts)
-    return out, slow, sensors
+        slow += robot(
+            poses[i, 0],
+            poses[i, 1],
+            poses[i, 2],
+            angles,
+            geom,
+            grid,
+            cell_edges,
+            cell_vertices,
+            cell_counts,
+            all_edges,
+            all_vertices,
+            out,
+            i * angles.shape[0],
+        )
+    return slow

@@ -154,6 +154,7 @@ def test_a_robot_that_moves_little_between_cycles() -> None:
 # In a fresh process with an empty cache (numba does not disassemble code it loaded from its cache):
 # compile both functions and print whether their machine code holds an FMA instruction.
 FRESH_COMPILE = """
+import numba
 from ciberrato_gym.formats import parse_lab
 from ciberrato_gym.physics import fast_kernels as k
 from ciberrato_gym.physics.fast_ir import fast_ir
@@ -161,12 +162,17 @@ from ciberrato_gym.physics.world import World
 from ciberrato_gym.resources import labs_dir
 f = fast_ir(World(parse_lab(labs_dir() / "rmi-2425/C4-lab.xml")))
 f.robot(3.0, 3.0, 0.0, (0.0, 1.0))
-tables = (f._geom, f._edge_rows, f._vertex_rows, f._edge_table, f._vertex_table, f._counts)
-k.cone_distance(3.1, 3.0, 1.0, 0.0, 0.0, *tables)
-for function in (k.robots, k.cone_distance):
-    for options in [function.targetoptions]:
-        print(function.__name__, len(function.signatures), bool(options.get("fastmath")))
-    print(any("fma" in asm.lower() for asm in function.inspect_asm().values()))
+f.distances([(3.0, 3.0, 0.0)], (0.0, 1.0))
+geom, grid, edges, vertices, counts, all_edges, all_vertices = f._tables
+k.cone_rays(3.1, 3.0, 1.0, 0.0, 0.0, 10.0, all_edges, 3)
+k.vertex_rule(3.1, 3.0, 1.0, 0.0, 1.0, 0.5, all_vertices, 3)
+k.cone_distance(3.1, 3.0, 1.0, 0.0, 0.0, *f._tables)
+k.sensor(3.0, 3.0, 0.0, 1.0)
+for name in sorted(vars(k)):
+    function = getattr(k, name)
+    if isinstance(function, numba.core.registry.CPUDispatcher):
+        fused = any("fma" in asm.lower() for asm in function.inspect_asm().values())
+        print(name, bool(function.signatures), bool(function.targetoptions.get("fastmath")), fused)
 """
 
 
@@ -176,4 +182,8 @@ def test_no_fused_multiply_add_in_the_machine_code(tmp_path: Path) -> None:
     done = subprocess.run(
         [sys.executable, "-c", FRESH_COMPILE], env=env, capture_output=True, text=True, timeout=600, check=True
     )
-    assert done.stdout.split() == ["robots", "1", "False", "False", "cone_distance", "1", "False", "False"]
+    compiled = {name: rest for name, *rest in (line.split() for line in done.stdout.splitlines())}
+    names = {"cone_distance", "cone_rays", "robot", "robots", "sensor", "vertex_rule"}  # _first_hit: inlined
+    assert compiled == {name: ["True", "False", "False"] for name in names} | {
+        "_first_hit": ["False", "False", "False"]
+    }
