@@ -85,11 +85,13 @@ def _methods(world: World, n: int, angles: Sequence[float]) -> dict[str, Callabl
     return methods
 
 
-def _time(method: Callable[[list[Pose]], object], batches: list[list[Pose]]) -> float:
-    start = time.perf_counter()
+def _time(method: Callable[[list[Pose]], object], batches: list[list[Pose]]) -> tuple[float, float]:
+    """Wall and CPU seconds of ``method`` over ``batches`` (CPU time: the share of a loaded machine
+    this process got, which is steadier than the wall time there)."""
+    wall, cpu = time.perf_counter(), time.process_time()
     for batch in batches:
         method(batch)
-    return time.perf_counter() - start
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def first_calls(lab: str) -> dict[str, Any]:
@@ -121,13 +123,16 @@ def run(lab: str, sizes: Sequence[int], steps: int, repeats: int, compile_time: 
         robot_steps = n * len(batches)
         methods = _methods(world, n, angles)
         for method in methods.values():
-            method(batches[0])  # warm up: the compiled kernel, the vertex index's cell lists
-        times: dict[str, list[float]] = {name: [] for name in methods}
+            _time(method, batches)  # warm up: the compiled kernel, the vertex index's cell lists
+        wall: dict[str, list[float]] = {name: [] for name in methods}
+        cpu: dict[str, list[float]] = {name: [] for name in methods}
         for _ in range(repeats):
             for name, method in methods.items():
-                times[name].append(_time(method, batches) / robot_steps * 1e6)
-        for name, values in times.items():
-            cases[f"N={n} {name}"] = spread(values)
+                seconds, cpu_seconds = _time(method, batches)
+                wall[name].append(seconds / robot_steps * 1e6)
+                cpu[name].append(cpu_seconds / robot_steps * 1e6)
+        for name in methods:
+            cases[f"N={n} {name}"] = {"wall": spread(wall[name]), "cpu": spread(cpu[name])}
     result["us_per_robot_step"] = cases
     result["load_average"] = [round(v, 2) for v in os.getloadavg()] if hasattr(os, "getloadavg") else None
     return result
@@ -135,15 +140,17 @@ def run(lab: str, sizes: Sequence[int], steps: int, repeats: int, compile_time: 
 
 def print_table(result: dict[str, Any]) -> None:
     print(f"IR sensing, {result['lab']}, 4 sensors; µs per robot-step, min / median / max of {result['repeats']}")
-    for name, s in result["us_per_robot_step"].items():
-        print(f"  {name:32s} {s['min']:9.2f} {s['median']:9.2f} {s['max']:9.2f}")
+    print(f"  {'':32s} {'wall time':>27s}   {'CPU time':>27s}")
+    for name, clocks in result["us_per_robot_step"].items():
+        wall, cpu = (" ".join(f"{s[k]:8.2f}" for k in ("min", "median", "max")) for s in clocks.values())
+        print(f"  {name:32s} {wall}   {cpu}")
     if not result["fast_available"]:
         print("  (numba is not installed: no compiled kernel; pip install -e '.[fast]')")
     first = result.get("first_call")
     if first:
         c, w = first["compile"], first["from_cache"]
         print(f"  import numba {c['import_numba_s']:.2f} s; first call: compiling {c['first_call_s']:.2f} s,")
-        print(f"  from numba's cache in a 2nd process {w['first_call_s']:.2f} s (its numba import {w['import_numba_s']:.2f} s)")
+        print(f"  in a 2nd process, from numba's cache {w['first_call_s']:.2f} s (import {w['import_numba_s']:.2f} s)")
     print(f"  load average {result['load_average']}")
 
 
