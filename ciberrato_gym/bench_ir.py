@@ -60,7 +60,7 @@ print(json.dumps({"import_numba_s": imported - start, "first_call_s": time.perf_
 def free_poses(world: World, n: int, seed: int) -> list[Pose]:
     """``n`` poses with the robot clear of every wall edge and outside every wall, seeded."""
     rng = np.random.default_rng(seed)
-    lab, poses = world.lab, []
+    lab, poses = world.lab, list[Pose]()
     while len(poses) < n:
         x, y = float(rng.uniform(0.0, lab.width)), float(rng.uniform(0.0, lab.height))
         if world.edge_distance(x, y, ROBOT_RADIUS) == math.inf and not world.inside_any_polygon(x, y):

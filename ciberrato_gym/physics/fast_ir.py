@@ -31,6 +31,7 @@ from .batch_ir import _MARGIN, BatchIR
 from .sensors import ir_distances
 from .world import World
 
+Pose = tuple[float, float, float]
 SVML_HINT = "numba uses Intel SVML here (its vector maths may differ from libm): set NUMBA_DISABLE_INTEL_SVML=1"
 
 
@@ -96,7 +97,9 @@ class FastIR(BatchIR):
             found = self._angle_arrays[key] = np.array(key, dtype=float)
         return found
 
-    def _finish(self, out: np.ndarray, slow: int, poses: Sequence[Sequence[float]], angles: np.ndarray) -> list[float]:
+    def _finish(
+        self, out: np.ndarray, slow: int, poses: np.ndarray | Sequence[Pose], angles: np.ndarray
+    ) -> list[float]:
         """``out`` as floats, the sensors the kernel flagged computed by the per-sensor path."""
         result: list[float] = out.tolist()
         self.last_fallbacks = slow
