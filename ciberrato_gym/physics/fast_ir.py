@@ -32,6 +32,7 @@ from .sensors import ir_distances
 from .world import World
 
 Pose = tuple[float, float, float]
+REACH = 2.5  # BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex)
 SVML_HINT = "numba uses Intel SVML here (its vector maths may differ from libm): set NUMBA_DISABLE_INTEL_SVML=1"
 
 
@@ -61,11 +62,11 @@ def require() -> None:
 class FastIR(BatchIR):
     """BatchIR's tables, computed by the compiled kernel; the same answers as ``ir_distances``."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, reach: float = REACH) -> None:
         require()
         from . import fast_kernels
 
-        super().__init__(world)
+        super().__init__(world, reach)
         self._kernels = fast_kernels
         self._geom = np.array([self.length, self.cos_aperture, self.reach - _MARGIN, self.x0, self.y0])
         self._grid = np.array([self.nx, self.ny], dtype=np.intp)

@@ -206,3 +206,44 @@ def robots(
             i * angles.shape[0],
         )
     return slow
+
+
+CLEAR, BLOCKED, ASK = 0, 1, 2  # a line of sight's answer; ASK: too near a rounding case, ask pymunk
+SURE = 1e-9  # a crossing this far (in fractions) from either segment's ends is found by pymunk too
+
+
+@numba.njit(cache=True)
+def sight(x: float, y: float, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray) -> None:
+    """For each beacon b (row of ``beacons``), whether the segment (x, y) → b crosses one of the
+    first ``counts[b]`` edge rows of ``edges[b]`` (the walls that block that beacon), into ``out``.
+
+    The ray–edge test is Chipmunk's, so CLEAR is exact: pymunk's query finds a hit only where this
+    test does (its bounding-box tree can only leave edges out) or at a touching start, sent to
+    pymunk. A hit is sure (BLOCKED) when the crossing is more than ``SURE`` from both segments'
+    ends, so no box test rounding can leave its edge out; one nearer, with no sure one, is ASK.
+    """
+    for b in range(beacons.shape[0]):
+        dx, dy = beacons[b, 0] - x, beacons[b, 1] - y  # δ = b − a
+        answer = CLEAR
+        for j in range(counts[b]):
+            edge = edges[b, j]
+            sax, say = edge[0] - x, edge[1] - y
+            sbx, sby = edge[2] - x, edge[3] - y
+            enx, eny = edge[4], edge[5]
+            d = sax * enx + say * eny
+            if abs(d) <= _TOUCH and sax * sbx + say * sby <= _TOUCH:
+                answer = ASK  # pymunk's point query may answer a hit at fraction 0
+                continue
+            ca, cb = dx * say - dy * sax, dx * sby - dy * sbx
+            if ca * cb <= 0.0:
+                ad = -d
+                bd = (dx * enx + dy * eny) - d
+                if ad * bd < 0.0:
+                    t = ad / (ad - bd)
+                    if t < 1.0:
+                        u = ca / (ca - cb) if ca != cb else 0.0  # where along the edge
+                        if SURE < t < 1.0 - SURE and SURE < u < 1.0 - SURE:
+                            answer = BLOCKED
+                            break
+                        answer = ASK
+        out[b] = answer

@@ -1,0 +1,68 @@
+"""Beacon line of sight compiled with numba (the ``fast`` extra), the same answers as pymunk (§5.5).
+
+A beacon of height h is hidden when the segment from the robot's centre to it crosses a wall at
+least h high (``World.segment_blocked`` with ``World.blocking_filter(h)``, as ``Robot`` asks).
+:class:`FastSight` keeps, per beacon, the edges that filter selects and answers every beacon of
+a pose in one compiled call (:func:`~ciberrato_gym.physics.fast_kernels.sight`): Chipmunk's
+ray–edge test, so a clear answer is exact; a crossing within ``SURE`` of an end, or a robot
+centre touching an edge, is left to pymunk's own query. Needs numba, like
+:mod:`~ciberrato_gym.physics.fast_ir`.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import pymunk
+
+from .fast_ir import require
+from .world import World
+
+
+class FastSight:
+    """Which beacons of a world a robot centre cannot see, pymunk's answers through the kernel."""
+
+    def __init__(self, world: World) -> None:
+        require()
+        from . import fast_kernels
+
+        self._kernels = fast_kernels
+        self.world = world
+        beacons = world.lab.beacons
+        self._filters = [world.blocking_filter(b.height) for b in beacons]
+        segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]
+        rows = [
+            [(s.a.x, s.a.y, s.b.x, s.b.y, s.normal.x, s.normal.y) for s in segments if s.filter.categories & f.mask]
+            if f is not None
+            else []
+            for f in self._filters
+        ]
+        width = max([1] + [len(r) for r in rows])
+        self._edges = np.full((len(beacons), width, fast_kernels.EDGE_COLUMNS), np.nan)
+        for b, r in enumerate(rows):
+            if r:
+                self._edges[b, : len(r)] = r
+        self._counts = np.array([len(r) for r in rows], dtype=np.intp)
+        self._beacons = np.array([(b.x, b.y) for b in beacons], dtype=float).reshape(-1, 2)
+
+    def hidden(self, x: float, y: float) -> list[bool]:
+        """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
+        out = np.empty(len(self._beacons), dtype=np.intp)
+        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, out)
+        answers = out.tolist()
+        ask, blocked = self._kernels.ASK, self._kernels.BLOCKED
+        result = [a == blocked for a in answers]
+        for b, answer in enumerate(answers):
+            if answer == ask:
+                flt = self._filters[b]
+                bx, by = self._beacons[b].tolist()
+                result[b] = flt is not None and self.world.segment_blocked((x, y), (bx, by), flt)
+        return result
+
+
+@lru_cache(maxsize=32)
+def fast_sight(world: World) -> FastSight:
+    """The compiled line of sight of ``world``, built once per world; ImportError without the fast extra."""
+    require()
+    return FastSight(world)
