@@ -6,9 +6,11 @@ numpy batch kernel ``BatchIR.distances``; (c) the compiled kernel ``FastIR.dista
 ``fast`` extra; for N = 1 also its scalar entry ``fast_ir_distances``). Poses are drawn once,
 seeded: robots clear of every wall in the arena, random headings. Each method runs ``--repeats``
 times in turn over the same poses (``--steps`` robot-steps each); the table gives min / median /
-max µs per robot-step. The compiled kernel is warmed up first: its compile time, and the first
-call's time in a second process that loads the machine code from numba's cache, are measured in
-fresh subprocesses with an empty cache directory (``--no-compile-time`` skips them).
+max µs per robot-step. For N = 1 the table also has the beacon line of sight of every beacon
+(pymunk's segment query, and the compiled ``FastSight``). The compiled kernel is warmed up
+first: its compile time, and the first call's time in a second process that loads the machine
+code from numba's cache, are measured in fresh subprocesses with an empty cache directory
+(``--no-compile-time`` skips them).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from .bench_speed import spread
 from .constants import ROBOT_RADIUS
 from .formats import parse_lab
 from .physics.batch_ir import BatchIR
+from .physics.fast_beacon import fast_sight
 from .physics.fast_ir import available, fast_ir, fast_ir_distances
 from .physics.robot import default_ir_angles
 from .physics.sensors import ir_distances
@@ -82,6 +85,17 @@ def _methods(world: World, n: int, angles: Sequence[float]) -> dict[str, Callabl
         methods["numba FastIR"] = lambda batch: kernel.distances(batch, angles)
         if n == 1:
             methods["numba fast_ir_distances"] = lambda batch: fast_ir_distances(world, *batch[0], angles)
+    if n == 1 and world.lab.beacons:  # beacon line of sight, every beacon of the lab
+        filters = [(b.x, b.y, world.blocking_filter(b.height)) for b in world.lab.beacons]
+
+        def sight(batch: list[Pose]) -> object:
+            x, y, _ = batch[0]
+            return [f is not None and world.segment_blocked((x, y), (bx, by), f) for bx, by, f in filters]
+
+        methods["beacons: pymunk segment_blocked"] = sight
+        if available():
+            compiled = fast_sight(world)
+            methods["beacons: numba FastSight"] = lambda batch: compiled.hidden(batch[0][0], batch[0][1])
     return methods
 
 
@@ -139,11 +153,12 @@ def run(lab: str, sizes: Sequence[int], steps: int, repeats: int, compile_time: 
 
 
 def print_table(result: dict[str, Any]) -> None:
-    print(f"IR sensing, {result['lab']}, 4 sensors; µs per robot-step, min / median / max of {result['repeats']}")
-    print(f"  {'':32s} {'wall time':>27s}   {'CPU time':>27s}")
+    lab, repeats = result["lab"], result["repeats"]
+    print(f"IR sensing (and beacon sight), {lab}, 4 sensors; µs per robot-step, min / median / max of {repeats}")
+    print(f"  {'':34s} {'wall time':>27s}   {'CPU time':>27s}")
     for name, clocks in result["us_per_robot_step"].items():
         wall, cpu = (" ".join(f"{s[k]:8.2f}" for k in ("min", "median", "max")) for s in clocks.values())
-        print(f"  {name:32s} {wall}   {cpu}")
+        print(f"  {name:34s} {wall}   {cpu}")
     if not result["fast_available"]:
         print("  (numba is not installed: no compiled kernel; pip install -e '.[fast]')")
     first = result.get("first_call")
