@@ -11,6 +11,7 @@ centre touching an edge, is left to pymunk's own query. Needs numba, like
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -48,17 +49,28 @@ class FastSight:
 
     def hidden(self, x: float, y: float) -> list[bool]:
         """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
-        out = np.empty(len(self._beacons), dtype=np.intp)
-        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, out)
-        answers = out.tolist()
-        ask, blocked = self._kernels.ASK, self._kernels.BLOCKED
-        result = [a == blocked for a in answers]
-        for b, answer in enumerate(answers):
-            if answer == ask:
-                flt = self._filters[b]
-                bx, by = self._beacons[b].tolist()
-                result[b] = flt is not None and self.world.segment_blocked((x, y), (bx, by), flt)
-        return result
+        out = np.empty((1, len(self._beacons)), dtype=np.intp)
+        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, out, 0)
+        return self._resolved(out, ((x, y),))[0]
+
+    def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
+        """:meth:`hidden` of each point (a robot's centre): ``BatchLOS.blocked``'s interface."""
+        if not len(points):
+            return []
+        xy = np.asarray(points, dtype=float).reshape(-1, 2)
+        out = np.empty((len(xy), len(self._beacons)), dtype=np.intp)
+        self._kernels.sights(xy, self._beacons, self._edges, self._counts, out)
+        return self._resolved(out, points)
+
+    def _resolved(self, out: np.ndarray, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
+        """The kernel's answers as booleans, the ASK ones by pymunk's own query."""
+        blocked = self._kernels.BLOCKED
+        rows = [[a == blocked for a in row] for row in out.tolist()]
+        for i, b in zip(*np.nonzero(out == self._kernels.ASK)):
+            flt = self._filters[b]
+            (x, y), (bx, by) = points[i], self._beacons[b].tolist()
+            rows[i][b] = flt is not None and self.world.segment_blocked((float(x), float(y)), (bx, by), flt)
+        return rows
 
 
 @lru_cache(maxsize=32)

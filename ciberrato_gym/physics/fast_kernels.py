@@ -213,9 +213,12 @@ SURE = 1e-9  # a crossing this far (in fractions) from either segment's ends is 
 
 
 @numba.njit(cache=True)
-def sight(x: float, y: float, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray) -> None:
+def sight(
+    x: float, y: float, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray, row: int
+) -> None:
     """For each beacon b (row of ``beacons``), whether the segment (x, y) → b crosses one of the
-    first ``counts[b]`` edge rows of ``edges[b]`` (the walls that block that beacon), into ``out``.
+    first ``counts[b]`` edge rows of ``edges[b]`` (the walls that block that beacon), into
+    ``out[row, b]``.
 
     The ray–edge test is Chipmunk's, so CLEAR is exact: pymunk's query finds a hit only where this
     test does (its bounding-box tree can only leave edges out) or at a touching start, sent to
@@ -246,4 +249,11 @@ def sight(x: float, y: float, beacons: np.ndarray, edges: np.ndarray, counts: np
                             answer = BLOCKED
                             break
                         answer = ASK
-        out[b] = answer
+        out[row, b] = answer
+
+
+@numba.njit(cache=True)
+def sights(points: np.ndarray, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray) -> None:
+    """:func:`sight` for each row (x, y) of ``points``, into the same row of ``out``."""
+    for i in range(points.shape[0]):
+        sight(points[i, 0], points[i, 1], beacons, edges, counts, out, i)

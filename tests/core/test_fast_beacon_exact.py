@@ -64,7 +64,9 @@ def test_compiled_sight_is_pymunks(lab: str) -> None:
     world = _world(lab)
     sight = fast_sight(world)
     points = _points(world, np.random.default_rng([5, sum(map(ord, lab))]), POINTS_PER_LAB)
-    assert [sight.hidden(x, y) for x, y in points] == [_pymunk(world, x, y) for x, y in points]
+    want = [_pymunk(world, x, y) for x, y in points]
+    assert [sight.hidden(x, y) for x, y in points] == want
+    assert sight.blocked(points) == want
 
 
 def test_the_beacons_own_cells_and_odd_points() -> None:
@@ -72,3 +74,5 @@ def test_the_beacons_own_cells_and_odd_points() -> None:
     sight = fast_sight(world)
     points = [(b.x, b.y) for b in world.lab.beacons] + [(math.nan, 1.0), (math.inf, 2.0), (-1e6, 3.0), (0.0, 0.0)]
     assert [sight.hidden(x, y) for x, y in points] == [_pymunk(world, x, y) for x, y in points]
+    assert sight.blocked(points) == [_pymunk(world, x, y) for x, y in points]
+    assert sight.blocked([]) == []

@@ -168,6 +168,10 @@ k.cone_rays(3.1, 3.0, 1.0, 0.0, 0.0, 10.0, all_edges, 3)
 k.vertex_rule(3.1, 3.0, 1.0, 0.0, 1.0, 0.5, all_vertices, 3)
 k.cone_distance(3.1, 3.0, 1.0, 0.0, 0.0, *f._tables)
 k.sensor(3.0, 3.0, 0.0, 1.0)
+from ciberrato_gym.physics.fast_beacon import fast_sight
+sight = fast_sight(f.world)
+sight.hidden(3.0, 3.0)
+sight.blocked([(3.0, 3.0)])
 for name in sorted(vars(k)):
     function = getattr(k, name)
     if isinstance(function, numba.core.registry.CPUDispatcher):
@@ -183,7 +187,8 @@ def test_no_fused_multiply_add_in_the_machine_code(tmp_path: Path) -> None:
         [sys.executable, "-c", FRESH_COMPILE], env=env, capture_output=True, text=True, timeout=600, check=True
     )
     compiled = {name: rest for name, *rest in (line.split() for line in done.stdout.splitlines())}
-    names = {"cone_distance", "cone_rays", "robot", "robots", "sensor", "vertex_rule"}  # _first_hit: inlined
+    names = {"cone_distance", "cone_rays", "robot", "robots", "sensor", "vertex_rule", "sight", "sights"}
+    # _first_hit is inlined (numba IR) into cone_rays: no machine code of its own
     assert compiled == {name: ["True", "False", "False"] for name in names} | {
         "_first_hit": ["False", "False", "False"]
     }
