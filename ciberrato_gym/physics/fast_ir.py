@@ -32,6 +32,7 @@ from .sensors import ir_distances
 from .world import World
 
 Pose = tuple[float, float, float]
+Point = tuple[float, float]
 REACH = 2.5  # BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex)
 SVML_HINT = "numba uses Intel SVML here (its vector maths may differ from libm): set NUMBA_DISABLE_INTEL_SVML=1"
 
@@ -118,7 +119,7 @@ class FastIR(BatchIR):
             return [[] for _ in poses]
         rows, mounts = np.asarray(poses, dtype=float).reshape(-1, 3), self._angles(angles)
         out = np.empty(len(rows) * n_s)
-        slow = self._kernels.robots(rows, mounts, *self._tables, out)
+        slow = self._kernels.robots(rows, mounts, self._tables, out)
         result = self._finish(out, slow, rows, mounts)
         return [result[i : i + n_s] for i in range(0, len(result), n_s)]
 
@@ -126,7 +127,7 @@ class FastIR(BatchIR):
         """One lone robot's distances: ``ir_distances(world, x, y, theta, angles)``."""
         mounts = self._angles(angles)
         out = np.empty(len(mounts))
-        slow = self._kernels.robot(float(x), float(y), float(theta), mounts, *self._tables, out)
+        slow = self._kernels.robot(float(x), float(y), float(theta), mounts, self._tables, out, 0)
         return self._finish(out, slow, ((x, y, theta),), mounts)
 
 
@@ -138,12 +139,7 @@ def fast_ir(world: World) -> FastIR:
 
 
 def fast_ir_distances(
-    world: World,
-    x: float,
-    y: float,
-    theta: float,
-    angles: Sequence[float],
-    others: Sequence[tuple[float, float]] = (),
+    world: World, x: float, y: float, theta: float, angles: Sequence[float], others: Sequence[Point] = ()
 ) -> list[float]:
     """``ir_distances`` through the compiled kernel (a drop-in for the scalar env's call).
 

@@ -21,6 +21,9 @@ from .batch_ir import _TOUCH, CELL
 
 # Indices into the kernel's float parameters (one array, so a call type-checks few arguments).
 LENGTH, COS_APERTURE, LIMIT, X0, Y0 = range(5)
+# FastIR's tables: float parameters (the indices above), grid (columns, rows), per-cell edge rows,
+# per-cell vertices, per-cell counts of both, every edge row, every vertex.
+Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 # Columns of an edge row: its ends a and b, and its unit normal as Chipmunk stores it.
 EDGE_COLUMNS = 6
 SLOW = -1.0  # written for a sensor that needs the per-sensor path (a distance is never negative)
@@ -104,19 +107,14 @@ def cone_distance(
     c: float,
     s: float,
     phi: float,
-    geom: np.ndarray,
-    grid: np.ndarray,
-    cell_edges: np.ndarray,
-    cell_vertices: np.ndarray,
-    cell_counts: np.ndarray,
-    all_edges: np.ndarray,
-    all_vertices: np.ndarray,
+    tables: Tables,
 ) -> tuple[float, bool]:
     """One sensor's cone distance, and whether it must take the per-sensor (pymunk) path instead.
 
     The sensor's cell's candidates first (``grid``: columns, rows); when they find nothing nearer
     than the cull reach, every edge and vertex (the distance is then the unculled rule's).
     """
+    geom, grid, cell_edges, cell_vertices, cell_counts, all_edges, all_vertices = tables
     q = (px - geom[X0]) / CELL
     r = (py - geom[Y0]) / CELL
     # floor(q) >= 0 ⇔ q >= 0 and floor(q) < nx ⇔ q < nx; NaN fails both, as in BatchIR._cells.
@@ -149,24 +147,16 @@ def robot(
     y: float,
     theta: float,
     angles: np.ndarray,
-    geom: np.ndarray,
-    grid: np.ndarray,
-    cell_edges: np.ndarray,
-    cell_vertices: np.ndarray,
-    cell_counts: np.ndarray,
-    all_edges: np.ndarray,
-    all_vertices: np.ndarray,
+    tables: Tables,
     out: np.ndarray,
-    offset: int = 0,
+    offset: int,
 ) -> int:
     """Writes the distance of each sensor of a robot at (x, y, theta) into ``out[offset:]``,
     ``SLOW`` for a sensor that needs the per-sensor path; returns how many do."""
     slow = 0
     for k in range(angles.shape[0]):
         px, py, c, s, phi = sensor(x, y, theta, angles[k])
-        d, fallback = cone_distance(
-            px, py, c, s, phi, geom, grid, cell_edges, cell_vertices, cell_counts, all_edges, all_vertices
-        )
+        d, fallback = cone_distance(px, py, c, s, phi, tables)
         if fallback:
             d = SLOW
             slow += 1
@@ -175,36 +165,11 @@ def robot(
 
 
 @numba.njit(cache=True)
-def robots(
-    poses: np.ndarray,
-    angles: np.ndarray,
-    geom: np.ndarray,
-    grid: np.ndarray,
-    cell_edges: np.ndarray,
-    cell_vertices: np.ndarray,
-    cell_counts: np.ndarray,
-    all_edges: np.ndarray,
-    all_vertices: np.ndarray,
-    out: np.ndarray,
-) -> int:
+def robots(poses: np.ndarray, angles: np.ndarray, tables: Tables, out: np.ndarray) -> int:
     """:func:`robot` for each row (x, y, theta) of ``poses``, into ``out`` row-major."""
     slow = 0
     for i in range(poses.shape[0]):
-        slow += robot(
-            poses[i, 0],
-            poses[i, 1],
-            poses[i, 2],
-            angles,
-            geom,
-            grid,
-            cell_edges,
-            cell_vertices,
-            cell_counts,
-            all_edges,
-            all_vertices,
-            out,
-            i * angles.shape[0],
-        )
+        slow += robot(poses[i, 0], poses[i, 1], poses[i, 2], angles, tables, out, i * angles.shape[0])
     return slow
 
 
