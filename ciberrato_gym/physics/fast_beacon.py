@@ -17,6 +17,7 @@ from functools import lru_cache
 import numpy as np
 import pymunk
 
+from .batch_ir import _TOUCH
 from .fast_ir import require
 from .world import World
 
@@ -50,7 +51,7 @@ class FastSight:
     def hidden(self, x: float, y: float) -> list[bool]:
         """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
         out = np.empty((1, len(self._beacons)), dtype=np.intp)
-        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, out, 0)
+        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
         return self._resolved(out, ((x, y),))[0]
 
     def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
@@ -59,7 +60,7 @@ class FastSight:
             return []
         xy = np.asarray(points, dtype=float).reshape(-1, 2)
         out = np.empty((len(xy), len(self._beacons)), dtype=np.intp)
-        self._kernels.sights(xy, self._beacons, self._edges, self._counts, out)
+        self._kernels.sights(xy, self._beacons, self._edges, self._counts, _TOUCH, out)
         return self._resolved(out, points)
 
     def _resolved(self, out: np.ndarray, points: Sequence[tuple[float, float]]) -> list[list[bool]]:

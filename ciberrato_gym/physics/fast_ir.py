@@ -27,7 +27,8 @@ from types import ModuleType
 
 import numpy as np
 
-from .batch_ir import _MARGIN, BatchIR
+from ..constants import IR_APERTURE, ROBOT_RADIUS
+from .batch_ir import _MARGIN, _TOUCH, CELL, BatchIR
 from .sensors import ir_distances
 from .world import World
 
@@ -69,7 +70,9 @@ class FastIR(BatchIR):
 
         super().__init__(world, reach)
         self._kernels = fast_kernels
-        self._geom = np.array([self.length, self.cos_aperture, self.reach - _MARGIN, self.x0, self.y0])
+        limit = self.reach - _MARGIN
+        parameters = [self.length, self.cos_aperture, limit, self.x0, self.y0, CELL, _TOUCH, IR_APERTURE, ROBOT_RADIUS]
+        self._geom = np.array(parameters)  # in the order of fast_kernels' indices LENGTH … RADIUS
         self._grid = np.array([self.nx, self.ny], dtype=np.intp)
         # Row per edge (its last one the NaN pad): each cell's candidates gathered, contiguous.
         edges = np.stack([self._ax, self._ay, self._bx, self._by, self._nx, self._ny], axis=1)
@@ -106,10 +109,10 @@ class FastIR(BatchIR):
         result: list[float] = out.tolist()
         self.last_fallbacks = slow
         if slow:
-            n_s, sensor = len(angles), self._kernels.sensor
+            n_s, sensor, radius = len(angles), self._kernels.sensor, ROBOT_RADIUS
             for m in np.flatnonzero(out == self._kernels.SLOW).tolist():
                 x, y, theta = poses[m // n_s]
-                result[m] = self._one_sensor(*sensor(float(x), float(y), float(theta), angles[m % n_s]))
+                result[m] = self._one_sensor(*sensor(float(x), float(y), float(theta), angles[m % n_s], radius))
         return result
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]:

@@ -1,12 +1,14 @@
-"""The compiled loops of :mod:`ciberrato_gym.physics.fast_ir` (numba ``njit``; imports numba).
+"""The compiled loops of the ``fast`` extra (numba ``njit``; this module imports numba).
 
-Only :mod:`~ciberrato_gym.physics.fast_ir` imports this module, once :func:`~ciberrato_gym.physics.fast_ir.available`
-says numba is there. ``njit`` keeps numba's default ``fastmath=False``: LLVM gets plain
-``fmul``/``fadd`` without the ``contract`` flag, so it neither fuses ``a·b + c`` into an FMA nor
-reorders a sum. Each line does BatchIR's IEEE operations in BatchIR's order
-(:mod:`~ciberrato_gym.physics.batch_ir`), hence the same bits. The functions compile on first
-call; ``cache=True`` keeps the machine code in ``__pycache__`` (or ``NUMBA_CACHE_DIR``) for the
-next process.
+:mod:`~ciberrato_gym.physics.fast_ir` (IR cone distances) and
+:mod:`~ciberrato_gym.physics.fast_beacon` (beacon line of sight) import it once
+:func:`~ciberrato_gym.physics.fast_ir.require` has found numba. ``njit`` keeps numba's default
+``fastmath=False``: LLVM gets plain ``fmul``/``fadd`` without the ``contract`` flag, so it neither
+fuses ``a·b + c`` into an FMA nor reorders a sum. Each line does the IEEE operations of the rule
+it replaces (BatchIR's, Chipmunk's segment query) in their order, hence the same bits. The
+functions compile on first call; ``cache=True`` keeps the machine code in ``__pycache__`` (or
+``NUMBA_CACHE_DIR``) for the next process, which is why no constant of another module is read
+here as a global (the cache is invalidated only by a change of this file).
 """
 
 from __future__ import annotations
@@ -16,11 +18,10 @@ import math
 import numba  # type: ignore[import-untyped,import-not-found,unused-ignore]
 import numpy as np
 
-from ..constants import IR_APERTURE, ROBOT_RADIUS
-from .batch_ir import _TOUCH, CELL
-
 # Indices into the kernel's float parameters (one array, so a call type-checks few arguments).
-LENGTH, COS_APERTURE, LIMIT, X0, Y0 = range(5)
+# Every constant comes in through it: numba's cache would keep a global of another module frozen
+# in the machine code when that module changes (it checks only this file).
+LENGTH, COS_APERTURE, LIMIT, X0, Y0, CELL, TOUCH, APERTURE, RADIUS = range(9)
 # FastIR's tables: float parameters (the indices above), grid (columns, rows), per-cell edge rows,
 # per-cell vertices, per-cell counts of both, every edge row, every vertex.
 Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -31,7 +32,7 @@ SLOW = -1.0  # written for a sensor that needs the per-sensor path (a distance i
 
 @numba.njit(cache=True)
 def cone_rays(
-    px: float, py: float, c: float, s: float, phi: float, length: float, edges: np.ndarray, count: int
+    px: float, py: float, c: float, s: float, phi: float, geom: np.ndarray, edges: np.ndarray, count: int
 ) -> tuple[float, bool]:
     """min over the three cone rays of (first-hit fraction × L) over the first ``count`` edge rows,
     and whether the sensor touches one of them (Chipmunk answers 0 there before its ray test).
@@ -39,8 +40,9 @@ def cone_rays(
     One pass over the edges: each edge's terms (its ends relative to a, d) are the same for the
     three rays, as BatchIR computes them once per edge too.
     """
-    cl, sl = math.cos(phi + IR_APERTURE), math.sin(phi + IR_APERTURE)
-    cr, sr = math.cos(phi - IR_APERTURE), math.sin(phi - IR_APERTURE)
+    length, aperture, touch = geom[LENGTH], geom[APERTURE], geom[TOUCH]
+    cl, sl = math.cos(phi + aperture), math.sin(phi + aperture)
+    cr, sr = math.cos(phi - aperture), math.sin(phi - aperture)
     # δ = b − a, with b = a + L·(cos, sin) as the scalar code builds the ray's end
     dx0, dy0 = (px + length * c) - px, (py + length * s) - py
     dx1, dy1 = (px + length * cl) - px, (py + length * sl) - py
@@ -53,7 +55,7 @@ def cone_rays(
         sbx, sby = edge[2] - px, edge[3] - py
         enx, eny = edge[4], edge[5]
         d = sax * enx + say * eny
-        if abs(d) <= _TOUCH and sax * sbx + say * sby <= _TOUCH:
+        if abs(d) <= touch and sax * sbx + say * sby <= touch:
             touching = True
         ad = -d
         t0 = _first_hit(dx0, dy0, sax, say, sbx, sby, enx, eny, d, ad, t0)
@@ -115,30 +117,30 @@ def cone_distance(
     than the cull reach, every edge and vertex (the distance is then the unculled rule's).
     """
     geom, grid, cell_edges, cell_vertices, cell_counts, all_edges, all_vertices = tables
-    q = (px - geom[X0]) / CELL
-    r = (py - geom[Y0]) / CELL
+    q = (px - geom[X0]) / geom[CELL]
+    r = (py - geom[Y0]) / geom[CELL]
     # floor(q) >= 0 ⇔ q >= 0 and floor(q) < nx ⇔ q < nx; NaN fails both, as in BatchIR._cells.
     if not (q >= 0.0 and q < grid[0] and r >= 0.0 and r < grid[1]):
         return math.inf, True
     cell = int(r) * grid[0] + int(q)
-    length, cos_aperture = geom[LENGTH], geom[COS_APERTURE]
-    best, touching = cone_rays(px, py, c, s, phi, length, cell_edges[cell], cell_counts[cell, 0])
+    cos_aperture = geom[COS_APERTURE]
+    best, touching = cone_rays(px, py, c, s, phi, geom, cell_edges[cell], cell_counts[cell, 0])
     if touching:
         return math.inf, True
     best = vertex_rule(px, py, c, s, best, cos_aperture, cell_vertices[cell], cell_counts[cell, 1])
     if best < geom[LIMIT]:
         return best, False
-    best, touching = cone_rays(px, py, c, s, phi, length, all_edges, all_edges.shape[0])
+    best, touching = cone_rays(px, py, c, s, phi, geom, all_edges, all_edges.shape[0])
     return vertex_rule(px, py, c, s, best, cos_aperture, all_vertices, all_vertices.shape[0]), touching
 
 
 @numba.njit(cache=True)
-def sensor(x: float, y: float, theta: float, alpha: float) -> tuple[float, float, float, float, float]:
-    """The sensor mounted at ``alpha`` on a robot at (x, y, theta): (px, py, cos φ, sin φ, φ), as
-    ``ir_distances`` computes them."""
+def sensor(x: float, y: float, theta: float, alpha: float, radius: float) -> tuple[float, float, float, float, float]:
+    """The sensor mounted at ``alpha`` on a robot of ``radius`` at (x, y, theta): (px, py, cos φ,
+    sin φ, φ), as ``ir_distances`` computes them."""
     phi = theta + alpha
     c, s = math.cos(phi), math.sin(phi)
-    return x + ROBOT_RADIUS * c, y + ROBOT_RADIUS * s, c, s, phi
+    return x + radius * c, y + radius * s, c, s, phi
 
 
 @numba.njit(cache=True)
@@ -154,8 +156,9 @@ def robot(
     """Writes the distance of each sensor of a robot at (x, y, theta) into ``out[offset:]``,
     ``SLOW`` for a sensor that needs the per-sensor path; returns how many do."""
     slow = 0
+    radius = tables[0][RADIUS]
     for k in range(angles.shape[0]):
-        px, py, c, s, phi = sensor(x, y, theta, angles[k])
+        px, py, c, s, phi = sensor(x, y, theta, angles[k], radius)
         d, fallback = cone_distance(px, py, c, s, phi, tables)
         if fallback:
             d = SLOW
@@ -179,7 +182,14 @@ SURE = 1e-9  # a crossing this far (in fractions) from either segment's ends is 
 
 @numba.njit(cache=True)
 def sight(
-    x: float, y: float, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray, row: int
+    x: float,
+    y: float,
+    beacons: np.ndarray,
+    edges: np.ndarray,
+    counts: np.ndarray,
+    touch: float,
+    out: np.ndarray,
+    row: int,
 ) -> None:
     """For each beacon b (row of ``beacons``), whether the segment (x, y) → b crosses one of the
     first ``counts[b]`` edge rows of ``edges[b]`` (the walls that block that beacon), into
@@ -199,7 +209,7 @@ def sight(
             sbx, sby = edge[2] - x, edge[3] - y
             enx, eny = edge[4], edge[5]
             d = sax * enx + say * eny
-            if abs(d) <= _TOUCH and sax * sbx + say * sby <= _TOUCH:
+            if abs(d) <= touch and sax * sbx + say * sby <= touch:
                 answer = ASK  # pymunk's point query may answer a hit at fraction 0
                 continue
             ca, cb = dx * say - dy * sax, dx * sby - dy * sbx
@@ -218,7 +228,9 @@ def sight(
 
 
 @numba.njit(cache=True)
-def sights(points: np.ndarray, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, out: np.ndarray) -> None:
+def sights(
+    points: np.ndarray, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, touch: float, out: np.ndarray
+) -> None:
     """:func:`sight` for each row (x, y) of ``points``, into the same row of ``out``."""
     for i in range(points.shape[0]):
-        sight(points[i, 0], points[i, 1], beacons, edges, counts, out, i)
+        sight(points[i, 0], points[i, 1], beacons, edges, counts, touch, out, i)

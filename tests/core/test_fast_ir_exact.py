@@ -164,10 +164,10 @@ f = fast_ir(World(parse_lab(labs_dir() / "rmi-2425/C4-lab.xml")))
 f.robot(3.0, 3.0, 0.0, (0.0, 1.0))
 f.distances([(3.0, 3.0, 0.0)], (0.0, 1.0))
 geom, grid, edges, vertices, counts, all_edges, all_vertices = f._tables
-k.cone_rays(3.1, 3.0, 1.0, 0.0, 0.0, 10.0, all_edges, 3)
+k.cone_rays(3.1, 3.0, 1.0, 0.0, 0.0, geom, all_edges, 3)
 k.vertex_rule(3.1, 3.0, 1.0, 0.0, 1.0, 0.5, all_vertices, 3)
 k.cone_distance(3.1, 3.0, 1.0, 0.0, 0.0, f._tables)
-k.sensor(3.0, 3.0, 0.0, 1.0)
+k.sensor(3.0, 3.0, 0.0, 1.0, 0.5)
 from ciberrato_gym.physics.fast_beacon import fast_sight
 sight = fast_sight(f.world)
 sight.hidden(3.0, 3.0)
