@@ -6,10 +6,11 @@ tables (edges, vertices, the per-cell candidate lists), as one compiled loop ove
 in the same order, so the same bits.
 
 * **No fast-math.** numba's default ``fastmath=False``: no FMA contraction, no reordering.
-* **Transcendentals.** ``math.cos``/``math.sin`` in numba call the C library's ``cos``/``sin``,
-  the functions Python's ``math`` calls. numba's SVML vector maths, which could differ, is used
-  only with Intel's SVML installed: :func:`available` refuses the kernel then. ``sqrt`` is
-  correctly rounded everywhere.
+* **Transcendentals.** ``math.cos``/``math.sin`` in numba call the C library, as Python's
+  ``math`` does; LLVM turns a sin and a cos of one angle into one ``sincos`` call (glibc's shares
+  sin's and cos's code). :func:`require` checks once a process that the compiled pair gives
+  ``math``'s bits on ~5000 angles, and refuses the kernel otherwise, or when numba would use
+  Intel's SVML vector maths. ``sqrt`` is correctly rounded everywhere.
 * **Culling and fallbacks** are BatchIR's: a sensor outside the grid, touching an edge, or whose
   distance is not below the cull reach gets BatchIR's per-sensor path (pymunk rays, vertex index).
 
@@ -21,6 +22,7 @@ then compiles the kernel, or loads it from numba's cache (``cache=True``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from functools import lru_cache
 from types import ModuleType
@@ -35,6 +37,7 @@ from .world import World
 Pose = tuple[float, float, float]
 Point = tuple[float, float]
 REACH = 2.5  # BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex)
+TRIG_HINT = "numba's compiled sin/cos differ from Python's math on this platform: the fast kernel would not be exact"
 SVML_HINT = "numba uses Intel SVML here (its vector maths may differ from libm): set NUMBA_DISABLE_INTEL_SVML=1"
 
 
@@ -47,18 +50,40 @@ def _numba() -> ModuleType | None:
 
 
 def available() -> bool:
-    """Whether the compiled kernel can run: numba installed, without Intel SVML (see above)."""
-    numba = _numba()
-    return numba is not None and not numba.config.USING_SVML
+    """Whether the compiled kernel can run here: what :func:`require` checks (imports numba)."""
+    try:
+        require()
+    except ImportError:
+        return False
+    return True
 
 
 def require() -> None:
-    """Raise the ImportError that names the ``fast`` extra (``errors.describe``) unless :func:`available`."""
+    """Raise the ImportError that names the ``fast`` extra (``errors.describe``) unless :func:`available`,
+    or one saying why the kernel is refused here (its sin/cos not Python's)."""
     numba = _numba()
     if numba is None:
         raise ImportError("No module named 'numba'", name="numba")
     if numba.config.USING_SVML:
         raise ImportError(SVML_HINT)
+    if not _trig_agrees():
+        raise ImportError(TRIG_HINT)
+
+
+@lru_cache(maxsize=1)
+def _trig_agrees() -> bool:
+    """Whether the compiled cos/sin (maybe one ``sincos`` call) give ``math.cos``/``math.sin``'s bits
+    on a spread of angles: small, large, and near multiples of π/2 (compiled once; ~1 ms)."""
+    from . import fast_kernels
+
+    rng = np.random.default_rng(23)
+    quarter_turns = np.arange(-64, 65) * (math.pi / 2)
+    angles = np.concatenate([rng.uniform(-50.0, 50.0, 2000), 10.0 ** rng.uniform(-8, 22, 500), quarter_turns])
+    angles = np.concatenate([angles, -angles, np.nextafter(quarter_turns, np.inf)])
+    out = np.empty((len(angles), 2))
+    fast_kernels.cos_sin(angles, out)
+    want = [(math.cos(a), math.sin(a)) for a in angles.tolist()]
+    return bool(out.tolist() == [list(pair) for pair in want])
 
 
 class FastIR(BatchIR):

@@ -234,3 +234,13 @@ def sights(
     """:func:`sight` for each row (x, y) of ``points``, into the same row of ``out``."""
     for i in range(points.shape[0]):
         sight(points[i, 0], points[i, 1], beacons, edges, counts, touch, out, i)
+
+
+@numba.njit(cache=True)
+def cos_sin(angles: np.ndarray, out: np.ndarray) -> None:
+    """``out[i] = (cos, sin)`` of ``angles[i]``, the way the kernels take them: LLVM may turn a sin
+    and a cos of one angle into one call of the C library's ``sincos``, which
+    :func:`~ciberrato_gym.physics.fast_ir.require` checks against Python's ``math`` once a process."""
+    for i in range(angles.shape[0]):
+        c, s = math.cos(angles[i]), math.sin(angles[i])
+        out[i, 0], out[i, 1] = c, s

@@ -187,8 +187,19 @@ def test_no_fused_multiply_add_in_the_machine_code(tmp_path: Path) -> None:
         [sys.executable, "-c", FRESH_COMPILE], env=env, capture_output=True, text=True, timeout=600, check=True
     )
     compiled = {name: rest for name, *rest in (line.split() for line in done.stdout.splitlines())}
-    names = {"cone_distance", "cone_rays", "robot", "robots", "sensor", "vertex_rule", "sight", "sights"}
+    names = {"cone_distance", "cone_rays", "robot", "robots", "sensor", "vertex_rule", "sight", "sights", "cos_sin"}
     # _first_hit is inlined (numba IR) into cone_rays: no machine code of its own
     assert compiled == {name: ["True", "False", "False"] for name in names} | {
         "_first_hit": ["False", "False", "False"]
     }
+
+
+def test_a_platform_whose_compiled_trig_differs_is_refused_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ciberrato_gym.errors import describe
+    from ciberrato_gym.physics import fast_ir as module
+
+    monkeypatch.setattr(module, "_trig_agrees", lambda: False)
+    assert not module.available()
+    with pytest.raises(ImportError) as raised:
+        module.FastIR(_world(C4))
+    assert describe(raised.value) == module.TRIG_HINT
