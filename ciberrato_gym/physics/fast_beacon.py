@@ -51,8 +51,8 @@ class FastSight:
     def hidden(self, x: float, y: float) -> list[bool]:
         """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
         out = np.empty((1, len(self._beacons)), dtype=np.intp)
-        self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
-        return self._resolved(out, ((x, y),))[0]
+        asks = self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
+        return self._resolved(out, asks, ((x, y),))[0]
 
     def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
         """:meth:`hidden` of each point (a robot's centre): ``BatchLOS.blocked``'s interface."""
@@ -60,14 +60,14 @@ class FastSight:
             return []
         xy = np.asarray(points, dtype=float).reshape(-1, 2)
         out = np.empty((len(xy), len(self._beacons)), dtype=np.intp)
-        self._kernels.sights(xy, self._beacons, self._edges, self._counts, _TOUCH, out)
-        return self._resolved(out, points)
+        asks = self._kernels.sights(xy, self._beacons, self._edges, self._counts, _TOUCH, out)
+        return self._resolved(out, asks, points)
 
-    def _resolved(self, out: np.ndarray, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
-        """The kernel's answers as booleans, the ASK ones by pymunk's own query."""
+    def _resolved(self, out: np.ndarray, asks: int, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
+        """The kernel's answers as booleans, the ``asks`` ASK ones by pymunk's own query."""
         blocked = self._kernels.BLOCKED
         rows = [[a == blocked for a in row] for row in out.tolist()]
-        for i, b in zip(*np.nonzero(out == self._kernels.ASK)):
+        for i, b in zip(*np.nonzero(out == self._kernels.ASK)) if asks else ():
             flt = self._filters[b]
             (x, y), (bx, by) = points[i], self._beacons[b].tolist()
             rows[i][b] = flt is not None and self.world.segment_blocked((float(x), float(y)), (bx, by), flt)

@@ -190,16 +190,17 @@ def sight(
     touch: float,
     out: np.ndarray,
     row: int,
-) -> None:
+) -> int:
     """For each beacon b (row of ``beacons``), whether the segment (x, y) → b crosses one of the
     first ``counts[b]`` edge rows of ``edges[b]`` (the walls that block that beacon), into
-    ``out[row, b]``.
+    ``out[row, b]``; returns how many are ASK.
 
     The ray–edge test is Chipmunk's, so CLEAR is exact: pymunk's query finds a hit only where this
     test does (its bounding-box tree can only leave edges out) or at a touching start, sent to
     pymunk. A hit is sure (BLOCKED) when the crossing is more than ``SURE`` from both segments'
     ends, so no box test rounding can leave its edge out; one nearer, with no sure one, is ASK.
     """
+    asks = 0
     for b in range(beacons.shape[0]):
         dx, dy = beacons[b, 0] - x, beacons[b, 1] - y  # δ = b − a
         answer = CLEAR
@@ -225,15 +226,19 @@ def sight(
                             break
                         answer = ASK
         out[row, b] = answer
+        asks += answer == ASK
+    return asks
 
 
 @numba.njit(cache=True)
 def sights(
     points: np.ndarray, beacons: np.ndarray, edges: np.ndarray, counts: np.ndarray, touch: float, out: np.ndarray
-) -> None:
-    """:func:`sight` for each row (x, y) of ``points``, into the same row of ``out``."""
+) -> int:
+    """:func:`sight` for each row (x, y) of ``points``, into the same row of ``out``; the ASK count."""
+    asks = 0
     for i in range(points.shape[0]):
-        sight(points[i, 0], points[i, 1], beacons, edges, counts, touch, out, i)
+        asks += sight(points[i, 0], points[i, 1], beacons, edges, counts, touch, out, i)
+    return asks
 
 
 @numba.njit(cache=True)
