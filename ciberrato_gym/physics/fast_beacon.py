@@ -12,13 +12,12 @@ centre touching an edge, is left to pymunk's own query. Needs numba, like
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
 
 import numpy as np
 import pymunk
 
 from .batch_ir import _TOUCH
-from .fast_ir import require
+from .fast_ir import PerLab, require
 from .world import World
 
 
@@ -74,8 +73,7 @@ class FastSight:
         return rows
 
 
-@lru_cache(maxsize=32)
-def fast_sight(world: World) -> FastSight:
-    """The compiled line of sight of ``world``, built once per world; ImportError without the fast extra."""
-    require()
-    return FastSight(world)
+fast_sight: PerLab[FastSight] = PerLab(FastSight)
+fast_sight.__doc__ = (
+    "The compiled line of sight of a world's lab, built once per lab; ImportError without the fast extra."
+)

@@ -203,3 +203,13 @@ def test_a_platform_whose_compiled_trig_differs_is_refused_in_one_line(monkeypat
     with pytest.raises(ImportError) as raised:
         module.FastIR(_world(C4))
     assert describe(raised.value) == module.TRIG_HINT
+
+
+def test_worlds_of_one_lab_share_one_kernel() -> None:
+    """N sub-envs build N World objects of one lab: one kernel serves them (and answers alike)."""
+    path = labs_dir() / "rmi-2122/C4-lab.xml"
+    first, second = World(parse_lab(path)), World(parse_lab(path))
+    assert fast_ir(first) is fast_ir(second) is fast_ir(first)
+    assert fast_ir(first) is not fast_ir(_world(C4))
+    angles = default_ir_angles()
+    assert fast_ir_distances(second, 2.0, 2.0, 0.3, angles) == ir_distances(second, 2.0, 2.0, 0.3, angles)
