@@ -167,18 +167,19 @@ class FastIR(BatchIR):
 class PerLab(Generic[K]):
     """``build(world)`` once per lab: N sub-envs' own World objects of one lab share one kernel.
 
-    Looked up by the world object (a weak reference: a world's entry goes with it), then, for a
+    Looked up by the world object's id (its entry goes with it: ``weakref.finalize``; a dict of ids
+    is faster than a ``WeakKeyDictionary``, which builds a weak reference per lookup), then, for a
     world not seen yet, by its lab's value (worlds of equal labs answer alike); the last
     ``size`` labs are kept.
     """
 
     def __init__(self, build: Callable[[World], K], size: int = 32) -> None:
         self._build, self._size = build, size
-        self._by_world: weakref.WeakKeyDictionary[World, K] = weakref.WeakKeyDictionary()
+        self._by_world: dict[int, K] = {}
         self._by_lab: OrderedDict[Lab, K] = OrderedDict()
 
     def __call__(self, world: World) -> K:
-        found = self._by_world.get(world)
+        found = self._by_world.get(id(world))
         if found is None:
             require()
             found = self._by_lab.pop(world.lab, None)
@@ -187,7 +188,8 @@ class PerLab(Generic[K]):
             self._by_lab[world.lab] = found  # now the most recent
             while len(self._by_lab) > self._size:
                 self._by_lab.popitem(last=False)
-            self._by_world[world] = found
+            self._by_world[id(world)] = found
+            weakref.finalize(world, self._by_world.pop, id(world), None)
         return found
 
 

@@ -7,6 +7,7 @@ arena, at non-finite poses, and for arbitrary floats (seeded hypothesis). Skippe
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import subprocess
@@ -213,3 +214,7 @@ def test_worlds_of_one_lab_share_one_kernel() -> None:
     assert fast_ir(first) is not fast_ir(_world(C4))
     angles = default_ir_angles()
     assert fast_ir_distances(second, 2.0, 2.0, 0.3, angles) == ir_distances(second, 2.0, 2.0, 0.3, angles)
+    key = id(second)  # the kernel keeps the world it was built from (first); second can go
+    del second
+    gc.collect()
+    assert key not in fast_ir._by_world  # a collected world's entry goes with it
