@@ -44,15 +44,21 @@ from ..constants import IR_APERTURE, ROBOT_RADIUS
 from .world import World
 
 CELL = 1.0  # arena units: a corridor is 2 wide
-REACH = 2.5  # candidates within this of a cell; a sensor whose rays find nothing nearer falls back
+REACH = (
+    4.0  # candidates within this of a cell; sensors whose rays find nothing nearer fall back (2.5: 1 in 7 in a C4 run)
+)
 _MARGIN = 1e-6  # far more than any rounding of the distances and cell lookups involved
 _TOUCH = 1e-9  # a sensor this near an edge's line, between its ends, goes the per-sensor way
 _HALF_DIAGONAL = CELL * math.sqrt(0.5)
-CHUNK = 64  # sensors per array pass: the (sensors × 3 rays × edges) temporaries stay in cache
+CHUNK = 128  # sensors per array pass: the (sensors × 3 rays × edges) temporaries stay in cache
 
 
 class BatchIR:
     """IR cone distances of lone robots (no other robot in their simulator) in one world."""
+
+    #: Fewer robots than this are better served by ``ir_distances`` one by one (measured: the
+    #: array passes' fixed cost equals 12 robots' scalar rays and vertex walks).
+    min_batch = 16
 
     def __init__(self, world: World, reach: float = REACH) -> None:
         self.world = world
@@ -60,14 +66,7 @@ class BatchIR:
         self.length = world.ray_length
         self.cos_aperture = world.vertex_index.cos_aperture
         segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]
-        # One NaN edge and vertex pad the candidate lists: every comparison with NaN is False.
-        nan = [math.nan]
-        self._ax = np.array([s.a.x for s in segments] + nan)
-        self._ay = np.array([s.a.y for s in segments] + nan)
-        self._bx = np.array([s.b.x for s in segments] + nan)
-        self._by = np.array([s.b.y for s in segments] + nan)
-        self._nx = np.array([s.normal.x for s in segments] + nan)
-        self._ny = np.array([s.normal.y for s in segments] + nan)
+        self._ax, self._ay, self._bx, self._by, self._nx, self._ny = segment_table(segments)
         vertices = np.asarray(world.vertices, dtype=float).reshape(-1, 2)
         self._vx = np.append(vertices[:, 0], math.nan)
         self._vy = np.append(vertices[:, 1], math.nan)
@@ -77,6 +76,8 @@ class BatchIR:
         self.nx = max(1, math.ceil((float(xs.max()) - self.x0) / CELL))
         self.ny = max(1, math.ceil((float(ys.max()) - self.y0) / CELL))
         self._edges, self._vertices = self._candidates(len(segments), vertices)
+        self._edge_counts = (self._edges != len(segments)).sum(axis=1)  # real entries per cell
+        self._vertex_counts = (self._vertices != len(vertices)).sum(axis=1)
         self.last_fallbacks = 0  # sensors of the last call computed the per-sensor way
 
     def _candidates(self, n_edges: int, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -90,11 +91,9 @@ class BatchIR:
         px, py = px.reshape(-1, 1), py.reshape(-1, 1)
         limit = self.reach + _HALF_DIAGONAL + _MARGIN
         ax, ay, bx, by = (v[None, :n_edges] for v in (self._ax, self._ay, self._bx, self._by))
-        ex, ey = bx - ax, by - ay
-        t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
-        edge_near = np.hypot(px - (ax + t * ex), py - (ay + t * ey)) <= limit
+        edge_near = point_segment_distances(px, py, ax, ay, bx, by) <= limit
         vertex_near = np.hypot(px - vertices[None, :, 0], py - vertices[None, :, 1]) <= limit
-        return _padded(edge_near, n_edges), _padded(vertex_near, len(vertices))
+        return left_packed(edge_near, n_edges), left_packed(vertex_near, len(vertices))
 
     def distances(self, poses: Sequence[tuple[float, float, float]], angles: Sequence[float]) -> list[list[float]]:
         """The cone distance of each sensor (mounted at ``angles``, radians) of each robot pose
@@ -113,19 +112,27 @@ class BatchIR:
         if not sensors:
             return [[] for _ in poses]
         geo = np.array(sensors)
-        px, py, c, s = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
+        px, py, cos_phi, sin_phi = geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 3]
         dirs = np.array(rays).reshape(-1, 3, 2)
-        result: list[float] = []
-        fallbacks = []
+        n = len(sensors)
+        best = np.empty(n)
+        fallback = np.empty(n, dtype=np.bool_)
+        cell, outside = self._cells(px, py)
+        # Sensors in cells with few candidates go together: each pass is as wide as its own
+        # cells' longest list (the tables are left-packed), not the lab's.
+        order = np.argsort(self._edge_counts[cell], kind="stable")
         with np.errstate(invalid="ignore", divide="ignore"):  # NaN pads and non-finite poses
-            for lo in range(0, len(sensors), CHUNK):
-                part = slice(lo, lo + CHUNK)
-                cell, outside = self._cells(px[part], py[part])
-                best, touching = self._ray_distances(px[part], py[part], dirs[part], self._edges[cell])
-                best = self._vertex_rule(px[part], py[part], c[part], s[part], best, self._vertices[cell])
-                fallbacks.append(outside | touching | ~(best < self.reach - _MARGIN))
-                result += best.tolist()
-        fallback = np.concatenate(fallbacks)
+            for lo in range(0, n, CHUNK):
+                part = order[lo : lo + CHUNK]
+                cells = cell[part]
+                edges = self._edges[cells, : max(1, int(self._edge_counts[cells].max()))]
+                vertices = self._vertices[cells, : max(1, int(self._vertex_counts[cells].max()))]
+                ppx, ppy = px[part], py[part]
+                rays_best, touching = self._ray_distances(ppx, ppy, dirs[part], edges)
+                found = self._vertex_rule(ppx, ppy, cos_phi[part], sin_phi[part], rays_best, vertices)
+                best[part] = found
+                fallback[part] = outside[part] | touching | ~(found < self.reach - _MARGIN)
+        result: list[float] = best.tolist()
         slow = np.flatnonzero(fallback).tolist()
         for k in slow:
             result[k] = self._one_sensor(*sensors[k])
@@ -156,12 +163,8 @@ class BatchIR:
         dx, dy = (end_x - a_x)[:, :, None], (end_y - a_y)[:, :, None]  # δ = b − a
         sax, say, sbx, sby = sax[:, None], say[:, None], sbx[:, None], sby[:, None]
         nx, ny, d = nx[:, None], ny[:, None], d[:, None]
-        straddles = (dx * say - dy * sax) * (dx * sby - dy * sbx) <= 0.0
-        ad = -d
-        bd = (dx * nx + dy * ny) - d
-        crosses = straddles & (ad * bd < 0.0)
-        t = ad / (ad - bd)
-        alpha = np.where(crosses & (t < 1.0), t, np.inf).min(axis=2)  # (S, 3)
+        crosses = dx * say - dy * sax, dx * sby - dy * sbx
+        alpha = chipmunk_fractions(*crosses, nx, ny, d, dx, dy).min(axis=2)  # (S, 3)
         return (alpha * length).min(axis=1), touching
 
     def _vertex_rule(
@@ -180,7 +183,49 @@ class BatchIR:
         return world.vertex_index.nearest_in_cone(px, py, c, s, world.cone_ray_distance(px, py, phi, IR_APERTURE))
 
 
-def _padded(near: np.ndarray, pad: int) -> np.ndarray:
+def point_segment_distances(
+    px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray
+) -> np.ndarray:
+    """Euclidean distance from points p to segments a–b, broadcast (not Chipmunk's operations:
+    for culling and for decisions with a margin)."""
+    ex, ey = bx - ax, by - ay
+    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0, 1.0)
+    return np.hypot(px - (ax + t * ex), py - (ay + t * ey))
+
+
+def segment_table(segments: Sequence[pymunk.Segment]) -> tuple[np.ndarray, ...]:
+    """Each edge's ends a, b and unit normal n as Chipmunk stores them: six arrays ``ax, ay, bx,
+    by, nx, ny`` with one NaN edge appended, which pads candidate lists (every comparison with
+    NaN is False)."""
+    nan = [math.nan]
+    return tuple(
+        np.array([value for s in segments for value in (getattr(s, end).x, getattr(s, end).y)][axis::2] + nan)
+        for end in ("a", "b", "normal")
+        for axis in (0, 1)
+    )
+
+
+def chipmunk_fractions(
+    cross_a: np.ndarray,
+    cross_b: np.ndarray,
+    nx: np.ndarray,
+    ny: np.ndarray,
+    d: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+) -> np.ndarray:
+    """Chipmunk's radius-0 segment-vs-edge test in its own IEEE operations: the fraction ``t``
+    along a→b (δ = b − a) where it crosses the edge with ends ``A``, ``B`` relative to a,
+    normal n and ``d = A·n``, else ``inf`` (no crossing, or ``t`` not below 1). ``cross_a`` is
+    ``δx·Ay − δy·Ax``, ``cross_b`` the same of B (the ends on both sides of the segment)."""
+    straddles = cross_a * cross_b <= 0.0
+    ad = -d
+    bd = (dx * nx + dy * ny) - d
+    t = ad / (ad - bd)
+    return np.where(straddles & (ad * bd < 0.0) & (t < 1.0), t, np.inf)
+
+
+def left_packed(near: np.ndarray, pad: int) -> np.ndarray:
     """Row k: the column indices where ``near[k]`` is True, padded with ``pad`` to one width."""
     counts = near.sum(axis=1)
     width = max(1, int(counts.max()) if len(counts) else 1)
