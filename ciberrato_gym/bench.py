@@ -90,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
         help="measure the native vector env with N robots (several N: each), next to CartPole-v1's",
     )
     ap.add_argument("--leds-off", action="store_true", help="with --vector: hold the LED (Finish) channels off")
+    ap.add_argument(
+        "--fast", action="store_true", help='with --vector: also the compiled kernels (numba, extra "fast")'
+    )
     return ap
 
 
@@ -133,7 +136,11 @@ def _main_vector(args: argparse.Namespace) -> int:
     steps = at_least("--steps", VECTOR_STEPS if args.steps is None else args.steps, 1)
     at_least("--repeats", args.repeats, 1)
     name = env_id(args.env or DEFAULT_VECTOR_ENV).split(":", 1)[1]
-    result = bench_vector.run(name, sizes, steps, args.repeats, args.leds_off)
+    if args.fast:
+        from ciberrato_gym.physics import fast_ir
+
+        fast_ir.require()  # one line naming the extra when numba is missing (before any measuring)
+    result = bench_vector.run(name, sizes, steps, args.repeats, args.leds_off, fast=args.fast)
     if args.json:
         print(json.dumps(result))
     else:

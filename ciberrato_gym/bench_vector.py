@@ -66,7 +66,17 @@ def _scalar_actions(env: gym.Env, steps: int, leds_off: bool) -> list[Any]:
     return actions
 
 
-def _cases(env_id: str, sizes: Sequence[int], steps: int, leds_off: bool) -> dict[str, Callable[[int], float]]:
+def fast_kernels() -> dict[str, Any]:
+    """The compiled kernels as ``make_vec`` keywords (the ``fast`` extra)."""
+    from ciberrato_gym.physics.fast_beacon import FastSight
+    from ciberrato_gym.physics.fast_ir import fast_ir
+
+    return {"ir_kernel": fast_ir, "los_kernel": FastSight}
+
+
+def _cases(
+    env_id: str, sizes: Sequence[int], steps: int, leds_off: bool, fast: bool = False
+) -> dict[str, Callable[[int], float]]:
     """Each measured configuration by name: a function of the repeat's seed giving robot-steps/s."""
     cases: dict[str, Callable[[int], float]] = {}
 
@@ -75,10 +85,10 @@ def _cases(env_id: str, sizes: Sequence[int], steps: int, leds_off: bool) -> dic
         actions = _scalar_actions(env, steps, leds_off)
         cases[f"{name} scalar"] = lambda seed: steps_per_second(env, actions, seed)
 
-    def vector(name: str, mode: str, n: int, steps: int) -> None:
-        vec = gym.make_vec(name, num_envs=n, vectorization_mode=mode)
+    def vector(name: str, mode: str, n: int, steps: int, label: str = "", **kwargs: Any) -> None:
+        vec = gym.make_vec(name, num_envs=n, vectorization_mode=mode, **kwargs)
         actions = vector_actions(vec, steps, 1, leds_off)
-        cases[f"{name} {mode} N={n}"] = lambda seed: vector_robot_steps_per_second(vec, actions, seed)
+        cases[f"{name} {mode}{label} N={n}"] = lambda seed: vector_robot_steps_per_second(vec, actions, seed)
 
     scalar(CARTPOLE, steps * CARTPOLE_FACTOR)
     for n in sizes:
@@ -86,13 +96,17 @@ def _cases(env_id: str, sizes: Sequence[int], steps: int, leds_off: bool) -> dic
     scalar(env_id, steps)
     for n in sizes:
         vector(env_id, "vector_entry_point", n, steps)
+        if fast:
+            vector(env_id, "vector_entry_point", n, steps, " fast", **fast_kernels())
         vector(env_id, "sync", n, steps)
     return cases
 
 
-def run(env_id: str, sizes: Sequence[int], steps: int, repeats: int, leds_off: bool = False) -> dict[str, Any]:
+def run(
+    env_id: str, sizes: Sequence[int], steps: int, repeats: int, leds_off: bool = False, fast: bool = False
+) -> dict[str, Any]:
     """Every configuration ``repeats`` times, in turn; ratios are to the same repeat's scalar env."""
-    cases = _cases(env_id, sizes, steps, leds_off)
+    cases = _cases(env_id, sizes, steps, leds_off, fast)
     rates: dict[str, list[float]] = {name: [] for name in cases}
     rss = []  # after each repeat: the first one includes the warm-up's allocations
     for r in range(repeats):

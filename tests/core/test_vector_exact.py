@@ -54,8 +54,9 @@ def _short_run(env_id: str) -> dict[str, Any]:
     return {"params": gym.make(env_id).unwrapped.params.replace(sim_time=SIM_TIME)}  # type: ignore[attr-defined]
 
 
-def _compare(env_id: str, kwargs: dict[str, Any], seed: int) -> dict[str, int]:
-    vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kwargs)
+def _compare(env_id: str, kwargs: dict[str, Any], seed: int, kernels: dict[str, Any] | None = None) -> dict[str, int]:
+    """``kernels``: the vector env's sensing kernels (``ir_kernel``, ``los_kernel``; default its own)."""
+    vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kwargs, **(kernels or {}))
     sync = gym.make_vec(env_id, num_envs=N, vectorization_mode="sync", **kwargs)
     assert isinstance(vec.unwrapped, CiberRatoVectorEnv) and isinstance(sync, SyncVectorEnv)
     solo = gym.make(env_id, **kwargs)  # robot 0, stepped by hand with the NEXT_STEP rule
@@ -106,6 +107,16 @@ def test_vector_env_is_n_scalar_envs(env_id: str) -> None:
     # An episode lasts at most SimTime steps plus the autoreset step: every env ends several.
     assert counts["terminated"] + counts["truncated"] >= N * (STEPS // (SIM_TIME + 1))
     assert counts["truncated"] >= N
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_vector_env_with_the_compiled_kernels_is_n_scalar_envs(env_id: str) -> None:
+    """The ``fast`` extra's numba kernels pass the same test (issue 23: a compiled kernel only if exact)."""
+    pytest.importorskip("numba")
+    from ciberrato_gym.bench_vector import fast_kernels
+
+    counts = _compare(env_id, _short_run(env_id), seed=2027, kernels=fast_kernels())
+    assert counts["terminated"] + counts["truncated"] >= N * (STEPS // (SIM_TIME + 1))
 
 
 def test_registered_c4_default_run_with_finish_autoresets() -> None:
