@@ -36,6 +36,7 @@ IR_ANGLES_DEG = (0.0, 90.0, -90.0, 180.0)
 START: Cell = (0, 0)
 ARC_APPROACH = math.sqrt(2) - 1  # a quarter circle's closest approach to the turn cell's centre, per unit radius
 MIN_EVIDENCE_CYCLES = 10  # no "nothing left to explore" before this many cycles of readings
+LOOK_CYCLES = 10  # settled at a cell's centre, read its unknown side this long before giving it up
 
 
 class Phase(str, Enum):
@@ -114,6 +115,7 @@ class ClassicalAgent:
         self._plan: list[Cell] | None = None
         self._plan_version = -1
         self._revisited = False
+        self._look: tuple[Cell, int] | None = None  # (cell, time) reading at its centre began
         self._checked_version = -1  # map version the route was last checked against
         self._arc_centre, self._arc_sign, self._arc_radius_now = (0.0, 0.0), 1.0, self.config.arc_radius
 
@@ -228,6 +230,11 @@ class ClassicalAgent:
                 self._revisited = True
                 self._map.forget_visits()
                 route = self._explore_route(True, frozenset())
+            if route is None and self._still_reading():
+                # Exploration looks for other cells, so the last unknown side can be one of the
+                # robot's own cell, passed too fast or at an angle to be read: stop and read it.
+                self.route = deque()
+                return
             if route is None and self.time < MIN_EVIDENCE_CYCLES:
                 # The map rests on a handful of readings: one noisy IR value at Time 0 can close
                 # the start cell's only open side. Hold still and keep reading instead of giving up.
@@ -242,6 +249,17 @@ class ClassicalAgent:
             self._change_phase(Event.NOTHING_WORTH_THE_TIME)
         if self.phase is Phase.RETURN:
             self.route = deque(shortest_route(self._map, self.cell, START) or [])
+
+    def _still_reading(self) -> bool:
+        """Whether to hold at the centre of the robot's cell while a side of it is unknown: until
+        settled there, then ``LOOK_CYCLES`` (a side that stays ambiguous is given up)."""
+        if self._map.complete(self.cell):
+            return False
+        if not self._settled():
+            return True
+        if self._look is None or self._look[0] != self.cell:
+            self._look = (self.cell, self.time)
+        return self.time - self._look[1] < LOOK_CYCLES
 
     def _goal_still_useful(self) -> bool:
         if self.phase is not Phase.EXPLORE or not self.route:

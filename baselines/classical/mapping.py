@@ -41,6 +41,15 @@ BORDER_SAMPLES = 4
 SENSE_PERPENDICULAR = {True: 0.25, False: 0.38}
 SENSE_ALONG = (-0.2, 0.35)  # offset towards the side: farther readings are too noisy
 ALIGN_TOLERANCE = math.radians(10)
+# A sensor reading an obstacle nearer than NEAR_WALL (from the sensor) sees a wall on the side it
+# faces, wherever the robot is along that axis, if it is within NEAR_PERPENDICULAR of the cell's
+# middle across it: with that side open nothing is nearer than 0.89 there (ray casting, heading
+# ≤ 10° off; tests), a wall is nearer than 0.51 once the centre is passed. The test needs no offset
+# towards the side, so it holds where odometry has drifted (open areas, and after a turn the old
+# along-track error is across the run), which shifts the voting windows' excess; the border's
+# face, 0.1 farther than an inner wall's, leaves those windows the least room.
+NEAR_WALL = 0.6
+NEAR_PERPENDICULAR = 0.25
 
 
 def ir_excess(reading: float, along: float, deviation: float) -> float:
@@ -144,6 +153,14 @@ class MazeMap:
         if self.side(cell, d) != before:
             self.version += 1
 
+    def confirm_wall(self, cell: Cell, d: int) -> None:
+        """A wall for certain (a near reading, ``NEAR_WALL``): open votes from farther, less
+        certain readings are overruled at once."""
+        slot = self._slot(cell, d)
+        if slot is not None:
+            arr, ii, jj = slot
+            self.vote(cell, d, max(0, -int(arr[ii, jj])) + KNOWN_AT)
+
     def set_side(self, cell: Cell, d: int, state: int) -> None:
         """Force a side's state (tests, priors)."""
         slot = self._slot(cell, d)
@@ -184,11 +201,16 @@ class MazeMap:
             if g is None:
                 continue
             cell, d, along, perpendicular, deviation = g
+            near = abs(perpendicular) <= NEAR_PERPENDICULAR and ir[k] > 1.0 / NEAR_WALL
+            if near:
+                self.confirm_wall(cell, d)
             lengthwise = abs(math.cos(angles[k])) > 0.5  # front/back sensor
             low = -sense_ahead if lengthwise else SENSE_ALONG[0]
             if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and low <= along <= SENSE_ALONG[1]:
                 excess = ir_excess(float(ir[k]), along, deviation)
-                weight = ir_vote(excess, lengthwise)
+                # A near reading is a wall whatever the estimate says; an "open" excess then only
+                # means the estimate has drifted towards the side (by up to 0.35 after a turn).
+                weight = max(0, ir_vote(excess, lengthwise)) if near else ir_vote(excess, lengthwise)
                 self.vote(cell, d, weight)
                 if weight > 0:
                     self._add_excess(cell, d, excess)
