@@ -84,6 +84,6 @@ def test_a_near_reading_overrules_open_votes_at_once() -> None:
     ],
 )
 def test_held_out_runs_that_failed_are_perfect(maze: str, seed: int) -> None:
-    gains, config = PARAMETER_SETS["tuned"]
+    gains, config = PARAMETER_SETS["tuned-round2"]  # --gains tuned when these runs failed
     result = run_episode(resolve_mazes(maze)[0], seed, gains=gains, config=config)
     assert perfect(result), result
