@@ -4,7 +4,8 @@ voted from IR readings, target cells from the ground sensor, and the official ``
 Cell (i, j) is the cell i columns right and j rows up from the start; its centre is (2i, 2j) in
 the agent's frame (units, relative to the start). Directions: 0 = east, 1 = north, 2 = west, 3 = south.
 A side's evidence is the sum of wall (+) and open (−) votes; it is known once |evidence| ≥ 2,
-so a single noisy reading never decides and later readings can overturn a mistake.
+so a single noisy reading never decides and later readings can overturn a mistake — except a
+near reading (``NEAR_WALL``), which is a wall whatever odometry says and overrules open votes.
 """
 
 from __future__ import annotations
