@@ -75,6 +75,7 @@ nav:
       - The classical C4 agent: classical.md
       - The line follower: line.md
       - Tuning: tuning.md
+      - A learned C1 policy (PPO): ppo.md
       - Notebooks: notebooks.md
   - Fidelity: fidelity.md
   - Performance: performance.md

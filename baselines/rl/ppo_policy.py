@@ -94,6 +94,7 @@ class CurveLog(BaseCallback):
         self.rollout_rows = csv.writer(self.rollouts)
         self.rollout_rows.writerow(("env_steps", "wall_s", "reward_per_cycle", "score_per_episode_rate"))
         self.raw_sum, self.raw_n, self.last_return = 0.0, 0, float("nan")
+        self.stopped = False  # by the wall budget
 
     def _on_step(self) -> bool:
         norm = self.model.get_vec_normalize_env()
@@ -109,7 +110,8 @@ class CurveLog(BaseCallback):
                 self.rows.writerow(row)
                 self.curve.flush()
         self.bar.update(len(self.locals["infos"]))
-        return self.deadline is None or time.monotonic() < self.deadline
+        self.stopped = self.deadline is not None and time.monotonic() >= self.deadline
+        return not self.stopped
 
     def _on_rollout_end(self) -> None:
         rate = self.raw_sum / max(self.raw_n, 1)
@@ -145,7 +147,11 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     norm.save(str(out / NORMALISER))
     env.close()
     noise = {k: getattr(task.params, k) for k in ("motors_noise", "obstacle_noise", "line_sensor_true_prob")}
-    return {"env_steps": int(model.num_timesteps), "train_wall_s": round(wall, 1),
+    # Stopped by --minutes mid-rollout, the model holds the updates of the whole rollouts before;
+    # --steps of that many rollouts (same seed) learns the same weights.
+    rollout = ppo_kwargs["n_steps"] * args.envs
+    learned = int(model.num_timesteps) // rollout * rollout if log.stopped else int(model.num_timesteps)
+    return {"env_steps": int(model.num_timesteps), "learned_steps": learned, "train_wall_s": round(wall, 1),
             "steps_per_s": round(model.num_timesteps / wall, 1), "ppo": ppo_kwargs, "policy": POLICY_KWARGS,
             "stack": args.stack, "envs": args.envs, "seed": args.seed, "noise": noise}  # fmt: skip
 
@@ -179,10 +185,12 @@ def evaluate_baseline(env_id: str, policy: str, seed: int, episodes: int) -> lis
 
 
 def summary(grades: list[dict[str, Any]]) -> dict[str, Any]:
-    laps = [float(g["laps"]) for g in grades]
-    scores = [float(g["score"]) for g in grades]
-    return {"episodes": len(grades), "laps_median": statistics.median(laps), "laps_min": min(laps), "laps_max": max(laps),
-            "score_median": statistics.median(scores), "score_min": min(scores), "score_max": max(scores)}  # fmt: skip
+    """Median, min and max of the laps and live scores of ``grades``."""
+    out: dict[str, Any] = {"episodes": len(grades)}
+    for key in ("laps", "score"):
+        values = [float(g[key]) for g in grades]
+        out.update({f"{key}_median": statistics.median(values), f"{key}_min": min(values), f"{key}_max": max(values)})
+    return out
 
 
 def default_baseline(env_id: str) -> str:

@@ -91,7 +91,8 @@ class GymnasiumVecEnv(VecEnv):
 
     def reset(self) -> np.ndarray:
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
-        obs, info = self.venv.reset(seed=seeds)
+        # Gymnasium's vector envs take one seed per sub-env (a list), though VectorEnv.reset is typed int.
+        obs, info = self.venv.reset(seed=seeds)  # type: ignore[arg-type]
         self.reset_infos = split_infos(info, self.num_envs)
         self._reset_seeds()
         self._reset_options()
@@ -111,9 +112,9 @@ class GymnasiumVecEnv(VecEnv):
         if dones.any():
             reset_obs, reset_info = self.venv.reset(options={"reset_mask": dones})
             fresh, fresh_infos = self._flat(reset_obs), split_infos(reset_info, self.num_envs)
-            for i in np.flatnonzero(dones):
-                infos[i]["terminal_observation"] = flat[i].copy()
-                self.reset_infos[i] = fresh_infos[i]
+            for j in np.flatnonzero(dones):
+                infos[j]["terminal_observation"] = flat[j].copy()
+                self.reset_infos[j] = fresh_infos[j]
             flat[dones] = fresh[dones]
         return flat, np.asarray(rewards, dtype=np.float32), dones, infos
 
