@@ -232,6 +232,11 @@ def plot(out: Path, image: Path, title: str) -> None:
     plt.close(fig)
 
 
+def _plain(value: Any) -> Any:
+    """A numpy scalar of the vector env's infos as the Python number it holds (for JSON)."""
+    return value.item() if isinstance(value, np.generic) else str(value)
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m baselines.rl.ppo_policy", description=description(__doc__))
     ap.add_argument("--id", default="CiberRato-C1-v0", help="registered C1 id (default CiberRato-C1-v0)")
@@ -272,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     result.update(
         ppo=summary(ppo), baseline=summary(base), baseline_policy=baseline, ppo_episodes=ppo, baseline_episodes=base
     )
-    result_path.write_text(json.dumps(result, indent=1, default=str) + "\n")
+    result_path.write_text(json.dumps(result, indent=1, default=_plain) + "\n")
     print(f"{args.id}: PPO laps {result['ppo']['laps_median']:g}, score {result['ppo']['score_median']:g}; "
           f"{baseline}: laps {result['baseline']['laps_median']:g}, score {result['baseline']['score_median']:g} "
           f"(medians of {args.eval_episodes} seeds from {args.eval_seed}); {result['env_steps']} steps in "
