@@ -18,6 +18,7 @@ actions) and the task's baseline (``classical``, or ``line`` in the line labs) o
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
 import json
 import statistics
@@ -95,6 +96,17 @@ class CurveLog(BaseCallback):
         self.rollout_rows.writerow(("env_steps", "wall_s", "reward_per_cycle", "score_per_episode_rate"))
         self.raw_sum, self.raw_n, self.last_return = 0.0, 0, float("nan")
         self.stopped = False  # by the wall budget
+        self.stats: tuple[Any, Any] | None = None  # the normaliser's statistics when the rollout began
+
+    def _on_rollout_start(self) -> None:
+        norm = self.model.get_vec_normalize_env()
+        if norm is not None:
+            self.stats = (copy.deepcopy(norm.obs_rms), copy.deepcopy(norm.ret_rms))
+
+    def restore_stats(self, norm: VecNormalize) -> None:
+        """Undo the cut-short rollout's updates, so the saved normaliser is that of the learned rollouts."""
+        if self.stopped and self.stats is not None:
+            norm.obs_rms, norm.ret_rms = self.stats
 
     def _on_step(self) -> bool:
         norm = self.model.get_vec_normalize_env()
@@ -144,11 +156,12 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     model.save(out / MODEL)
     norm = model.get_vec_normalize_env()
     assert norm is not None
+    log.restore_stats(norm)
     norm.save(str(out / NORMALISER))
     env.close()
     noise = {k: getattr(task.params, k) for k in ("motors_noise", "obstacle_noise", "line_sensor_true_prob")}
-    # Stopped by --minutes mid-rollout, the model holds the updates of the whole rollouts before;
-    # --steps of that many rollouts (same seed) learns the same weights.
+    # Stopped by --minutes mid-rollout, the model and normaliser are those of the whole rollouts
+    # before; --steps of that many rollouts (same seed) learns the same policy.
     rollout = ppo_kwargs["n_steps"] * args.envs
     learned = int(model.num_timesteps) // rollout * rollout if log.stopped else int(model.num_timesteps)
     return {"env_steps": int(model.num_timesteps), "learned_steps": learned, "train_wall_s": round(wall, 1),
