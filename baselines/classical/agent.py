@@ -381,7 +381,10 @@ class ClassicalAgent:
         out = direction(stop, self.route[1])
         if (out - self.run_dir) % 2 == 0:  # straight on or reversing
             return None
-        if not self._map.complete(stop):
+        # Mid-arc no sensor faces an axis, so the near-wall rule cannot stop a turn into a side voted
+        # open by mistake (the border, read 0.15 off by drift, looks like weak openings): only a
+        # clearly open side is turned onto without stopping at the turn cell to face it first.
+        if not self._map.complete(stop) or not self._map.clearly_open(stop, out):
             return None
         distance, cross, heading_err = self._run_geometry(stop)
         if abs(cross) >= 0.15 or abs(heading_err) >= 6.0:

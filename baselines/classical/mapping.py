@@ -100,6 +100,7 @@ class MazeMap:
         self.east = np.zeros((w - 1, h), dtype=np.int16)  # side between (i, j) and (i+1, j)
         self.north = np.zeros((w, h - 1), dtype=np.int16)  # side between (i, j) and (i, j+1)
         self.excess: dict[tuple[int, int, int], list[float]] = {}  # slot → [sum, count] over wall votes
+        self.clear_open: set[tuple[int, int, int]] = set()  # slots with a clear (weight 2) open vote
         self.visited: set[Cell] = set()
         self._extent = (0, 0, 0, 0)  # min i, max i, min j, max j of the visited cells
         self.targets: dict[int, Cell] = {}
@@ -151,6 +152,8 @@ class MazeMap:
         arr, ii, jj = slot
         before = self.side(cell, d)
         arr[ii, jj] = max(-8, min(8, arr[ii, jj] + weight))
+        if weight <= -2:
+            self.clear_open.add((d % 2, ii, jj))
         if self.side(cell, d) != before:
             self.version += 1
 
@@ -182,6 +185,12 @@ class MazeMap:
 
     def complete(self, cell: Cell) -> bool:
         return all(self.side(cell, d) != UNKNOWN for d in range(4))
+
+    def clearly_open(self, cell: Cell, d: int) -> bool:
+        """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):
+        drift cannot fake that, while weak open votes alone can be a border seen from 0.15 off."""
+        slot = self._slot(cell, d)
+        return self.side(cell, d) == OPEN and slot is not None and (d % 2, slot[1], slot[2]) in self.clear_open
 
     # --- sensing ---------------------------------------------------------------------------------
 

@@ -1,5 +1,6 @@
-"""The classical agent where odometry has drifted: near IR readings decide walls, and exploration
-does not end with an unknown side in the robot's own cell (issue 21's imperfect held-out runs)."""
+"""The classical agent where odometry has drifted: near IR readings decide walls, arcs turn only onto
+clearly open sides, and exploration does not end with an unknown side in the robot's own cell
+(issue 21's imperfect held-out runs)."""
 
 from __future__ import annotations
 
@@ -86,4 +87,23 @@ def test_a_near_reading_overrules_open_votes_at_once() -> None:
 def test_held_out_runs_that_failed_are_perfect(maze: str, seed: int) -> None:
     gains, config = PARAMETER_SETS["tuned-round2"]  # --gains tuned when these runs failed
     result = run_episode(resolve_mazes(maze)[0], seed, gains=gains, config=config)
+    assert perfect(result), result
+
+
+def test_weak_open_votes_do_not_make_a_side_clearly_open() -> None:
+    """The border read 0.15 off by drift gives weak open votes: open, but not clear enough to arc onto."""
+    m = MazeMap()
+    for _ in range(3):
+        m.vote((0, 0), 0, -1)
+    assert m.side((0, 0), 0) == OPEN and not m.clearly_open((0, 0), 0)
+    m.vote((1, 0), 2, -2)  # a clear opening, read from the cell on the other side
+    assert m.clearly_open((0, 0), 0)
+
+
+def test_no_long_arc_onto_a_border_voted_open() -> None:
+    """Fresh held-out run of ``--gains tuned`` (racing-3700's values): a long arc turned onto the last
+    column's border, voted open by side readings 0.15 off (weak votes); mid-arc no sensor faces an
+    axis, so it collided and stayed stuck. Only a clearly open side may now be arced onto."""
+    gains, config = PARAMETER_SETS["tuned"]
+    result = run_episode(resolve_mazes("gen:sparse:4004-4004")[0], 0, gains=gains, config=config)
     assert perfect(result), result
