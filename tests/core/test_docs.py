@@ -98,7 +98,7 @@ def test_ci_builds_the_docs_in_strict_mode_without_changing_the_test_command() -
     assert 'pip install -q -e ".[docs]"' in CI and "mkdocs build --strict" in CI
     assert (
         TEST_COMMAND
-        == 'pip install -q -e ".[dev,classical,rl,notebooks,web]" -c constraints.txt && python -m pytest -q'
+        == 'pip install -q -e ".[dev,classical,rl,notebooks,web,fast]" -c constraints.txt && python -m pytest -q'
     )
 
 
