@@ -2,7 +2,7 @@
 
 The episode runner is replaced by a stub (no C4 episodes): the env must hand the runner the
 parameters of its action (``HAND_VECTOR`` = the hand set) on every fixed episode, and reward −mean cost/1000
-with the racing cost (an imperfect episode costs 5000 more).
+with the racing cost (an imperfect episode costs 5000 × (1 + its shortfall) more).
 """
 
 from __future__ import annotations
@@ -41,5 +41,6 @@ def test_the_hand_vector_runs_the_hand_set_on_every_fixed_episode() -> None:
     _, reward, terminated, truncated, info = env.step(HAND_VECTOR.astype(np.float32))
     assert [(m, s) for m, s, _, _ in calls] == EPISODES
     assert all(g == Gains() and c == AgentConfig() for _, _, g, c in calls)
-    assert info["costs"] == [2001, 2002 + 5000]  # b-lab's map is incomplete
-    assert reward == -(2001 + 7002) / 2 / 1000 and terminated and not truncated
+    # b-lab's map is half done: 5000 × (1 + its shortfall, the mean of 0, 0.5, 0 and 0) more
+    assert info["costs"] == [2001, 2002 + 5000 * (1 + 0.5 / 4)]
+    assert reward == -sum(info["costs"]) / 2 / 1000 and terminated and not truncated
