@@ -100,7 +100,19 @@ def find_owner(port: int) -> tuple[int, str, int] | None:
 _SYS_PIDFD_GETFD = 438  # the same number on x86_64 and aarch64 (Linux ≥ 5.6)
 
 
-class _SocketQueue:
+class _OwnFd:
+    """A file descriptor this process opened (``fd``, None once closed or never opened)."""
+
+    fd: int | None = None
+
+    def close(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
+
+
+class _SocketQueue(_OwnFd):
     """The agent's own socket, duplicated into the server with ``pidfd_getfd``, so that its receive
     queue is one ``FIONREAD`` (about 2 µs) instead of a parse of ``/proc/net/udp`` (about 60 µs, half
     of a sync cycle's wait). Where the kernel or its permissions refuse, ``fd`` stays None and the
@@ -139,14 +151,8 @@ class _SocketQueue:
         except OSError:
             return False
 
-    def close(self) -> None:
-        if self.fd is not None:
-            with contextlib.suppress(OSError):
-                os.close(self.fd)
-            self.fd = None
 
-
-class _ProcFile:
+class _ProcFile(_OwnFd):
     """A ``/proc`` file kept open and re-read with ``pread`` (ten times cheaper than reopening)."""
 
     def __init__(self, path: str) -> None:
@@ -162,12 +168,6 @@ class _ProcFile:
         except OSError:
             self.close()
             return None
-
-    def close(self) -> None:
-        if self.fd is not None:
-            with contextlib.suppress(OSError):
-                os.close(self.fd)
-            self.fd = None
 
 
 def _thread_status(text: str) -> tuple[str, int]:
