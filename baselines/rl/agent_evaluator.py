@@ -55,11 +55,13 @@ def install_term_guard() -> None:
     global _guarded
     if _guarded:
         return
-    from ciberrato_gym.grade.run import kill_running
+    from ciberrato_gym.grade.run import kill_running, when_launched
 
     previous = signal.getsignal(signal.SIGTERM)
 
     def on_term(signum: int, frame: Any) -> None:
+        if when_launched(lambda: on_term(signum, frame)):
+            return  # an agent is being started: stopped once it is recorded, so that it is killed too
         kill_running()
         if callable(previous):
             previous(signum, frame)

@@ -31,7 +31,7 @@ from . import result as results
 from .agent import AgentSpec
 from .episode import Episode
 from .result import RunResult
-from .run import kill_running, prefer_address, run_episode
+from .run import kill_running, prefer_address, run_episode, when_launched
 from .summary import finish_time
 
 Job = tuple[AgentSpec, Episode, dict[str, str], str, "str | None"]  # agent, episode, values, root, keep
@@ -85,6 +85,8 @@ def _worker(index: int, tasks: Any, done: Any) -> None:
 
 
 def _on_term(signum: int, frame: object) -> None:
+    if when_launched(lambda: _on_term(signum, frame)):
+        return  # an agent is being started: stopped once it is recorded, so that it is killed too
     kill_running()
     os._exit(128 + signum)
 

@@ -20,9 +20,10 @@ import subprocess
 import tempfile
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import fields, replace
 from pathlib import Path
+from typing import Any
 
 from ..envs.tasks import challenge_base
 from ..formats import parse_grid, parse_lab, parse_params
@@ -52,6 +53,26 @@ def prefer_address(index: int) -> None:
     """Start the search for a free loopback address at 127.0.0.(2 + index) (a worker's own)."""
     global _preferred
     _preferred = index
+
+
+_launch: dict[str, Any] = {"active": False, "held": None}  # an agent being started, and a stop held meanwhile
+
+
+def when_launched(stop: Callable[[], None]) -> bool:
+    """For a stop signal's handler: while an agent is being started and recorded (stopped then, it would be
+    left running, unknown to :func:`kill_running`), keep ``stop`` for the moment it is recorded; True if kept."""
+    if _launch["active"]:
+        _launch["held"] = stop
+        return True
+    return False
+
+
+def _launched() -> None:
+    """The agent is recorded (or never started): a stop held meanwhile is carried out now."""
+    _launch["active"] = False
+    held, _launch["held"] = _launch["held"], None
+    if held is not None:
+        held()
 
 
 def kill_running() -> None:
@@ -169,13 +190,16 @@ def _run(agent: AgentSpec, episode: Episode, values: dict[str, str], run_dir: Pa
     base = RunResult(agent.label, episode.maze, episode.lab, episode.seed, episode.pos, episode.challenge,
                      episode.scoring, host, port, "ok", values=values)  # fmt: skip
     began = time.monotonic()
+    _launch["active"] = True
     try:
         proc = start(agent.argv(fills), prepare_workdir(agent, run_dir), {**agent.env, **values}, log)
+        _running.append(proc)
     except OSError as err:
         server.close()
         base.status, base.output_tail = "no_start", [f"cannot start {agent.argv(fills)[0]!r}: {err}"]
         return base
-    _running.append(proc)
+    finally:
+        _launched()
     try:
         watch = _Watch(server, proc)
         watch.start()

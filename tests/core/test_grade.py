@@ -269,3 +269,19 @@ def test_the_median_interval_is_the_order_statistic_one() -> None:
     assert median_interval([3.0, 1.0, 2.0]) == (1.0, 3.0, 0.75)
     low, high, _ = median_interval([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, float("inf"), float("inf")])
     assert (low, high) == (2.0, float("inf"))  # two failures reach the interval's top
+
+
+def test_a_stop_while_an_agent_is_started_waits_until_it_is_recorded() -> None:
+    """A stop between the agent's fork and its record in the running list would leave it running, unknown to
+    kill_running (a Ctrl-C as a campaign's next run starts): the handler's stop waits for the record."""
+    from ciberrato_gym.grade import run
+
+    stopped: list[int] = []
+    assert not run.when_launched(lambda: stopped.append(1))  # nothing is being started: stop at once
+    run._launch["active"] = True
+    try:
+        assert run.when_launched(lambda: stopped.append(2))
+        assert stopped == []  # held while the agent is started
+    finally:
+        run._launched()
+    assert stopped == [2] and not run._launch["active"] and run._launch["held"] is None
