@@ -17,7 +17,7 @@ from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
-from ..physics.simulator import Scorer
+from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
 from ..scoring.grading import grade_episode
@@ -98,7 +98,10 @@ class CiberRatoEnv(gym.Env):
     ``{"motors_noise": 0}``; ``noise_free=True`` zeroes every noise term. ``gps``: force the
     GPS on or off. ``gps_offset``: fix the GPS offset (default: drawn per episode, as the
     simulator does per run). ``leds``: extra LED action channels. ``render_mode``:
-    ``"rgb_array"`` (headless) or ``"human"`` (pygame). ``info`` carries the true pose, the
+    ``"rgb_array"`` (headless) or ``"human"`` (pygame). ``fast=True``: the IR distances and
+    beacon sight by the compiled kernels of the ``fast`` extra (numba; the same bits, a step
+    about twice as fast; the first env of a process compiles or loads them, a few seconds;
+    ``ImportError`` without the extra). ``info`` carries the true pose, the
     time and the collision count; ``env.unwrapped.config`` gives all settings back, as keyword
     arguments: ``gym.make(id, **env.unwrapped.config)`` makes the same env.
 
@@ -129,6 +132,7 @@ class CiberRatoEnv(gym.Env):
         gps_offset: tuple[float, float] | None = None,
         leds: Sequence[str] = (),
         render_mode: str | None = None,
+        fast: bool = False,
     ) -> None:
         lab = check.check_file_argument("lab", lab, Lab)
         grid = check.check_file_argument("grid", grid, Grid)
@@ -138,6 +142,7 @@ class CiberRatoEnv(gym.Env):
         noise_free = bool(check.check_flag("noise_free", noise_free))
         gps = check.check_flag("gps", gps, optional=True)
         gps_offset = check.check_gps_offset(gps_offset)
+        fast = bool(check.check_flag("fast", fast))
         self.lab, self.grid = load_lab(lab), load_grid(grid)
         check_grid_in_lab(self.grid, self.lab)
         p = load_params(params)
@@ -161,12 +166,14 @@ class CiberRatoEnv(gym.Env):
         # parsed lab, grid and params; noise, noise_free and gps are folded into the params).
         self.config: dict[str, Any] = {
             "lab": self.lab, "grid": self.grid, "params": p, "ir_angles": self.ir_angles, "leds": self.leds,
-            "gps_offset": gps_offset, "render_mode": render_mode,
+            "gps_offset": gps_offset, "render_mode": render_mode, "fast": fast,
         }  # fmt: skip
         # The line observation exists only in labs with painted lines; elsewhere it would be
         # pure noise, so the env does not pay for computing it.
         has_lines = any(w.is_line for w in self.lab.walls)
-        self.sim = Simulator(self.lab, self.grid, p, gps_offset=gps_offset, line_sensor=has_lines)
+        self.sim = Simulator(
+            self.lab, self.grid, p, gps_offset=gps_offset, line_sensor=has_lines, lone=_fast_lone() if fast else None
+        )
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self.reward_weights: dict[str, float] = {}
         self._scorer_built = False
@@ -222,7 +229,8 @@ class CiberRatoEnv(gym.Env):
             self._scorer_built = True
         # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
         self.sim.reset(int(self.np_random.integers(2**63)))
-        robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles)
+        # The registration's Measures reach no one here (the observation is the first cycle's).
+        robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles, observed=False)
         # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,
         # §2.3), so the same seed draws the same noise here and there (tests/core/test_serve_equals_env.py).
         self.sim.step()
@@ -365,3 +373,10 @@ class CiberRatoEnv(gym.Env):
         if self._window is not None:
             self._window.close()
             self._window = None
+
+
+def _fast_lone() -> LoneSensing:
+    """The compiled kernels as the simulator's lone-robot sensing (``fast=True``)."""
+    from ..physics.fast_beacon import FastLone  # numba loads only when asked for
+
+    return FastLone()

@@ -17,7 +17,7 @@ import numpy as np
 import pymunk
 
 from .batch_ir import _TOUCH
-from .fast_ir import PerLab, require
+from .fast_ir import PerLab, fast_ir, require
 from .world import World
 
 
@@ -77,3 +77,19 @@ fast_sight: PerLab[FastSight] = PerLab(FastSight)
 fast_sight.__doc__ = (
     "The compiled line of sight of a world's lab, built once per lab; ImportError without the fast extra."
 )
+
+
+class FastLone:
+    """The compiled kernels as a simulator's ``lone`` sensing (``Simulator(lone=FastLone())``,
+    the env's ``fast=True``): IR distances by ``fast_ir``, beacon sight by ``fast_sight``."""
+
+    def __init__(self) -> None:
+        require()
+
+    @staticmethod
+    def ir_distances(world: World, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
+        return fast_ir(world).robot(x, y, theta, angles)
+
+    @staticmethod
+    def hidden_beacons(world: World, x: float, y: float) -> list[bool]:
+        return fast_sight(world).hidden(x, y)

@@ -60,29 +60,78 @@ class Scorer(Protocol):
     def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None: ...
 
 
+class LoneSensing(Protocol):
+    """IR distances and beacon sight of a robot alone in its world, computed another way
+    (``Simulator(lone=...)``): ``ir_distances(world, x, y, theta, angles)`` is
+    :func:`~ciberrato_gym.physics.sensors.ir_distances`'s answer with no other robot, and
+    ``hidden_beacons(world, x, y)`` says per beacon what ``World.segment_blocked`` says with the
+    beacon's blocking filter (False where none), bit for bit."""
+
+    def ir_distances(self, world: World, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]: ...
+
+    def hidden_beacons(self, world: World, x: float, y: float) -> list[bool]: ...
+
+
 class _Noise:
     """Per-robot standard-normal and uniform draws, taken from the simulator's Generator in
     blocks so that the number of draws per cycle is fixed and cheap.
 
+    A block is ``_BLOCK`` rows of normals, then ``_BLOCK`` rows of uniforms (the line sensor's).
     The block is turned into Python floats a chunk of rows at a time: a short episode (a reset
     every few cycles) then pays for the rows it uses, not for all 256.
+
+    *Lazy* (the robot is the Generator's only consumer and never reads the uniforms): the
+    normals are drawn a chunk at a time and the uniforms at the block's end. A Generator fills
+    an array one value after another, so the stream is the same as the eager block's, for a
+    fraction of the cost when an episode lasts a few cycles. :meth:`eager` completes the block
+    before anyone else draws from the Generator (a second robot registering).
     """
 
-    def __init__(self, rng: np.random.Generator, n_normal: int) -> None:
-        self.rng, self.n_normal, self.i = rng, n_normal, _BLOCK
+    def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
+        self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
+        self._drawn = _BLOCK  # rows of this block's normals drawn so far (lazy)
 
     def next(self) -> tuple[list[float], list[float]]:
         if self.i == _BLOCK:
-            self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
-            self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
-            self.i = 0
+            self._new_block()
         i = self.i
         k = i % _CHUNK
         if k == 0:
-            self.z = self._z[i : i + _CHUNK].tolist()
-            self.u = self._u[i : i + _CHUNK].tolist()
+            if self.lazy:
+                self.z = self.rng.standard_normal((_CHUNK, self.n_normal)).tolist()
+                self._drawn = i + _CHUNK
+            else:
+                self.z = self._z[i : i + _CHUNK].tolist()
+                self.u = self._u[i : i + _CHUNK].tolist()
         self.i += 1
         return self.z[k], self.u[k]
+
+    def _new_block(self) -> None:
+        if self.lazy:
+            if hasattr(self, "z"):  # the previous block's normals are all drawn: now its uniforms
+                self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
+            self._drawn = 0
+            self.u = _UNUSED
+        else:
+            self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
+            self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
+        self.i = 0
+
+    def eager(self) -> None:
+        """From now on draw whole blocks; first the rest of this block: its normals, then its uniforms."""
+        if not self.lazy:
+            return
+        self.lazy = False
+        if not hasattr(self, "z"):  # nothing drawn yet: the next call draws a whole block
+            return
+        self._z = np.empty((_BLOCK, self.n_normal))  # rows before self._drawn are used or in self.z
+        self._z[self._drawn :] = self.rng.standard_normal((_BLOCK - self._drawn, self.n_normal))
+        self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
+        row = self.i - self.i % _CHUNK
+        self.u = self._u[row : row + _CHUNK].tolist()
+
+
+_UNUSED: list[list[float]] = [[0.0] * LINE_SENSOR_ELEMENTS] * _CHUNK  # a lazy robot's uniforms: never read
 
 
 @dataclass
@@ -109,8 +158,12 @@ class Simulator:
         robot_collisions: bool = True,
         scorer: Scorer | None = None,
         world: World | None = None,
+        lone: LoneSensing | None = None,
     ) -> None:
         self.lab, self.grid, self.params = lab, grid, params
+        # Other kernels for a lone robot's IR distances and beacon sight (the compiled ones of
+        # the fast extra): the same answers as World's queries, faster.
+        self.lone = lone
         self.world = world if world is not None and world.lab is lab else World(lab)
         self.scorer = scorer
         self._state_rule = getattr(scorer, "update_state", None)
@@ -137,11 +190,21 @@ class Simulator:
         if self._fixed_gps_offset is not None:
             self.gps_offset = (float(self._fixed_gps_offset[0]), float(self._fixed_gps_offset[1]))
         else:
-            ox, oy = self.rng.uniform(0.0, GPS_OFFSET_RANGE, 2).tolist()
-            self.gps_offset = (ox, oy)
+            # Generator.uniform(0, R, 2) is 0 + R * random() for each: the same two numbers,
+            # without uniform's argument checks (half of its cost).
+            ux, uy = self.rng.random(2).tolist()
+            self.gps_offset = (GPS_OFFSET_RANGE * ux, GPS_OFFSET_RANGE * uy)
 
-    def add_robot(self, name: str, robot_id: int = 0, ir_angles_deg: Sequence[float] | None = None) -> Robot:
-        """Register a robot in grid slot ``robot_id`` (1-based; 0 = first free slot, §9.2)."""
+    def add_robot(
+        self, name: str, robot_id: int = 0, ir_angles_deg: Sequence[float] | None = None, observed: bool = True
+    ) -> Robot:
+        """Register a robot in grid slot ``robot_id`` (1-based; 0 = first free slot, §9.2).
+
+        It senses at once, so that the registration's Measures are as noisy as every later one.
+        ``observed=False``: nobody reads those Measures (the env observes only after the first
+        cycle); the cycle's noise draws are still taken, and the sensing is skipped unless a
+        sensor latency keeps its readings for later (§5.8).
+        """
         if self.state not in (SimState.INIT, SimState.STOPPED):
             raise RegistrationError("registrations are locked while the run is in progress")
         slots = len(self.grid.positions)
@@ -161,10 +224,15 @@ class Simulator:
         robot = Robot(robot_id, name, self.world, self.params, pos.x, pos.y, math.radians(pos.dir_deg), angles)
         self.robots[robot_id] = robot
         self._pending[robot_id] = []
-        self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)))
+        for noise in self._noise.values():  # they share the Generator: their blocks come first
+            noise.eager()
+        lazy = not self._noise and not self.line_sensor
+        self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)), lazy)
         if self.state is SimState.INIT:
             self.state = SimState.STOPPED
-        self._sense(robot, self._noise[robot_id].next(), start=True)
+        draws = self._noise[robot_id].next()
+        if observed or robot._delays is not None:  # a latency FIFO holds the registration readings
+            self._sense(robot, draws, start=True)
         return robot
 
     def remove_robot(self, robot_id: int) -> None:
@@ -292,6 +360,12 @@ class Simulator:
         """Update one robot's sensors with this cycle's noise draws (also at registration, so
         the Time 0 Measures are as noisy as every later one); ``dists``: its IR distances if known."""
         others = [(o.x, o.y) for o in self.active_robots() if o is not robot] if len(self.robots) > 1 else ()
+        lone = self.lone
+        if lone is not None and not others:
+            if dists is None and not start:
+                dists = lone.ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
+            if blocked is None and robot.world.lab.beacons:
+                blocked = lone.hidden_beacons(self.world, robot.x, robot.y)
         if dists is None and start and not others:
             key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
             cached = self._start_ir.get(key)
