@@ -90,6 +90,10 @@ class _Noise:
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
         self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
         self._drawn = _BLOCK  # rows of this block's normals drawn so far (lazy)
+        self._began = False  # a block was begun: a lazy one owes its uniforms at its end
+        self._z = self._u = np.empty((0, 0))
+        self.z: list[list[float]] = []
+        self.u: list[list[float]] = []
 
     def next(self) -> tuple[list[float], list[float]]:
         if self.i == _BLOCK:
@@ -108,7 +112,7 @@ class _Noise:
 
     def _new_block(self) -> None:
         if self.lazy:
-            if hasattr(self, "z"):  # the previous block's normals are all drawn: now its uniforms
+            if self._began:  # the previous block's normals are all drawn: now its uniforms
                 self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
             self._drawn = 0
             self.u = _UNUSED
@@ -116,13 +120,14 @@ class _Noise:
             self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
             self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
         self.i = 0
+        self._began = True
 
     def eager(self) -> None:
         """From now on draw whole blocks; first the rest of this block: its normals, then its uniforms."""
         if not self.lazy:
             return
         self.lazy = False
-        if not hasattr(self, "z"):  # nothing drawn yet: the next call draws a whole block
+        if not self._began:  # nothing drawn yet: the next call draws a whole block
             return
         self._z = np.empty((_BLOCK, self.n_normal))  # rows before self._drawn are used or in self.z
         self._z[self._drawn :] = self.rng.standard_normal((_BLOCK - self._drawn, self.n_normal))
