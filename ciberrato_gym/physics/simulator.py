@@ -16,6 +16,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -222,9 +223,7 @@ class Simulator:
             raise RegistrationError(f"robot Id {robot_id} is outside the grid's 1..{slots}")
         if robot_id in self.robots:
             raise RegistrationError(f"grid slot {robot_id} is taken")
-        angles = default_ir_angles()
-        if ir_angles_deg is not None:
-            angles = tuple(math.radians(float(a)) for a in ir_angles_deg)
+        angles = default_ir_angles() if ir_angles_deg is None else _radians(tuple(ir_angles_deg))
         pos = self.grid.positions[robot_id - 1]
         robot = Robot(robot_id, name, self.world, self.params, pos.x, pos.y, math.radians(pos.dir_deg), angles)
         self.robots[robot_id] = robot
@@ -457,6 +456,12 @@ class Simulator:
             messages=robot.messages,
             score=robot.score if p.score_sensor else None,
         )
+
+
+@lru_cache(maxsize=64)
+def _radians(angles_deg: tuple[float, ...]) -> tuple[float, ...]:
+    """IR mounting angles in radians (a robot registers with the same few at every reset)."""
+    return tuple(math.radians(float(a)) for a in angles_deg)
 
 
 def _moving_towards(robot: Robot, other: Robot) -> bool:
