@@ -291,17 +291,22 @@ class Simulator:
     def step_motion(self) -> Cycle:
         """Phase A of a cycle: this cycle's actions, every robot's noise draws (in robot order,
         always the same count), and if running the move, the collisions and the commit."""
-        robots = list(self.active_robots())
-        for robot in robots:
+        robots = [r for r in self.robots.values() if r.state is not RobotState.REMOVED]
+        pending, noise, max_requests = self._pending, self._noise, self.params.n_requests_per_cycle
+        draws = {}
+        for robot in robots:  # the draws never depend on the actions: one pass, in robot order
+            rid = robot.id
             robot.requests.clear()
             robot.say = None
             robot.received_returning_led = False
-            for action in self._pending[robot.id]:
-                robot.apply(action, self.params.n_requests_per_cycle)
-                if action.returning_led is not None:
-                    robot.received_returning_led = True
-            self._pending[robot.id].clear()
-        draws = {r.id: self._noise[r.id].next() for r in robots}
+            actions = pending[rid]
+            if actions:
+                for action in actions:
+                    robot.apply(action, max_requests)
+                    if action.returning_led is not None:
+                        robot.received_returning_led = True
+                actions.clear()
+            draws[rid] = noise[rid].next()
         if self.state is SimState.RUNNING:
             self.time += 1
             for robot in robots:
