@@ -187,6 +187,7 @@ class Simulator:
 
     def reset(self, seed: int | None = None) -> None:
         """Remove every robot, rewind the clock, redraw the GPS offsets (as the original's Reset)."""
+        self.seed = seed  # what the run's Generator was seeded with (a server seeded alike replays it)
         self.rng = np.random.default_rng(seed)
         self.time = 0
         self.state = SimState.INIT

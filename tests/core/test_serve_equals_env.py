@@ -121,7 +121,7 @@ def _env_run(
     env = gym.make(f"ciberrato_gym:{env_id}", lab=lab, grid=grid, params=param, leds=leds)
     core: Any = env.unwrapped
     obs, info = env.reset(seed=SEED)
-    sim_seed = int(core.sim.rng.bit_generator.seed_seq.entropy)  # what reset(seed=) seeded the Simulator with
+    sim_seed = int(core.sim.seed)  # what reset(seed=) seeded the Simulator with
     run = Run()
 
     def note(obs: dict[str, Any], info: dict[str, Any]) -> None:
