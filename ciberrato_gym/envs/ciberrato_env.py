@@ -243,7 +243,9 @@ class CiberRatoEnv(gym.Env):
         if repeated is not None:
             return repeated
         self.sim.step()
-        return self._step_end()
+        obs, reward, terminated, truncated, info = self._step_end()
+        assert obs is not None  # built unless asked not to
+        return obs, reward, terminated, truncated, info
 
     def _step_begin(self, a: list[float]) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]] | None:
         """A step up to the simulator's cycle, given the checked action ``a``: queued; after the
@@ -263,8 +265,10 @@ class CiberRatoEnv(gym.Env):
         self.sim.queue_action(1, act)
         return None
 
-    def _step_end(self) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """A step after the simulator's cycle: outcome, info, reward and observation."""
+    def _step_end(self, obs: bool = True) -> tuple[dict[str, Any] | None, float, bool, bool, dict[str, Any]]:
+        """A step after the simulator's cycle: outcome, info, reward and observation. ``obs=False``:
+        no observation (``None``) unless the episode ended (it is kept for the repeated outcome):
+        the vector env builds the batch's from the Measures at once."""
         robot = self.robot
         self.trail.append((robot.x, robot.y))
         terminated = self._terminated()
@@ -278,10 +282,11 @@ class CiberRatoEnv(gym.Env):
             info["official"] = official
         if self.render_mode == "human":
             self.render()
-        obs = self._obs()
-        if terminated or truncated:
-            self._over = (obs, terminated, truncated, info)
-        return obs, reward, terminated, truncated, info
+        if not (terminated or truncated):
+            return self._obs() if obs else None, reward, terminated, truncated, info
+        observation = self._obs()
+        self._over = (observation, terminated, truncated, info)
+        return observation, reward, terminated, truncated, info
 
     # --- task hooks (overridden by the challenge tasks) ----------------------------------------
 

@@ -181,8 +181,8 @@ class ChallengeEnv(CiberRatoEnv):
         self._last_collisions = 0
         self._targets_found: set[int] = {robot.ground} if robot.ground >= 0 else set()
 
-    def _step_end(self):  # the repeated outcome after the end leaves _ended True
-        result = super()._step_end()
+    def _step_end(self, obs=True):  # the repeated outcome after the end leaves _ended True
+        result = super()._step_end(obs)
         self._ended = result[2] or result[3]
         return result
 

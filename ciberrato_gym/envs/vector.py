@@ -31,12 +31,13 @@ from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..formats.lab import Lab
 from ..physics.batch_ir import BatchIR
 from ..physics.batch_los import BatchLOS
+from ..physics.per_lab import PerLab
 from ..physics.robot import Robot
 from ..physics.simulator import Simulator
 from ..physics.world import World
+from ..protocol.observation import ObsLayout, measures_to_obs_batch
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -91,8 +92,8 @@ class CiberRatoVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._n_actions = int(self.single_action_space.shape[0])
-        self._obs: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
+        self._obs_spaces = [(key, space.shape, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
+        self._layout = ObsLayout.from_spaces(self.single_observation_space.spaces)
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
         self.ir_kernel, self.los_kernel = ir_kernel, los_kernel
@@ -106,46 +107,52 @@ class CiberRatoVectorEnv(VectorEnv):
         options = dict(options) if options is not None else None
         mask = self._reset_mask(options)
         infos: list[Info | None] = [None] * self.num_envs
+        given: dict[int, dict[str, Any]] = {}
         for i, env in enumerate(self.envs):
             if mask[i]:
-                self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
+                given[i], infos[i] = env.reset(seed=seeds[i], options=options)
         if self._ir_kernel is not None or self._los_kernel is not None:  # built here, once per lab
             for env in self.envs:
-                self._kernel_index(env.sim.world)
+                self._kernels(env.sim.world)
         self._ended[mask] = False
         self._elapsed[mask] = 0
         self._was_reset = True
-        return self._batched_obs(), batch_infos(infos, self.num_envs)
+        # An env left as it was observes what it last did: its simulator has not moved since.
+        return self._batched_obs(given), batch_infos(infos, self.num_envs)
 
     def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
         if not self._was_reset:
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         rows = self._checked_actions(actions)
         n = self.num_envs
-        rewards = np.zeros(n, dtype=np.float64)
-        terminated = np.zeros(n, dtype=np.bool_)
-        truncated = np.zeros(n, dtype=np.bool_)
+        rewards, terminated, truncated = [0.0] * n, [False] * n, [False] * n  # lists: cheaper per item
         infos: list[Info | None] = [None] * n
-        obs = self._obs
+        given: dict[int, dict[str, Any]] = {}  # observations a sub-env built itself (resets, ends)
         stepping: list[int] = []  # sub-envs whose simulator takes a cycle this step
         values = rows.astype(np.float64).tolist()  # each row as the scalar env's check returns it
-        for i, env in enumerate(self.envs):
-            if self._ended[i]:
-                obs[i], infos[i] = env.reset()
+        envs = self.envs
+        for i, (env, ended) in enumerate(zip(envs, self._ended.tolist())):
+            if ended:
+                given[i], infos[i] = env.reset()
                 continue
             repeated = env._step_begin(values[i])
             if repeated is None:
                 stepping.append(i)
             else:
-                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
-        self._cycle([self.envs[i].sim for i in stepping])
+                given[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
+        self._cycle([envs[i].sim for i in stepping])
         for i in stepping:
-            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = self.envs[i]._step_end()
+            obs, rewards[i], terminated[i], truncated[i], infos[i] = envs[i]._step_end(obs=False)
+            if obs is not None:  # the episode's end: kept by the env for its repeated outcome
+                given[i] = obs
+        done_by_env = np.array(terminated, dtype=np.bool_)
+        cut = np.array(truncated, dtype=np.bool_)
         if self.max_episode_steps is not None:
             self._elapsed = np.where(self._ended, 0, self._elapsed + 1)
-            truncated |= self._elapsed >= self.max_episode_steps
-        self._ended = terminated | truncated
-        return self._batched_obs(), rewards, terminated, truncated, batch_infos(infos, n)
+            cut |= self._elapsed >= self.max_episode_steps
+        self._ended = done_by_env | cut
+        rewards_array = np.array(rewards, dtype=np.float64)
+        return self._batched_obs(given), rewards_array, done_by_env, cut, batch_infos(infos, n)
 
     def render(self) -> tuple[Any, ...] | None:
         if self.render_mode is None:
@@ -195,10 +202,15 @@ class CiberRatoVectorEnv(VectorEnv):
         self._clear_kernels()
 
     def _clear_kernels(self) -> None:
-        self._kernels: list[tuple[IRKernel | None, LOSKernel | None]] = []  # per lab, built on first use
-        self._kernel_of_world: dict[int, int] = {}
-        self._kernel_of_lab: dict[Lab, int] = {}
-        self._worlds: list[World] = []
+        # Sub-envs in the same lab share its kernels (each simulator builds its own World).
+        self._kernels: PerLab[Kernels] = PerLab(self._build_kernels)
+
+    def _build_kernels(self, world: World) -> Kernels:
+        """The kernels of ``world``'s lab (no line-of-sight kernel in a lab without beacons)."""
+        return (
+            None if self._ir_kernel is None else self._ir_kernel(world),
+            None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
+        )
 
     def _cycle(self, sims: Sequence[Simulator]) -> None:
         """``Simulator.step()`` of each of ``sims``, phase by phase: every motion, then the IR
@@ -209,12 +221,15 @@ class CiberRatoVectorEnv(VectorEnv):
         blocked: list[dict[int, list[bool]] | None] = [None] * len(sims)
         if self._ir_kernel is not None or self._los_kernel is not None:
             groups: dict[tuple[int, tuple[float, ...]], list[tuple[int, Robot]]] = {}
+            kernels: dict[int, Kernels] = {}  # by id: the PerLab keeps each pair alive
             for k, (sim, cycle) in enumerate(zip(sims, cycles)):
                 robot = sim.lone_sensing(cycle)
                 if robot is not None:
-                    groups.setdefault((self._kernel_index(sim.world), robot.ir_angles), []).append((k, robot))
-            for (index, angles), members in groups.items():
-                ir_kernel, los_kernel = self._kernels[index]
+                    pair = self._kernels(sim.world)
+                    kernels[id(pair)] = pair
+                    groups.setdefault((id(pair), robot.ir_angles), []).append((k, robot))
+            for (key, angles), members in groups.items():
+                ir_kernel, los_kernel = kernels[key]
                 if ir_kernel is not None and len(members) >= getattr(ir_kernel, "min_batch", 1):
                     poses = [(r.x, r.y, r.theta) for _, r in members]
                     for (k, robot), dists in zip(members, ir_kernel.distances(poses, angles)):
@@ -225,24 +240,6 @@ class CiberRatoVectorEnv(VectorEnv):
         for sim, cycle, known_ir, known_blocked in zip(sims, cycles, ir, blocked):
             sim.step_sense(cycle, known_ir, known_blocked)
             sim.step_finish(cycle)
-
-    def _kernel_index(self, world: World) -> int:
-        """The kernels of ``world``'s lab: sub-envs in the same lab share them (each simulator
-        builds its own World, a pure function of its lab, so worlds are matched by lab value)."""
-        index = self._kernel_of_world.get(id(world))
-        if index is None:
-            index = self._kernel_of_lab.get(world.lab)
-            if index is None:
-                index = self._kernel_of_lab[world.lab] = len(self._kernels)
-                self._kernels.append(
-                    (
-                        None if self._ir_kernel is None else self._ir_kernel(world),
-                        None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
-                    )
-                )
-            self._kernel_of_world[id(world)] = index
-            self._worlds.append(world)  # keeps id(world) unique while it is a key
-        return index
 
     # --- helpers -------------------------------------------------------------------------------
 
@@ -283,12 +280,22 @@ class CiberRatoVectorEnv(VectorEnv):
                     raise ValueError(f"actions[{i}]: {err}") from None
         return array
 
-    def _batched_obs(self) -> dict[str, np.ndarray]:
-        """The sub-envs' observations as one fresh array per key: what ``concatenate`` writes into
-        ``create_empty_array(...)``, built with one ``np.array`` per key (``np.stack``, which
-        ``concatenate`` calls, costs more than the rest of the step's batching at small N)."""
-        obs = self._obs
-        return {key: np.array([o[key] for o in obs], dtype=dtype) for key, dtype in self._obs_dtypes}
+    def _batched_obs(self, given: dict[int, dict[str, Any]]) -> dict[str, np.ndarray]:
+        """One fresh array per key, in the space's order: row i is ``given[i]`` (an observation the
+        sub-env built), else sub-env i's Measures now, through the builder its own ``_obs`` uses
+        (the batched form: one ``np.array`` per key over the robots, no observation dict each)."""
+        measured = [i for i in range(self.num_envs) if i not in given] if given else range(self.num_envs)
+        envs = self.envs
+        built = measures_to_obs_batch([envs[i].sim.measures(envs[i].robot.id) for i in measured], self._layout)
+        if not given:
+            return {key: built[key] for key, _, _ in self._obs_spaces}
+        out: dict[str, np.ndarray] = {}
+        for key, shape, dtype in self._obs_spaces:
+            array = out[key] = np.empty(shape, dtype=dtype)
+            array[measured] = built[key]
+            for i, obs in given.items():
+                array[i] = obs[key]
+        return out
 
 
 class IRKernel(Protocol):
@@ -305,6 +312,7 @@ class LOSKernel(Protocol):
 
 
 K = TypeVar("K")
+Kernels = tuple[IRKernel | None, LOSKernel | None]  # one lab's, built by the factories
 
 
 def _checked_kernel(name: str, factory: K) -> K:

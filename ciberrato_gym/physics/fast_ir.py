@@ -23,22 +23,18 @@ then compiles the kernel, or loads it from numba's cache (``cache=True``).
 from __future__ import annotations
 
 import math
-import weakref
-from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from functools import lru_cache
 from types import ModuleType
-from typing import Generic, TypeVar
 
 import numpy as np
 
 from ..constants import IR_APERTURE, ROBOT_RADIUS
-from ..formats.lab import Lab
 from .batch_ir import _MARGIN, _TOUCH, CELL, BatchIR
+from .per_lab import PerLab
 from .sensors import ir_distances
 from .world import World
 
-K = TypeVar("K")
 Pose = tuple[float, float, float]
 Point = tuple[float, float]
 REACH = 2.5  # BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex)
@@ -164,36 +160,7 @@ class FastIR(BatchIR):
         return self._finish(out, slow, ((x, y, theta),), mounts)
 
 
-class PerLab(Generic[K]):
-    """``build(world)`` once per lab: N sub-envs' own World objects of one lab share one kernel.
-
-    Looked up by the world object's id (its entry goes with it: ``weakref.finalize``; a dict of ids
-    is faster than a ``WeakKeyDictionary``, which builds a weak reference per lookup), then, for a
-    world not seen yet, by its lab's value (worlds of equal labs answer alike); the last
-    ``size`` labs are kept.
-    """
-
-    def __init__(self, build: Callable[[World], K], size: int = 32) -> None:
-        self._build, self._size = build, size
-        self._by_world: dict[int, K] = {}
-        self._by_lab: OrderedDict[Lab, K] = OrderedDict()
-
-    def __call__(self, world: World) -> K:
-        found = self._by_world.get(id(world))
-        if found is None:
-            require()
-            found = self._by_lab.pop(world.lab, None)
-            if found is None:
-                found = self._build(world)
-            self._by_lab[world.lab] = found  # now the most recent
-            while len(self._by_lab) > self._size:
-                self._by_lab.popitem(last=False)
-            self._by_world[id(world)] = found
-            weakref.finalize(world, self._by_world.pop, id(world), None)
-        return found
-
-
-fast_ir: PerLab[FastIR] = PerLab(FastIR)
+fast_ir: PerLab[FastIR] = PerLab(FastIR)  # FastIR checks require() as it is built
 fast_ir.__doc__ = "The compiled IR kernel of a world's lab, built once per lab; ImportError without the fast extra."
 
 

@@ -9,7 +9,7 @@ the value of "nothing": IR 0, compass 0, beacon not visible, ground 0 (no target
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,32 +51,91 @@ def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     """The observation dict of one Measures: float32/int8 arrays, ``ground`` and ``collision`` ints.
 
     Called once per env step: the common case (every sensor sent) takes no per-element loop.
+    Each key's value is the row rule :func:`measures_to_obs_batch` stacks, so both agree.
     """
-    ir = m.ir
-    if len(ir) != layout.n_ir or None in ir:
-        ir = tuple(0.0 if v is None else v for v in (*ir[: layout.n_ir], *(None,) * (layout.n_ir - len(ir))))
     obs: dict[str, Any] = {
-        "ir": np.array(ir, dtype=np.float32),
-        "ground": (-1 if m.ground is None else m.ground) + 1,
-        "collision": 1 if m.collision else 0,
+        "ir": np.array(_ir(m, layout.n_ir), dtype=np.float32),
+        "ground": _ground(m),
+        "collision": _collision(m),
     }
     if layout.compass:
-        obs["compass"] = np.array([0 if m.compass is None else m.compass], dtype=np.float32)
+        obs["compass"] = np.array(_compass(m), dtype=np.float32)
     if layout.n_beacons:
-        obs["beacons"], obs["beacon_visible"] = _beacons(m, layout.n_beacons)
+        readings, visible = _beacons(m, layout.n_beacons)
+        obs["beacons"], obs["beacon_visible"] = np.array(readings, dtype=np.float32), np.array(visible, dtype=np.int8)
     if layout.gps:
-        obs["gps"] = np.array(m.gps or (0.0, 0.0), dtype=np.float32)
+        obs["gps"] = np.array(_gps(m), dtype=np.float32)
     if layout.line:
-        line = (
-            m.line
-            if len(m.line) == LINE_SENSOR_ELEMENTS
-            else m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]
-        )
-        obs["line"] = np.array([c == "1" for c in line], dtype=np.int8)
+        obs["line"] = np.array(_line(m), dtype=np.int8)
     return obs
 
 
-def _beacons(m: Measures, n: int) -> tuple[np.ndarray, np.ndarray]:
+def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str, np.ndarray]:
+    """The observations of many Measures as one fresh array per key, row ``i`` being
+    ``measures_to_obs(ms[i], layout)`` (what Gymnasium's ``batch_space`` of the env's space
+    holds: ``ground`` and ``collision`` as int64, the rest as in the scalar observation).
+
+    One ``np.array`` per key over the rows' values, instead of one per row and key.
+    """
+    n_ir = layout.n_ir
+    obs: dict[str, np.ndarray] = {
+        "ir": np.array([_ir(m, n_ir) for m in ms], dtype=np.float32).reshape(len(ms), n_ir),
+        "ground": np.fromiter([_ground(m) for m in ms], dtype=np.int64, count=len(ms)),
+        "collision": np.fromiter([_collision(m) for m in ms], dtype=np.int64, count=len(ms)),
+    }
+    if layout.compass:
+        obs["compass"] = np.array([_compass(m) for m in ms], dtype=np.float32).reshape(len(ms), 1)
+    if layout.n_beacons:
+        n_b = layout.n_beacons
+        pairs = [_beacons(m, n_b) for m in ms]
+        obs["beacons"] = np.array([p[0] for p in pairs], dtype=np.float32).reshape(len(ms), n_b)
+        obs["beacon_visible"] = np.array([p[1] for p in pairs], dtype=np.int8).reshape(len(ms), n_b)
+    if layout.gps:
+        obs["gps"] = np.array([_gps(m) for m in ms], dtype=np.float32).reshape(len(ms), 2)
+    if layout.line:
+        obs["line"] = np.array([_line(m) for m in ms], dtype=np.int8).reshape(len(ms), LINE_SENSOR_ELEMENTS)
+    return obs
+
+
+# --- one key of one Measures: the rules both builders share ------------------------------------
+
+
+def _ir(m: Measures, n: int) -> Sequence[float]:
+    """``n`` IR readings: those not sent (or missing) read 0, extra ones are dropped."""
+    ir = m.ir
+    if len(ir) != n or None in ir:
+        return tuple(0.0 if v is None else v for v in (*ir[:n], *(None,) * (n - len(ir))))
+    return ir  # type: ignore[return-value]  # no None: checked just above
+
+
+def _ground(m: Measures) -> int:
+    """0: no target (or not sent), k + 1: on target k."""
+    return (-1 if m.ground is None else m.ground) + 1
+
+
+def _collision(m: Measures) -> int:
+    return 1 if m.collision else 0
+
+
+def _compass(m: Measures) -> tuple[float]:
+    return (0 if m.compass is None else m.compass,)
+
+
+def _gps(m: Measures) -> tuple[float, float]:
+    return m.gps or (0.0, 0.0)
+
+
+def _line(m: Measures) -> list[bool]:
+    """The line sensor's elements, padded with ``0`` or cut to LINE_SENSOR_ELEMENTS."""
+    line = (
+        m.line
+        if len(m.line) == LINE_SENSOR_ELEMENTS
+        else m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]
+    )
+    return [c == "1" for c in line]
+
+
+def _beacons(m: Measures, n: int) -> tuple[list[float], list[bool]]:
     """Readings (0 when not visible or not sent) and visibility flags of ``n`` beacons."""
     values = m.beacons or ()
     sent = m.beacon_sent
@@ -84,5 +143,4 @@ def _beacons(m: Measures, n: int) -> tuple[np.ndarray, np.ndarray]:
         flags = sent or (True,) * len(values)
         padded = [v if k < len(flags) and flags[k] else None for k, v in enumerate(values[:n])]
         values = (*padded, *(None,) * (n - len(padded)))
-    readings = [0.0 if v is None else v for v in values]
-    return np.array(readings, dtype=np.float32), np.array([v is not None for v in values], dtype=np.int8)
+    return [0.0 if v is None else v for v in values], [v is not None for v in values]
