@@ -276,7 +276,7 @@ class CiberRatoEnv(gym.Env):
         info = self._info()
         official = self.official_scores() if terminated or truncated else None
         terms = self._reward_terms(official)
-        reward = float(sum(self.reward_weights[name] * value for name, value in terms.items()))
+        reward = float(sum([self.reward_weights[name] * value for name, value in terms.items()]))  # a list: faster
         info["rewards"] = terms
         if official is not None:
             info["official"] = official

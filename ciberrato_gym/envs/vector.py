@@ -330,53 +330,67 @@ def _check_count(name: str, value: Any) -> int:
 def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
     """The infos of ``n`` sub-envs (``None``: no info this call) as ``VectorEnv._add_info`` batches
     them env by env, but one array per key: the same keys in the same order, the same dtypes
-    (the first env's value decides), the same ``_key`` masks and nested dicts."""
+    (the first env's value decides), the same ``_key`` masks and nested dicts. A key every env
+    has gets a shared read-only all-True mask (one allocation a call instead of one per key)."""
+    everyone = np.ones(n, dtype=np.bool_)
+    everyone.flags.writeable = False
+    return _batch(infos, n, everyone)
+
+
+def _batch(infos: Sequence[Info | None], n: int, everyone: np.ndarray) -> Info:
     first = infos[0]
-    if first is not None and all(info is not None and info.keys() == first.keys() for info in infos):
-        return _batch_same_keys(infos, n)  # type: ignore[arg-type]
-    keys: dict[str, None] = {}
-    for info in infos:
-        if info is not None:
-            keys.update(dict.fromkeys(info))
+    if first is not None:
+        keys = first.keys()
+        if all(info is not None and info.keys() == keys for info in infos):
+            return _batch_same_keys(infos, n, everyone)  # type: ignore[arg-type]
+    columns: dict[str, tuple[list[int], list[Any]]] = {}  # in order of first appearance, as _add_info
+    for i, info in enumerate(infos):
+        if info is None:
+            continue
+        for key, value in info.items():
+            column = columns.get(key)
+            if column is None:
+                columns[key] = ([i], [value])
+            else:
+                column[0].append(i)
+                column[1].append(value)
     out: Info = {}
-    for key in keys:
-        index = [i for i, info in enumerate(infos) if info is not None and key in info]
-        values = [infos[i][key] for i in index]  # type: ignore[index]
-        mask = np.zeros(n, dtype=np.bool_)
-        mask[index] = True
+    for key, (index, values) in columns.items():
         if isinstance(values[0], dict):
             subs: list[Info | None] = [None] * n
             for i, value in zip(index, values):
                 subs[i] = value
-            out[key] = batch_infos(subs, n)
+            out[key] = _batch(subs, n, everyone)
         else:
             out[key] = _info_array(values, index, n)
-        out[f"_{key}"] = mask
+        if len(index) == n:
+            out[f"_{key}"] = everyone
+        else:
+            mask = out[f"_{key}"] = np.zeros(n, dtype=np.bool_)
+            mask[index] = True
     return out
 
 
-def _batch_same_keys(infos: Sequence[Info], n: int, everyone: np.ndarray | None = None) -> Info:
-    """The common step: every sub-env has the same keys, so every mask is all True; they share
-    one read-only mask array (one allocation a step instead of one per key)."""
-    if everyone is None:
-        everyone = np.ones(n, dtype=np.bool_)
-        everyone.flags.writeable = False
+def _batch_same_keys(infos: Sequence[Info], n: int, everyone: np.ndarray) -> Info:
+    """The common step: every sub-env has the same keys, so every mask is all True."""
     out: Info = {}
-    index = list(range(n))
+    index = range(n)
     for key in infos[0]:
         values = [info[key] for info in infos]
         first = values[0]
-        if isinstance(first, dict) and all(isinstance(v, dict) and v.keys() == first.keys() for v in values):
-            out[key] = _batch_same_keys(values, n, everyone)
-        elif isinstance(first, dict):
-            out[key] = batch_infos(values, n)
+        if isinstance(first, dict):
+            keys = first.keys()
+            if all(isinstance(v, dict) and v.keys() == keys for v in values):
+                out[key] = _batch_same_keys(values, n, everyone)
+            else:
+                out[key] = _batch(values, n, everyone)
         else:
             out[key] = _info_array(values, index, n)
         out[f"_{key}"] = everyone
     return out
 
 
-def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
+def _info_array(values: list[Any], index: Sequence[int], n: int) -> np.ndarray:
     """The array ``_add_info`` makes of one key's ``values`` at ``index``: zeros of the first
     value's type for numbers and arrays (the others cast to it), else an object array."""
     first = values[0]
@@ -385,14 +399,16 @@ def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
     elif isinstance(first, np.ndarray):
         dtype = first.dtype
     else:  # tuples and anything else: one object per env, never unpacked into the array
+        objects = np.fromiter(values, dtype=object, count=len(values))  # fromiter: each value one element
+        if len(index) == n:
+            return objects
         array = np.empty(n, dtype=object)  # every element None
-        for i, value in zip(index, values):
-            array[i] = value
+        array[list(index)] = objects
         return array
     if len(index) == n:
         return np.array(values, dtype=dtype)
     array = np.zeros((n, *np.shape(first)), dtype=dtype)
-    array[index] = np.array(values, dtype=dtype)
+    array[list(index)] = np.array(values, dtype=dtype)
     return array
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 from ..formats.grid import Grid
@@ -161,6 +162,7 @@ def writing_modes() -> tuple[int, ...]:
     return tuple(m for m, row in MODES.items() if row.writer is not None)
 
 
+@lru_cache(maxsize=32)  # a pure function: the N sub-envs of a vector env in one lab share it (~30 ms each)
 def reference_text(maps: str, name: str, lab: Lab, start: Start) -> str:
     """The text of reference file ``name`` (``mapping.out``/``planning.out``) in map kind ``maps``:
     what the mode of that kind that writes it writes (the tasks grade any mode's run against it)."""
