@@ -2,7 +2,8 @@
 
 One :class:`CiberRatoVectorEnv` steps N robots, each in its own simulator, and returns what a
 ``SyncVectorEnv`` of N ``gym.make(id)`` envs returns, exactly, with less of its cost: no
-wrapper stack per env, no copy of the batched observation, and infos batched one array per key
+wrapper stack per env, no observation dict per env (the batch is built from the robots' Measures,
+one array per key: ``protocol.measures_to_obs_batch``), and infos batched one array per key
 (Gymnasium's ``_add_info`` merges them env by env and rebuilds each mask every time). Robot i
 is the scalar env ``gym.make(id)`` reset with the seed the vector env gives it
 (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do), stepped with action

@@ -5,6 +5,8 @@ The env (:class:`ciberrato_gym.envs.CiberRatoEnv`) and UDP agents (the classical
 call :func:`measures_to_obs`, so an agent sees the same arrays whether it is stepped in-process
 or fed the server's datagrams. A sensor the Measures leave out (not requested, §5.1) reads as
 the value of "nothing": IR 0, compass 0, beacon not visible, ground 0 (no target), no collision.
+:func:`measures_to_obs_batch` stacks many robots' observations (the vector env's batch); both
+call the same per-key rules (``_ir``, ``_beacons``, …), one row each.
 """
 
 from __future__ import annotations

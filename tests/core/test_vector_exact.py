@@ -206,3 +206,33 @@ def test_kernels_are_pluggable_and_the_scalar_path_stays() -> None:
     with pytest.raises(ValueError, match="ir_kernel"):
         gym.make_vec("CiberRato-C4-v0", num_envs=1, ir_kernel="numba")
     batched.close(), scalar.close()
+
+
+def test_one_kernel_pair_per_lab_and_the_sub_envs_keep_their_end() -> None:
+    """The sub-envs of one lab share one kernel pair (built once, ``PerLab``); and a sub-env whose
+    episode ended in the vector env still repeats its end as a scalar env does: the observation
+    the vector env returned for it that step."""
+    built: list[object] = []
+
+    def counting(world: Any) -> BatchIR:
+        built.append(world)
+        return BatchIR(world)
+
+    vec = gym.make_vec("CiberRato-C4-v0", num_envs=N, ir_kernel=counting, **_short_run("CiberRato-C4-v0"))
+    vec.reset(seed=4)
+    assert len(built) == 1
+    rng = np.random.default_rng(4)
+    for _ in range(SIM_TIME + 1):
+        actions = rng.uniform(-1.0, 1.0, (N, 3)).astype(np.float32)
+        actions[:, 2] = -1.0
+        obs, _, terminated, truncated, _ = vec.step(actions)
+        if (terminated | truncated).any():
+            break
+    ended = np.flatnonzero(terminated | truncated)
+    assert len(ended) and len(built) == 1
+    for i in ended:
+        with pytest.warns(UserWarning, match="after the episode ended"):
+            repeated = vec.unwrapped.envs[i].step(actions[i])
+        for key, value in repeated[0].items():
+            assert np.array_equal(obs[key][i], value), key
+    vec.close()
