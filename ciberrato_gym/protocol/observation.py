@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -77,26 +78,32 @@ def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str
     ``measures_to_obs(ms[i], layout)`` (what Gymnasium's ``batch_space`` of the env's space
     holds: ``ground`` and ``collision`` as int64, the rest as in the scalar observation).
 
-    One ``np.array`` per key over the rows' values, instead of one per row and key.
+    One array per key over the rows' values, instead of one per row and key.
     """
-    n_ir = layout.n_ir
     obs: dict[str, np.ndarray] = {
-        "ir": np.array([_ir(m, n_ir) for m in ms], dtype=np.float32).reshape(len(ms), n_ir),
+        "ir": _stack([_ir(m, layout.n_ir) for m in ms], layout.n_ir, np.float32),
         "ground": np.fromiter([_ground(m) for m in ms], dtype=np.int64, count=len(ms)),
         "collision": np.fromiter([_collision(m) for m in ms], dtype=np.int64, count=len(ms)),
     }
     if layout.compass:
-        obs["compass"] = np.array([_compass(m) for m in ms], dtype=np.float32).reshape(len(ms), 1)
+        obs["compass"] = _stack([_compass(m) for m in ms], 1, np.float32)
     if layout.n_beacons:
         n_b = layout.n_beacons
         pairs = [_beacons(m, n_b) for m in ms]
-        obs["beacons"] = np.array([p[0] for p in pairs], dtype=np.float32).reshape(len(ms), n_b)
-        obs["beacon_visible"] = np.array([p[1] for p in pairs], dtype=np.int8).reshape(len(ms), n_b)
+        obs["beacons"] = _stack([p[0] for p in pairs], n_b, np.float32)
+        obs["beacon_visible"] = _stack([p[1] for p in pairs], n_b, np.int8)
     if layout.gps:
-        obs["gps"] = np.array([_gps(m) for m in ms], dtype=np.float32).reshape(len(ms), 2)
+        obs["gps"] = _stack([_gps(m) for m in ms], 2, np.float32)
     if layout.line:
-        obs["line"] = np.array([_line(m) for m in ms], dtype=np.int8).reshape(len(ms), LINE_SENSOR_ELEMENTS)
+        obs["line"] = _stack([_line(m) for m in ms], LINE_SENSOR_ELEMENTS, np.int8)
     return obs
+
+
+def _stack(rows: list[Sequence[Any]], width: int, dtype: type[np.generic]) -> np.ndarray:
+    """``np.array(rows, dtype)`` for rows of ``width`` values each (the rules below give that
+    many), by one ``fromiter`` over their values: the same casts, about half the time."""
+    values = chain.from_iterable(rows)
+    return np.fromiter(values, dtype=dtype, count=len(rows) * width).reshape(len(rows), width)
 
 
 # --- one key of one Measures: the rules both builders share ------------------------------------
