@@ -38,7 +38,7 @@ from ..physics.per_lab import PerLab
 from ..physics.robot import Robot
 from ..physics.simulator import Simulator
 from ..physics.world import World
-from ..protocol.observation import ObsLayout, measures_to_obs_batch
+from ..protocol.observation import ObsLayout, measures_to_obs_batch, readings_are_measures, readings_to_obs_batch
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -95,6 +95,7 @@ class CiberRatoVectorEnv(VectorEnv):
         self._n_actions = int(self.single_action_space.shape[0])
         self._obs_spaces = [(key, space.shape, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
         self._layout = ObsLayout.from_spaces(self.single_observation_space.spaces)
+        self._verbatim = readings_are_measures(first.params)
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
         self.ir_kernel, self.los_kernel = ir_kernel, los_kernel
@@ -287,7 +288,10 @@ class CiberRatoVectorEnv(VectorEnv):
         (the batched form: one ``np.array`` per key over the robots, no observation dict each)."""
         measured = [i for i in range(self.num_envs) if i not in given] if given else range(self.num_envs)
         envs = self.envs
-        built = measures_to_obs_batch([envs[i].sim.measures(envs[i].robot.id) for i in measured], self._layout)
+        if self._verbatim:  # the Measures would copy the robots' readings: read them, build no Measures
+            built = readings_to_obs_batch([envs[i].robot for i in measured], self._layout)
+        else:
+            built = measures_to_obs_batch([envs[i].sim.measures(envs[i].robot.id) for i in measured], self._layout)
         if not given:
             return {key: built[key] for key, _, _ in self._obs_spaces}
         out: dict[str, np.ndarray] = {}

@@ -14,13 +14,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import chain
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
 
 from ..constants import LINE_SENSOR_ELEMENTS
 from ..formats.params import SimParams
-from ..physics.robot import Measures
+from ..physics.robot import Measures, Robot
 
 
 @dataclass(frozen=True)
@@ -57,19 +58,19 @@ def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     Each key's value is the row rule :func:`measures_to_obs_batch` stacks, so both agree.
     """
     obs: dict[str, Any] = {
-        "ir": np.array(_ir(m, layout.n_ir), dtype=np.float32),
-        "ground": _ground(m),
-        "collision": _collision(m),
+        "ir": np.array(_ir(m.ir, layout.n_ir), dtype=np.float32),
+        "ground": _ground(m.ground),
+        "collision": _collision(m.collision),
     }
     if layout.compass:
-        obs["compass"] = np.array(_compass(m), dtype=np.float32)
+        obs["compass"] = np.array(_compass(m.compass), dtype=np.float32)
     if layout.n_beacons:
-        readings, visible = _beacons(m, layout.n_beacons)
+        readings, visible = _beacons(m.beacons, m.beacon_sent, layout.n_beacons)
         obs["beacons"], obs["beacon_visible"] = np.array(readings, dtype=np.float32), np.array(visible, dtype=np.int8)
     if layout.gps:
-        obs["gps"] = np.array(_gps(m), dtype=np.float32)
+        obs["gps"] = np.array(_gps(m.gps), dtype=np.float32)
     if layout.line:
-        obs["line"] = np.array(_line(m), dtype=np.int8)
+        obs["line"] = np.array(_line(m.line), dtype=np.int8)
     return obs
 
 
@@ -80,22 +81,54 @@ def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str
 
     One array per key over the rows' values, instead of one per row and key.
     """
+    return _obs_batch(ms, layout, _MEASURES)
+
+
+def readings_to_obs_batch(robots: Sequence[Robot], layout: ObsLayout) -> dict[str, np.ndarray]:
+    """:func:`measures_to_obs_batch` of the robots' Measures, read off the robots themselves: only
+    when :func:`readings_are_measures` (no sensor requestable), where ``Simulator.measures``
+    copies each reading as the robot holds it (the vector env saves building N Measures)."""
+    return _obs_batch(robots, layout, _READINGS)
+
+
+def readings_are_measures(params: SimParams) -> bool:
+    """Whether a robot's Measures are its readings verbatim: no sensor is requestable (§5.1), so
+    ``Simulator.measures`` sends every reading the parameters switch on, unfiltered."""
+    return not (
+        params.obstacle_requestable
+        or params.beacon_requestable
+        or params.ground_requestable
+        or params.compass_requestable
+        or params.collision_requestable
+    )
+
+
+# Where each Measures field is read: a Measures itself, or the robot whose readings it copies.
+_MEASURES = {name: name for name in ("ir", "ground", "collision", "compass", "beacons", "beacon_sent", "gps", "line")}
+_READINGS = {**_MEASURES, "collision": "collision_reading", "beacon_sent": ""}  # "": all sent
+
+
+def _obs_batch(items: Sequence[Any], layout: ObsLayout, fields: dict[str, str]) -> dict[str, np.ndarray]:
+    def column(name: str) -> list[Any]:
+        return list(map(attrgetter(fields[name]), items)) if fields[name] else [None] * len(items)
+
+    n_ir = layout.n_ir
     obs: dict[str, np.ndarray] = {
-        "ir": _stack([_ir(m, layout.n_ir) for m in ms], layout.n_ir, np.float32),
-        "ground": np.fromiter([_ground(m) for m in ms], dtype=np.int64, count=len(ms)),
-        "collision": np.fromiter([_collision(m) for m in ms], dtype=np.int64, count=len(ms)),
+        "ir": _stack([_ir(v, n_ir) for v in column("ir")], n_ir, np.float32),
+        "ground": np.fromiter(map(_ground, column("ground")), dtype=np.int64, count=len(items)),
+        "collision": np.fromiter(map(_collision, column("collision")), dtype=np.int64, count=len(items)),
     }
     if layout.compass:
-        obs["compass"] = _stack([_compass(m) for m in ms], 1, np.float32)
+        obs["compass"] = _stack(list(map(_compass, column("compass"))), 1, np.float32)
     if layout.n_beacons:
         n_b = layout.n_beacons
-        pairs = [_beacons(m, n_b) for m in ms]
+        pairs = [_beacons(v, sent, n_b) for v, sent in zip(column("beacons"), column("beacon_sent"))]
         obs["beacons"] = _stack([p[0] for p in pairs], n_b, np.float32)
         obs["beacon_visible"] = _stack([p[1] for p in pairs], n_b, np.int8)
     if layout.gps:
-        obs["gps"] = _stack([_gps(m) for m in ms], 2, np.float32)
+        obs["gps"] = _stack(list(map(_gps, column("gps"))), 2, np.float32)
     if layout.line:
-        obs["line"] = _stack([_line(m) for m in ms], LINE_SENSOR_ELEMENTS, np.int8)
+        obs["line"] = _stack(list(map(_line, column("line"))), LINE_SENSOR_ELEMENTS, np.int8)
     return obs
 
 
@@ -106,48 +139,46 @@ def _stack(rows: list[Sequence[Any]], width: int, dtype: type[np.generic]) -> np
     return np.fromiter(values, dtype=dtype, count=len(rows) * width).reshape(len(rows), width)
 
 
-# --- one key of one Measures: the rules both builders share ------------------------------------
+# --- one sensor's reading as it is sent: the rules both builders share -------------------------
 
 
-def _ir(m: Measures, n: int) -> Sequence[float]:
+def _ir(ir: Sequence[float | None], n: int) -> Sequence[float]:
     """``n`` IR readings: those not sent (or missing) read 0, extra ones are dropped."""
-    ir = m.ir
     if len(ir) != n or None in ir:
         return tuple(0.0 if v is None else v for v in (*ir[:n], *(None,) * (n - len(ir))))
     return ir  # type: ignore[return-value]  # no None: checked just above
 
 
-def _ground(m: Measures) -> int:
+def _ground(ground: int | None) -> int:
     """0: no target (or not sent), k + 1: on target k."""
-    return (-1 if m.ground is None else m.ground) + 1
+    return (-1 if ground is None else ground) + 1
 
 
-def _collision(m: Measures) -> int:
-    return 1 if m.collision else 0
+def _collision(collision: bool | None) -> int:
+    return 1 if collision else 0
 
 
-def _compass(m: Measures) -> tuple[float]:
-    return (0 if m.compass is None else m.compass,)
+def _compass(compass: int | None) -> tuple[float]:
+    return (0 if compass is None else compass,)
 
 
-def _gps(m: Measures) -> tuple[float, float]:
-    return m.gps or (0.0, 0.0)
+def _gps(gps: tuple[float, float] | None) -> tuple[float, float]:
+    return gps or (0.0, 0.0)
 
 
-def _line(m: Measures) -> list[bool]:
+def _line(line: str) -> list[bool]:
     """The line sensor's elements, padded with ``0`` or cut to LINE_SENSOR_ELEMENTS."""
-    line = (
-        m.line
-        if len(m.line) == LINE_SENSOR_ELEMENTS
-        else m.line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]
-    )
+    if len(line) != LINE_SENSOR_ELEMENTS:
+        line = line.ljust(LINE_SENSOR_ELEMENTS, "0")[:LINE_SENSOR_ELEMENTS]
     return [c == "1" for c in line]
 
 
-def _beacons(m: Measures, n: int) -> tuple[list[float], list[bool]]:
-    """Readings (0 when not visible or not sent) and visibility flags of ``n`` beacons."""
-    values = m.beacons or ()
-    sent = m.beacon_sent
+def _beacons(
+    values: Sequence[int | None] | None, sent: Sequence[bool] | None, n: int
+) -> tuple[list[float], list[bool]]:
+    """Readings (0 when not visible or not sent) and visibility flags of ``n`` beacons
+    (``sent``: per beacon whether it was sent; ``None``: all)."""
+    values = values or ()
     if len(values) != n or (sent is not None and False in sent):
         flags = sent or (True,) * len(values)
         padded = [v if k < len(flags) and flags[k] else None for k, v in enumerate(values[:n])]

@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 import ciberrato_gym  # noqa: F401  (registers the envs)
 from ciberrato_gym import protocol as P
 from ciberrato_gym.physics.robot import Measures
-from ciberrato_gym.protocol.observation import measures_to_obs_batch
+from ciberrato_gym.protocol.observation import measures_to_obs_batch, readings_are_measures, readings_to_obs_batch
 
 BASE = Measures(
     time=3, collision=True, compass=-17, ground=1, ir=(0.5, 1.5, 2.25, 3.0), beacons=(40, -12, 7, 90),
@@ -71,3 +71,25 @@ def test_dtypes_and_shapes_are_the_batched_space(env_id: str) -> None:
             assert batch in space
             for key, value in obs.items():
                 np.testing.assert_array_equal(batch[key][-1], value)
+
+
+@pytest.mark.parametrize("env_id", ["CiberRato-C1-2324-v0", "CiberRato-C4-v0", "CiberRato-C2-v0"])
+def test_readings_are_the_measures_when_nothing_is_requestable(env_id: str) -> None:
+    """No sensor requestable (the registered ids): the robots' readings give the Measures' batch."""
+    env = gym.make(env_id).unwrapped
+    assert readings_are_measures(env.params)  # type: ignore[attr-defined]
+    layout = P.ObsLayout.from_spaces(env.observation_space.spaces)  # type: ignore[attr-defined]
+    env.reset(seed=5)
+    env.action_space.seed(5)
+    for _ in range(30):
+        robot = env.robot  # type: ignore[attr-defined]
+        want = measures_to_obs_batch([env.sim.measures(robot.id)], layout)  # type: ignore[attr-defined]
+        got = readings_to_obs_batch([robot], layout)
+        assert list(got) == list(want)
+        for key, value in want.items():
+            assert got[key].dtype == value.dtype and np.array_equal(got[key], value), key
+        action = env.action_space.sample()
+        action[2:] = -1.0
+        env.step(action)
+    requestable = env.params.replace(beacon_requestable=True)  # type: ignore[attr-defined]
+    assert not readings_are_measures(requestable)

@@ -236,3 +236,16 @@ def test_one_kernel_pair_per_lab_and_the_sub_envs_keep_their_end() -> None:
         for key, value in repeated[0].items():
             assert np.array_equal(obs[key][i], value), key
     vec.close()
+
+
+def test_requestable_sensors_are_n_scalar_envs_too() -> None:
+    """With requestable sensors the Measures filter the readings (§5.1: none requested, none
+    sent), so the vector env builds its batch from the Measures, not the robots' readings."""
+    params = gym.make("CiberRato-C4-v0").unwrapped.params  # type: ignore[attr-defined]
+    requestable = params.replace(
+        sim_time=SIM_TIME, obstacle_requestable=True, compass_requestable=True, ground_requestable=True
+    )
+    vec = gym.make_vec("CiberRato-C4-v0", num_envs=1, params=requestable)
+    assert not vec.unwrapped._verbatim
+    vec.close()
+    _compare("CiberRato-C4-v0", {"params": requestable}, seed=12)
