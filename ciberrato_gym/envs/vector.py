@@ -119,7 +119,6 @@ class CiberRatoVectorEnv(VectorEnv):
         self._ended[mask] = False
         self._elapsed[mask] = 0
         self._was_reset = True
-        # An env left as it was observes what it last did: its simulator has not moved since.
         return self._batched_obs(given), batch_infos(infos, self.num_envs)
 
     def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
@@ -284,8 +283,9 @@ class CiberRatoVectorEnv(VectorEnv):
 
     def _batched_obs(self, given: dict[int, dict[str, Any]]) -> dict[str, np.ndarray]:
         """One fresh array per key, in the space's order: row i is ``given[i]`` (an observation the
-        sub-env built), else sub-env i's Measures now, through the builder its own ``_obs`` uses
-        (the batched form: one ``np.array`` per key over the robots, no observation dict each)."""
+        sub-env built), else sub-env i's Measures now, through the rules its own ``_obs`` uses
+        (the batched form: one array per key over the robots, no observation dict each). An env
+        left as it was observes what it last did: its simulator has not moved since."""
         measured = [i for i in range(self.num_envs) if i not in given] if given else range(self.num_envs)
         envs = self.envs
         if self._verbatim:  # the Measures would copy the robots' readings: read them, build no Measures
