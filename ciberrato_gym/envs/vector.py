@@ -2,7 +2,8 @@
 
 One :class:`CiberRatoVectorEnv` steps N robots, each in its own simulator, and returns what a
 ``SyncVectorEnv`` of N ``gym.make(id)`` envs returns, exactly, with less of its cost: no
-wrapper stack per env, no copy of the batched observation, and infos batched one array per key
+wrapper stack per env, no observation dict per env (the batch is built from the robots' Measures,
+one array per key: ``protocol.measures_to_obs_batch``), and infos batched one array per key
 (Gymnasium's ``_add_info`` merges them env by env and rebuilds each mask every time). Robot i
 is the scalar env ``gym.make(id)`` reset with the seed the vector env gives it
 (``reset(seed=s)``: env i gets ``s + i``, as Gymnasium's vector envs do), stepped with action
@@ -31,12 +32,13 @@ from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..formats.lab import Lab
 from ..physics.batch_ir import BatchIR
 from ..physics.batch_los import BatchLOS
+from ..physics.per_lab import PerLab
 from ..physics.robot import Robot
 from ..physics.simulator import Simulator
 from ..physics.world import World
+from ..protocol.observation import ObsLayout, measures_to_obs_batch, readings_are_measures, readings_to_obs_batch
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -91,8 +93,9 @@ class CiberRatoVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._n_actions = int(self.single_action_space.shape[0])
-        self._obs: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        self._obs_dtypes = [(key, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
+        self._obs_spaces = [(key, space.shape, space.dtype) for key, space in self.observation_space.spaces.items()]  # type: ignore[attr-defined]
+        self._layout = ObsLayout.from_spaces(self.single_observation_space.spaces)
+        self._verbatim = readings_are_measures(first.params)
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset on the next step (NEXT_STEP)
         self._was_reset = False
         self.ir_kernel, self.los_kernel = ir_kernel, los_kernel
@@ -106,46 +109,51 @@ class CiberRatoVectorEnv(VectorEnv):
         options = dict(options) if options is not None else None
         mask = self._reset_mask(options)
         infos: list[Info | None] = [None] * self.num_envs
+        given: dict[int, dict[str, Any]] = {}
         for i, env in enumerate(self.envs):
             if mask[i]:
-                self._obs[i], infos[i] = env.reset(seed=seeds[i], options=options)
+                given[i], infos[i] = env.reset(seed=seeds[i], options=options)
         if self._ir_kernel is not None or self._los_kernel is not None:  # built here, once per lab
             for env in self.envs:
-                self._kernel_index(env.sim.world)
+                self._kernels(env.sim.world)
         self._ended[mask] = False
         self._elapsed[mask] = 0
         self._was_reset = True
-        return self._batched_obs(), batch_infos(infos, self.num_envs)
+        return self._batched_obs(given), batch_infos(infos, self.num_envs)
 
     def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Info]:
         if not self._was_reset:
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         rows = self._checked_actions(actions)
         n = self.num_envs
-        rewards = np.zeros(n, dtype=np.float64)
-        terminated = np.zeros(n, dtype=np.bool_)
-        truncated = np.zeros(n, dtype=np.bool_)
+        rewards, terminated, truncated = [0.0] * n, [False] * n, [False] * n  # lists: cheaper per item
         infos: list[Info | None] = [None] * n
-        obs = self._obs
+        given: dict[int, dict[str, Any]] = {}  # observations a sub-env built itself (resets, ends)
         stepping: list[int] = []  # sub-envs whose simulator takes a cycle this step
         values = rows.astype(np.float64).tolist()  # each row as the scalar env's check returns it
-        for i, env in enumerate(self.envs):
-            if self._ended[i]:
-                obs[i], infos[i] = env.reset()
+        envs = self.envs
+        for i, (env, ended) in enumerate(zip(envs, self._ended.tolist())):
+            if ended:
+                given[i], infos[i] = env.reset()
                 continue
             repeated = env._step_begin(values[i])
             if repeated is None:
                 stepping.append(i)
             else:
-                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
-        self._cycle([self.envs[i].sim for i in stepping])
+                given[i], rewards[i], terminated[i], truncated[i], infos[i] = repeated
+        self._cycle([envs[i].sim for i in stepping])
         for i in stepping:
-            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = self.envs[i]._step_end()
+            obs, rewards[i], terminated[i], truncated[i], infos[i] = envs[i]._step_end(obs=False)
+            if obs is not None:  # the episode's end: kept by the env for its repeated outcome
+                given[i] = obs
+        done_by_env = np.array(terminated, dtype=np.bool_)
+        cut = np.array(truncated, dtype=np.bool_)
         if self.max_episode_steps is not None:
             self._elapsed = np.where(self._ended, 0, self._elapsed + 1)
-            truncated |= self._elapsed >= self.max_episode_steps
-        self._ended = terminated | truncated
-        return self._batched_obs(), rewards, terminated, truncated, batch_infos(infos, n)
+            cut |= self._elapsed >= self.max_episode_steps
+        self._ended = done_by_env | cut
+        rewards_array = np.array(rewards, dtype=np.float64)
+        return self._batched_obs(given), rewards_array, done_by_env, cut, batch_infos(infos, n)
 
     def render(self) -> tuple[Any, ...] | None:
         if self.render_mode is None:
@@ -195,10 +203,15 @@ class CiberRatoVectorEnv(VectorEnv):
         self._clear_kernels()
 
     def _clear_kernels(self) -> None:
-        self._kernels: list[tuple[IRKernel | None, LOSKernel | None]] = []  # per lab, built on first use
-        self._kernel_of_world: dict[int, int] = {}
-        self._kernel_of_lab: dict[Lab, int] = {}
-        self._worlds: list[World] = []
+        # Sub-envs in the same lab share its kernels (each simulator builds its own World).
+        self._kernels: PerLab[Kernels] = PerLab(self._build_kernels)
+
+    def _build_kernels(self, world: World) -> Kernels:
+        """The kernels of ``world``'s lab (no line-of-sight kernel in a lab without beacons)."""
+        return (
+            None if self._ir_kernel is None else self._ir_kernel(world),
+            None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
+        )
 
     def _cycle(self, sims: Sequence[Simulator]) -> None:
         """``Simulator.step()`` of each of ``sims``, phase by phase: every motion, then the IR
@@ -209,12 +222,15 @@ class CiberRatoVectorEnv(VectorEnv):
         blocked: list[dict[int, list[bool]] | None] = [None] * len(sims)
         if self._ir_kernel is not None or self._los_kernel is not None:
             groups: dict[tuple[int, tuple[float, ...]], list[tuple[int, Robot]]] = {}
+            kernels: dict[int, Kernels] = {}  # by id: the PerLab keeps each pair alive
             for k, (sim, cycle) in enumerate(zip(sims, cycles)):
                 robot = sim.lone_sensing(cycle)
                 if robot is not None:
-                    groups.setdefault((self._kernel_index(sim.world), robot.ir_angles), []).append((k, robot))
-            for (index, angles), members in groups.items():
-                ir_kernel, los_kernel = self._kernels[index]
+                    pair = self._kernels(sim.world)
+                    kernels[id(pair)] = pair
+                    groups.setdefault((id(pair), robot.ir_angles), []).append((k, robot))
+            for (key, angles), members in groups.items():
+                ir_kernel, los_kernel = kernels[key]
                 if ir_kernel is not None and len(members) >= getattr(ir_kernel, "min_batch", 1):
                     poses = [(r.x, r.y, r.theta) for _, r in members]
                     for (k, robot), dists in zip(members, ir_kernel.distances(poses, angles)):
@@ -225,24 +241,6 @@ class CiberRatoVectorEnv(VectorEnv):
         for sim, cycle, known_ir, known_blocked in zip(sims, cycles, ir, blocked):
             sim.step_sense(cycle, known_ir, known_blocked)
             sim.step_finish(cycle)
-
-    def _kernel_index(self, world: World) -> int:
-        """The kernels of ``world``'s lab: sub-envs in the same lab share them (each simulator
-        builds its own World, a pure function of its lab, so worlds are matched by lab value)."""
-        index = self._kernel_of_world.get(id(world))
-        if index is None:
-            index = self._kernel_of_lab.get(world.lab)
-            if index is None:
-                index = self._kernel_of_lab[world.lab] = len(self._kernels)
-                self._kernels.append(
-                    (
-                        None if self._ir_kernel is None else self._ir_kernel(world),
-                        None if self._los_kernel is None or not world.lab.beacons else self._los_kernel(world),
-                    )
-                )
-            self._kernel_of_world[id(world)] = index
-            self._worlds.append(world)  # keeps id(world) unique while it is a key
-        return index
 
     # --- helpers -------------------------------------------------------------------------------
 
@@ -283,12 +281,26 @@ class CiberRatoVectorEnv(VectorEnv):
                     raise ValueError(f"actions[{i}]: {err}") from None
         return array
 
-    def _batched_obs(self) -> dict[str, np.ndarray]:
-        """The sub-envs' observations as one fresh array per key: what ``concatenate`` writes into
-        ``create_empty_array(...)``, built with one ``np.array`` per key (``np.stack``, which
-        ``concatenate`` calls, costs more than the rest of the step's batching at small N)."""
-        obs = self._obs
-        return {key: np.array([o[key] for o in obs], dtype=dtype) for key, dtype in self._obs_dtypes}
+    def _batched_obs(self, given: dict[int, dict[str, Any]]) -> dict[str, np.ndarray]:
+        """One fresh array per key, in the space's order: row i is ``given[i]`` (an observation the
+        sub-env built), else sub-env i's Measures now, through the rules its own ``_obs`` uses
+        (the batched form: one array per key over the robots, no observation dict each). An env
+        left as it was observes what it last did: its simulator has not moved since."""
+        measured = [i for i in range(self.num_envs) if i not in given] if given else range(self.num_envs)
+        envs = self.envs
+        if self._verbatim:  # the Measures would copy the robots' readings: read them, build no Measures
+            built = readings_to_obs_batch([envs[i].robot for i in measured], self._layout)
+        else:
+            built = measures_to_obs_batch([envs[i].sim.measures(envs[i].robot.id) for i in measured], self._layout)
+        if not given:
+            return {key: built[key] for key, _, _ in self._obs_spaces}
+        out: dict[str, np.ndarray] = {}
+        for key, shape, dtype in self._obs_spaces:
+            array = out[key] = np.empty(shape, dtype=dtype)
+            array[measured] = built[key]
+            for i, obs in given.items():
+                array[i] = obs[key]
+        return out
 
 
 class IRKernel(Protocol):
@@ -305,6 +317,7 @@ class LOSKernel(Protocol):
 
 
 K = TypeVar("K")
+Kernels = tuple[IRKernel | None, LOSKernel | None]  # one lab's, built by the factories
 
 
 def _checked_kernel(name: str, factory: K) -> K:
@@ -322,53 +335,67 @@ def _check_count(name: str, value: Any) -> int:
 def batch_infos(infos: Sequence[Info | None], n: int) -> Info:
     """The infos of ``n`` sub-envs (``None``: no info this call) as ``VectorEnv._add_info`` batches
     them env by env, but one array per key: the same keys in the same order, the same dtypes
-    (the first env's value decides), the same ``_key`` masks and nested dicts."""
+    (the first env's value decides), the same ``_key`` masks and nested dicts. A key every env
+    has gets a shared read-only all-True mask (one allocation a call instead of one per key)."""
+    everyone = np.ones(n, dtype=np.bool_)
+    everyone.flags.writeable = False
+    return _batch(infos, n, everyone)
+
+
+def _batch(infos: Sequence[Info | None], n: int, everyone: np.ndarray) -> Info:
     first = infos[0]
-    if first is not None and all(info is not None and info.keys() == first.keys() for info in infos):
-        return _batch_same_keys(infos, n)  # type: ignore[arg-type]
-    keys: dict[str, None] = {}
-    for info in infos:
-        if info is not None:
-            keys.update(dict.fromkeys(info))
+    if first is not None:
+        keys = first.keys()
+        if all(info is not None and info.keys() == keys for info in infos):
+            return _batch_same_keys(infos, n, everyone)  # type: ignore[arg-type]
+    columns: dict[str, tuple[list[int], list[Any]]] = {}  # in order of first appearance, as _add_info
+    for i, info in enumerate(infos):
+        if info is None:
+            continue
+        for key, value in info.items():
+            column = columns.get(key)
+            if column is None:
+                columns[key] = ([i], [value])
+            else:
+                column[0].append(i)
+                column[1].append(value)
     out: Info = {}
-    for key in keys:
-        index = [i for i, info in enumerate(infos) if info is not None and key in info]
-        values = [infos[i][key] for i in index]  # type: ignore[index]
-        mask = np.zeros(n, dtype=np.bool_)
-        mask[index] = True
+    for key, (index, values) in columns.items():
         if isinstance(values[0], dict):
             subs: list[Info | None] = [None] * n
             for i, value in zip(index, values):
                 subs[i] = value
-            out[key] = batch_infos(subs, n)
+            out[key] = _batch(subs, n, everyone)
         else:
             out[key] = _info_array(values, index, n)
-        out[f"_{key}"] = mask
+        if len(index) == n:
+            out[f"_{key}"] = everyone
+        else:
+            mask = out[f"_{key}"] = np.zeros(n, dtype=np.bool_)
+            mask[index] = True
     return out
 
 
-def _batch_same_keys(infos: Sequence[Info], n: int, everyone: np.ndarray | None = None) -> Info:
-    """The common step: every sub-env has the same keys, so every mask is all True; they share
-    one read-only mask array (one allocation a step instead of one per key)."""
-    if everyone is None:
-        everyone = np.ones(n, dtype=np.bool_)
-        everyone.flags.writeable = False
+def _batch_same_keys(infos: Sequence[Info], n: int, everyone: np.ndarray) -> Info:
+    """The common step: every sub-env has the same keys, so every mask is all True."""
     out: Info = {}
-    index = list(range(n))
+    index = range(n)
     for key in infos[0]:
         values = [info[key] for info in infos]
         first = values[0]
-        if isinstance(first, dict) and all(isinstance(v, dict) and v.keys() == first.keys() for v in values):
-            out[key] = _batch_same_keys(values, n, everyone)
-        elif isinstance(first, dict):
-            out[key] = batch_infos(values, n)
+        if isinstance(first, dict):
+            keys = first.keys()
+            if all(isinstance(v, dict) and v.keys() == keys for v in values):
+                out[key] = _batch_same_keys(values, n, everyone)
+            else:
+                out[key] = _batch(values, n, everyone)
         else:
             out[key] = _info_array(values, index, n)
         out[f"_{key}"] = everyone
     return out
 
 
-def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
+def _info_array(values: list[Any], index: Sequence[int], n: int) -> np.ndarray:
     """The array ``_add_info`` makes of one key's ``values`` at ``index``: zeros of the first
     value's type for numbers and arrays (the others cast to it), else an object array."""
     first = values[0]
@@ -377,14 +404,16 @@ def _info_array(values: list[Any], index: list[int], n: int) -> np.ndarray:
     elif isinstance(first, np.ndarray):
         dtype = first.dtype
     else:  # tuples and anything else: one object per env, never unpacked into the array
+        objects = np.fromiter(values, dtype=object, count=len(values))  # fromiter: each value one element
+        if len(index) == n:
+            return objects
         array = np.empty(n, dtype=object)  # every element None
-        for i, value in zip(index, values):
-            array[i] = value
+        array[list(index)] = objects
         return array
     if len(index) == n:
         return np.array(values, dtype=dtype)
     array = np.zeros((n, *np.shape(first)), dtype=dtype)
-    array[index] = np.array(values, dtype=dtype)
+    array[list(index)] = np.array(values, dtype=dtype)
     return array
 
 
