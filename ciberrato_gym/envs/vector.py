@@ -36,9 +36,9 @@ from ..physics.batch_ir import BatchIR
 from ..physics.batch_los import BatchLOS
 from ..physics.per_lab import PerLab
 from ..physics.robot import Robot
-from ..physics.simulator import Simulator
+from ..physics.simulator import Simulator, readings_are_measures
 from ..physics.world import World
-from ..protocol.observation import ObsLayout, measures_to_obs_batch, readings_are_measures, readings_to_obs_batch
+from ..protocol.observation import ObsLayout, measures_to_obs_batch, readings_to_obs_batch
 from . import tasks
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv

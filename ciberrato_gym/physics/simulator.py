@@ -464,6 +464,20 @@ class Simulator:
         )
 
 
+def readings_are_measures(params: SimParams) -> bool:
+    """Whether a robot's Measures are its readings verbatim: no sensor is requestable (§5.1), so
+    :meth:`Simulator.measures` sends every reading the parameters switch on, unfiltered (kept
+    beside it: a new requestable sensor there belongs here too). The vector env then batches
+    the observation off the robots without building their Measures."""
+    return not (
+        params.obstacle_requestable
+        or params.beacon_requestable
+        or params.ground_requestable
+        or params.compass_requestable
+        or params.collision_requestable
+    )
+
+
 @lru_cache(maxsize=64)
 def _radians(angles_deg: tuple[float, ...]) -> tuple[float, ...]:
     """IR mounting angles in radians (a robot registers with the same few at every reset)."""

@@ -86,21 +86,10 @@ def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str
 
 def readings_to_obs_batch(robots: Sequence[Robot], layout: ObsLayout) -> dict[str, np.ndarray]:
     """:func:`measures_to_obs_batch` of the robots' Measures, read off the robots themselves: only
-    when :func:`readings_are_measures` (no sensor requestable), where ``Simulator.measures``
-    copies each reading as the robot holds it (the vector env saves building N Measures)."""
+    when ``physics.simulator.readings_are_measures`` (no sensor requestable), where
+    ``Simulator.measures`` copies each reading as the robot holds it (the vector env saves
+    building N Measures)."""
     return _obs_batch(robots, layout, _READINGS)
-
-
-def readings_are_measures(params: SimParams) -> bool:
-    """Whether a robot's Measures are its readings verbatim: no sensor is requestable (§5.1), so
-    ``Simulator.measures`` sends every reading the parameters switch on, unfiltered."""
-    return not (
-        params.obstacle_requestable
-        or params.beacon_requestable
-        or params.ground_requestable
-        or params.compass_requestable
-        or params.collision_requestable
-    )
 
 
 # Where each Measures field is read: a Measures itself, or the robot whose readings it copies.

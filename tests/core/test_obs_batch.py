@@ -19,7 +19,8 @@ from gymnasium.vector.utils import batch_space
 import ciberrato_gym  # noqa: F401  (registers the envs)
 from ciberrato_gym import protocol as P
 from ciberrato_gym.physics.robot import Measures
-from ciberrato_gym.protocol.observation import measures_to_obs_batch, readings_are_measures, readings_to_obs_batch
+from ciberrato_gym.physics.simulator import readings_are_measures
+from ciberrato_gym.protocol.observation import measures_to_obs_batch, readings_to_obs_batch
 
 BASE = Measures(
     time=3, collision=True, compass=-17, ground=1, ir=(0.5, 1.5, 2.25, 3.0), beacons=(40, -12, 7, 90),
