@@ -66,24 +66,16 @@ def _scalar_actions(env: gym.Env, steps: int, leds_off: bool) -> list[Any]:
     return actions
 
 
-def fast_kernels() -> dict[str, Any]:
-    """The compiled kernels as ``make_vec`` keywords (the ``fast`` extra)."""
-    from ciberrato_gym.physics.fast_beacon import FastSight
-    from ciberrato_gym.physics.fast_ir import fast_ir
-
-    return {"ir_kernel": fast_ir, "los_kernel": FastSight}
-
-
 def _cases(
     env_id: str, sizes: Sequence[int], steps: int, leds_off: bool, fast: bool = False
 ) -> dict[str, Callable[[int], float]]:
     """Each measured configuration by name: a function of the repeat's seed giving robot-steps/s."""
     cases: dict[str, Callable[[int], float]] = {}
 
-    def scalar(name: str, steps: int) -> None:
-        env = gym.make(name)
+    def scalar(name: str, steps: int, label: str = "", **kwargs: Any) -> None:
+        env = gym.make(name, **kwargs)
         actions = _scalar_actions(env, steps, leds_off)
-        cases[f"{name} scalar"] = lambda seed: steps_per_second(env, actions, seed)
+        cases[f"{name} scalar{label}"] = lambda seed: steps_per_second(env, actions, seed)
 
     def vector(name: str, mode: str, n: int, steps: int, label: str = "", **kwargs: Any) -> None:
         vec = gym.make_vec(name, num_envs=n, vectorization_mode=mode, **kwargs)
@@ -94,10 +86,12 @@ def _cases(
     for n in sizes:
         vector(CARTPOLE, "vector_entry_point", n, steps * CARTPOLE_FACTOR)
     scalar(env_id, steps)
+    if fast:
+        scalar(env_id, steps, " fast", fast=True)
     for n in sizes:
         vector(env_id, "vector_entry_point", n, steps)
         if fast:
-            vector(env_id, "vector_entry_point", n, steps, " fast", **fast_kernels())
+            vector(env_id, "vector_entry_point", n, steps, " fast", fast=True)
         vector(env_id, "sync", n, steps)
     return cases
 

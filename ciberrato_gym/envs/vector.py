@@ -86,6 +86,8 @@ class CiberRatoVectorEnv(VectorEnv):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)  # steps of each episode (TimeLimit's count)
         self.envs: list[CiberRatoEnv] = [self.env_class(**kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
+        if first.config["fast"]:  # the sub-envs' compiled kernels: the batches' too, unless others were given
+            ir_kernel, los_kernel = _fast_kernels(ir_kernel, los_kernel)
         self.metadata = {**type(self).metadata, "render_fps": first.metadata["render_fps"]}
         self.render_mode = first.render_mode
         self.single_observation_space: spaces.Dict = first.observation_space  # type: ignore[assignment]
@@ -314,6 +316,16 @@ class LOSKernel(Protocol):
     """What ``CiberRatoVectorEnv.los_kernel`` builds per world (``batch_los.BatchLOS``'s interface)."""
 
     def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]: ...
+
+
+def _fast_kernels(
+    ir_kernel: Callable[[World], IRKernel] | None, los_kernel: Callable[[World], LOSKernel] | None
+) -> tuple[Callable[[World], IRKernel] | None, Callable[[World], LOSKernel] | None]:
+    """The compiled kernels (``fast=True``) in place of the default numpy ones."""
+    from ..physics.fast_beacon import fast_sight
+    from ..physics.fast_ir import fast_ir
+
+    return (fast_ir if ir_kernel is BatchIR else ir_kernel, fast_sight if los_kernel is BatchLOS else los_kernel)
 
 
 K = TypeVar("K")

@@ -111,11 +111,10 @@ def test_vector_env_is_n_scalar_envs(env_id: str) -> None:
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_vector_env_with_the_compiled_kernels_is_n_scalar_envs(env_id: str) -> None:
-    """The ``fast`` extra's numba kernels pass the same test (issue 23: a compiled kernel only if exact)."""
+    """The ``fast`` extra's numba kernels pass the same test (issue 23: a compiled kernel only if exact):
+    ``make_vec(id, fast=True)``, the batches' kernels and each sub-env's, against plain scalar envs."""
     pytest.importorskip("numba")
-    from ciberrato_gym.bench_vector import fast_kernels
-
-    counts = _compare(env_id, _short_run(env_id), seed=2027, kernels=fast_kernels())
+    counts = _compare(env_id, _short_run(env_id), seed=2027, kernels={"fast": True})
     assert counts["terminated"] + counts["truncated"] >= N * (STEPS // (SIM_TIME + 1))
 
 
@@ -249,3 +248,17 @@ def test_requestable_sensors_are_n_scalar_envs_too() -> None:
     assert not vec.unwrapped._verbatim
     vec.close()
     _compare("CiberRato-C4-v0", {"params": requestable}, seed=12)
+
+
+def test_fast_vector_env_batches_with_the_compiled_kernels() -> None:
+    """``fast=True`` puts the compiled kernels in place of the default numpy ones; others stay (None too)."""
+    pytest.importorskip("numba")
+    from ciberrato_gym.physics.fast_beacon import fast_sight
+    from ciberrato_gym.physics.fast_ir import fast_ir
+
+    vec: Any = gym.make_vec("CiberRato-C4-v0", num_envs=2, vectorization_mode="vector_entry_point", fast=True)
+    assert (vec.unwrapped.ir_kernel, vec.unwrapped.los_kernel) == (fast_ir, fast_sight)
+    assert all(env.sim.lone is not None for env in vec.unwrapped.envs)
+    mine: Any = gym.make_vec("CiberRato-C4-v0", num_envs=2, vectorization_mode="vector_entry_point", fast=True,
+                             ir_kernel=None)  # fmt: skip
+    assert (mine.unwrapped.ir_kernel, mine.unwrapped.los_kernel) == (None, fast_sight)
