@@ -68,6 +68,26 @@ def ir_vote(excess: float, lengthwise: bool) -> int:
     return 0
 
 
+def side_slots(nx: int, ny: int) -> dict[Cell, tuple[int, int, int, int]]:
+    """Each cell of the grid −nx..nx × −ny..ny → the evidence slots of its four sides (−1 beyond
+    the grid): the east sides (i, j)|(i+1, j) first, then the north sides (i, j)|(i, j+1), a
+    side shared by its two cells. Cells off the grid have no side in it."""
+    w, h = 2 * nx + 1, 2 * ny + 1
+    north_base = (w - 1) * h
+
+    def east(i: int, j: int) -> int:  # the side between (i, j) and (i + 1, j)
+        return (i + nx) * h + (j + ny) if -nx <= i < nx else -1
+
+    def north(i: int, j: int) -> int:  # the side between (i, j) and (i, j + 1)
+        return north_base + (i + nx) * (h - 1) + (j + ny) if -ny <= j < ny else -1
+
+    return {
+        (i, j): (east(i, j), north(i, j), east(i - 1, j), north(i, j - 1))
+        for i in range(-nx, nx + 1)
+        for j in range(-ny, ny + 1)
+    }
+
+
 Geometry = tuple[Cell, int, float, float, float]  # cell, side, along, perpendicular, deviation
 
 
@@ -95,12 +115,13 @@ class MazeMap:
 
     def __init__(self, width: int = 14, height: int = 7) -> None:
         self.nx, self.ny = width - 1, height - 1  # the start can be anywhere: cells −n..n
-        w, h = 2 * self.nx + 1, 2 * self.ny + 1
         # Sides between grid cells only: beyond the grid's own border nothing exists (a wall).
-        self.east = np.zeros((w - 1, h), dtype=np.int16)  # side between (i, j) and (i+1, j)
-        self.north = np.zeros((w, h - 1), dtype=np.int16)  # side between (i, j) and (i, j+1)
-        self.excess: dict[tuple[int, int, int], list[float]] = {}  # slot → [sum, count] over wall votes
-        self.clear_open: set[tuple[int, int, int]] = set()  # slots with a clear (weight 2) open vote
+        # One evidence value per side, in a flat list (per-cycle reads of numpy scalars cost more
+        # than the rest of a side's state); ``_sides`` gives each grid cell's four slots in it.
+        self._sides = side_slots(self.nx, self.ny)
+        self.evidence = [0] * (1 + max(k for slots in self._sides.values() for k in slots))
+        self.excess: dict[int, list[float]] = {}  # slot → [sum, count] over wall votes
+        self.clear_open: set[int] = set()  # slots with a clear (weight 2) open vote
         self.visited: set[Cell] = set()
         self._extent = (0, 0, 0, 0)  # min i, max i, min j, max j of the visited cells
         self.targets: dict[int, Cell] = {}
@@ -111,24 +132,18 @@ class MazeMap:
     def inside(self, cell: Cell) -> bool:
         return abs(cell[0]) <= self.nx and abs(cell[1]) <= self.ny
 
-    def _slot(self, cell: Cell, d: int) -> tuple[np.ndarray, int, int] | None:
-        i, j = cell
-        if d == 2:
-            i, d = i - 1, 0
-        elif d == 3:
-            j, d = j - 1, 1
-        arr = self.east if d == 0 else self.north
-        ii, jj = i + self.nx, j + self.ny
-        if not (0 <= ii < arr.shape[0] and 0 <= jj < arr.shape[1]):
+    def _slot(self, cell: Cell, d: int) -> int | None:
+        """The index of side d of ``cell`` in ``evidence``; None beyond the grid."""
+        slots = self._sides.get(cell)
+        if slots is None or slots[d] < 0:
             return None
-        return arr, ii, jj
+        return slots[d]
 
     def side(self, cell: Cell, d: int) -> int:
-        slot = self._slot(cell, d)
-        if slot is None:
+        k = self._slot(cell, d)
+        if k is None:
             return WALL
-        arr, ii, jj = slot
-        v = arr[ii, jj]
+        v = self.evidence[k]
         if v <= -KNOWN_AT:
             return OPEN if self._fits(cell[0] + DIRS[d][0], cell[1] + DIRS[d][1]) else WALL
         return WALL if v >= KNOWN_AT else UNKNOWN
@@ -136,7 +151,9 @@ class MazeMap:
     def _fits(self, i: int, j: int) -> bool:
         """Whether a cell can exist: visited cells must fit with it in the width × height maze."""
         lo_i, hi_i, lo_j, hi_j = self._extent
-        return max(hi_i, i) - min(lo_i, i) <= self.nx and max(hi_j, j) - min(lo_j, j) <= self.ny
+        # max(hi, i) − min(lo, i), spelled out: this runs for every open side BFS looks at.
+        width = (hi_i if hi_i > i else i) - (lo_i if lo_i < i else i)
+        return width <= self.nx and (hi_j if hi_j > j else j) - (lo_j if lo_j < j else j) <= self.ny
 
     def visit(self, cell: Cell) -> None:
         if cell not in self.visited:
@@ -146,30 +163,28 @@ class MazeMap:
             self.version += 1
 
     def vote(self, cell: Cell, d: int, weight: int) -> None:
-        slot = self._slot(cell, d)
-        if slot is None or weight == 0:
+        k = self._slot(cell, d)
+        if k is None or weight == 0:
             return
-        arr, ii, jj = slot
         before = self.side(cell, d)
-        arr[ii, jj] = max(-8, min(8, arr[ii, jj] + weight))
+        self.evidence[k] = max(-8, min(8, self.evidence[k] + weight))
         if weight <= -2:
-            self.clear_open.add((d % 2, ii, jj))
+            self.clear_open.add(k)
         if self.side(cell, d) != before:
             self.version += 1
 
     def confirm_wall(self, cell: Cell, d: int) -> None:
         """A wall for certain (a near reading, ``NEAR_WALL``): open votes from farther, less
         certain readings are overruled at once."""
-        slot = self._slot(cell, d)
-        if slot is not None:
-            arr, ii, jj = slot
-            self.vote(cell, d, max(0, -int(arr[ii, jj])) + KNOWN_AT)
+        k = self._slot(cell, d)
+        if k is not None:
+            self.vote(cell, d, max(0, -self.evidence[k]) + KNOWN_AT)
 
     def set_side(self, cell: Cell, d: int, state: int) -> None:
         """Force a side's state (tests, priors)."""
-        slot = self._slot(cell, d)
-        if slot is not None:
-            slot[0][slot[1], slot[2]] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+        k = self._slot(cell, d)
+        if k is not None:
+            self.evidence[k] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
             self.version += 1
 
     def forget_visits(self) -> None:
@@ -189,8 +204,7 @@ class MazeMap:
     def clearly_open(self, cell: Cell, d: int) -> bool:
         """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):
         drift cannot fake that, while weak open votes alone can be a border seen from 0.15 off."""
-        slot = self._slot(cell, d)
-        return self.side(cell, d) == OPEN and slot is not None and (d % 2, slot[1], slot[2]) in self.clear_open
+        return self.side(cell, d) == OPEN and self._slot(cell, d) in self.clear_open
 
     # --- sensing ---------------------------------------------------------------------------------
 
@@ -226,19 +240,19 @@ class MazeMap:
                     self._add_excess(cell, d, excess)
 
     def _add_excess(self, cell: Cell, d: int, excess: float) -> None:
-        slot = self._slot(cell, d)
-        if slot is not None:
-            acc = self.excess.setdefault((d % 2, slot[1], slot[2]), [0.0, 0])
+        k = self._slot(cell, d)
+        if k is not None:
+            acc = self.excess.setdefault(k, [0.0, 0])
             acc[0] += excess
             acc[1] += 1
 
     def wall_face(self, cell: Cell, d: int) -> float | None:
         """Distance from the cell centre to its wall's face on side d: 1.0 for the border, 0.9 for
         inner walls, None while the readings have not told them apart yet."""
-        slot = self._slot(cell, d)
-        if slot is None:
+        k = self._slot(cell, d)
+        if k is None:
             return 1.0
-        acc = self.excess.get((d % 2, slot[1], slot[2]))
+        acc = self.excess.get(k)
         if acc is None or acc[1] < BORDER_SAMPLES:
             return None
         return 1.0 if acc[0] / acc[1] > BORDER_EXCESS else 0.9
