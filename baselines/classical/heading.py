@@ -35,7 +35,12 @@ def wrap(angle: float) -> float:
 
 
 class HeadingFilter:
-    """Kalman filter on (θ, outL, outR); call ``predict`` with the inputs sent, ``update`` with the compass."""
+    """Kalman filter on (θ, outL, outR); call ``predict`` with the inputs sent, ``update`` with the compass.
+
+    ``theta`` is the estimate as a float, kept beside filterpy's state (the agent reads it several
+    times a cycle). The prediction leaves θ unwrapped (filterpy's ``predict`` makes a new state
+    array); the compass update wraps the innovation and the result.
+    """
 
     def __init__(self, compass_sigma_deg: float = COMPASS_SIGMA_DEG, motor_noise: float = MOTOR_NOISE) -> None:
         self.motor_noise = motor_noise
@@ -45,42 +50,51 @@ class HeadingFilter:
         kf.H = np.array([[1.0, 0.0, 0.0]])
         kf.R = np.array([[math.radians(compass_sigma_deg) ** 2]])
         self.kf = kf
+        self._r = float(kf.R[0, 0])
         self._u = np.zeros((2, 1))  # reused buffers: no per-step allocation for inputs and Q
+        self.theta = 0.0
         self.reset(0.0)
 
     def reset(self, theta: float) -> None:
         self.kf.x = np.array([[theta], [0.0], [0.0]])
         self.kf.P = np.diag([self.kf.R[0, 0], 1e-12, 1e-12])
         self.kf.Q = np.zeros((3, 3))
-
-    @property
-    def theta(self) -> float:
-        return float(self.kf.x[0, 0])
+        self.theta = float(self.kf.x[0, 0])
 
     def predict(self, in_left: float, in_right: float) -> None:
         in_left, in_right = clip(in_left), clip(in_right)
-        x = self.kf.x
-        sl = (self.motor_noise * (in_left + x[1, 0]) / 2) ** 2
-        sr = (self.motor_noise * (in_right + x[2, 0]) / 2) ** 2
+        _, out_left, out_right = self.kf.x[:, 0].tolist()
+        sl = (self.motor_noise * (in_left + out_left) / 2) ** 2
+        sr = (self.motor_noise * (in_right + out_right) / 2) ** 2
         q = self.kf.Q  # noise w = [wR − wL, wL, wR] on the new outputs
         q[0, 0], q[0, 1], q[0, 2] = sl + sr, -sl, sr
         q[1, 0], q[1, 1], q[1, 2] = -sl, sl, 0.0
         q[2, 0], q[2, 1], q[2, 2] = sr, 0.0, sr
         self._u[0, 0], self._u[1, 0] = in_left, in_right
         self.kf.predict(u=self._u)
-        x[0, 0] = wrap(x[0, 0])
+        self.theta = float(self.kf.x[0, 0])
 
     def update(self, compass_deg: float) -> None:
         """The Kalman update for the scalar compass measurement, with the innovation wrapped.
 
         These are filterpy's update equations with H = [1, 0, 0] written out: S = P₀₀ + R,
         K = P[:, 0]/S, x += K·y, P −= K·P[0, :]. filterpy's generic ``update`` (matrix inverse,
-        deep copies) costs more than the whole rest of the agent's cycle.
+        deep copies) costs more than the whole rest of the agent's cycle; on floats, each element
+        is the one multiplication, division or subtraction numpy's elementwise form makes, so the
+        result is the same to the bit.
         """
         kf = self.kf
-        x, p = kf.x, kf.P
-        y = wrap(math.radians(compass_deg) - x[0, 0])
-        gain = p[:, 0] / (p[0, 0] + kf.R[0, 0])
-        x[:, 0] += gain * y
-        kf.P = p - np.outer(gain, p[0, :])
-        x[0, 0] = wrap(x[0, 0])
+        x0, x1, x2 = kf.x[:, 0].tolist()
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = kf.P.tolist()
+        y = wrap(math.radians(compass_deg) - x0)
+        s = p00 + self._r
+        k0, k1, k2 = p00 / s, p10 / s, p20 / s
+        self.theta = wrap(x0 + k0 * y)
+        kf.x = np.array([[self.theta], [x1 + k1 * y], [x2 + k2 * y]])
+        kf.P = np.array(
+            [
+                [p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02],
+                [p10 - k1 * p00, p11 - k1 * p01, p12 - k1 * p02],
+                [p20 - k2 * p00, p21 - k2 * p01, p22 - k2 * p02],
+            ]
+        )
