@@ -19,7 +19,7 @@ from ciberrato_gym.scoring.cells import relative_cell, relative_centre
 from .beacons import BeaconLocator
 from .config import AgentConfig
 from .heading import HeadingFilter
-from .mapping import DIRS, WALL, Cell, Geometry, MazeMap, sensor_geometry
+from .mapping import DIRS, WALL, Cell, Geometry, MazeMap, sensor_geometries
 from .odometry import Odometry
 from .recalibration import Recalibrator
 
@@ -73,7 +73,7 @@ class Estimator:
     def _sense(self, obs: dict[str, np.ndarray]) -> None:
         x, y, theta = self.odometry.x, self.odometry.y, self.heading.theta
         ir = obs["ir"]
-        geometries = [sensor_geometry(x, y, theta, alpha) for alpha in self.angles]
+        geometries = sensor_geometries(x, y, theta, self.angles)
         self.map.observe_ir(geometries, ir, self.angles, self.config.sense_ahead)
         self._recalibrate(ir, geometries)
         x, y = self.odometry.x, self.odometry.y

@@ -32,15 +32,16 @@ def bfs(
     """
     parent: dict[Cell, Cell | None] = {start: None}
     todo = deque([start])
-    order = [heading % 4, (heading + 1) % 4, (heading + 3) % 4, (heading + 2) % 4]
+    steps = [(d, DIRS[d]) for d in (heading % 4, (heading + 1) % 4, (heading + 3) % 4, (heading + 2) % 4)]
+    side = m.side  # bound once: the planners run this search several times a replan
     while todo:
         c = todo.popleft()
         if goal is not None and c != start and goal(c):
             return parent, c
-        for d in order:
-            if m.side(c, d) != OPEN:
+        for d, (dx, dy) in steps:
+            if side(c, d) != OPEN:
                 continue
-            n = (c[0] + DIRS[d][0], c[1] + DIRS[d][1])
+            n = (c[0] + dx, c[1] + dy)
             if n not in parent:
                 parent[n] = c
                 todo.append(n)

@@ -98,16 +98,25 @@ def sensor_geometry(x: float, y: float, theta: float, alpha: float) -> Geometry 
     offset across the sensor axis and ``deviation`` the sensor's angle off the axis; None when the
     sensor is not within ``ALIGN_TOLERANCE`` of an axis.
     """
-    phi = theta + alpha
-    d = round(phi / (math.pi / 2)) % 4
-    deviation = wrap(phi - d * math.pi / 2)
-    if abs(deviation) > ALIGN_TOLERANCE:
-        return None
+    return sensor_geometries(x, y, theta, (alpha,))[0]
+
+
+def sensor_geometries(x: float, y: float, theta: float, alphas: tuple[float, ...]) -> list[Geometry | None]:
+    """``sensor_geometry`` of every sensor mounted at ``alphas`` (the robot's cell found once)."""
     cell = relative_cell(x, y)
     cx, cy = relative_centre(cell)
     ux, uy = x - cx, y - cy
-    ax, ay = DIRS[d]
-    return cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation
+    geometries: list[Geometry | None] = []
+    for alpha in alphas:
+        phi = theta + alpha
+        d = round(phi / (math.pi / 2)) % 4
+        deviation = wrap(phi - d * math.pi / 2)
+        if abs(deviation) > ALIGN_TOLERANCE:
+            geometries.append(None)
+            continue
+        ax, ay = DIRS[d]
+        geometries.append((cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation))
+    return geometries
 
 
 class MazeMap:
@@ -140,10 +149,10 @@ class MazeMap:
         return slots[d]
 
     def side(self, cell: Cell, d: int) -> int:
-        k = self._slot(cell, d)
-        if k is None:
+        slots = self._sides.get(cell)  # ``_slot`` inlined: BFS asks this for every side it looks at
+        if slots is None or slots[d] < 0:
             return WALL
-        v = self.evidence[k]
+        v = self.evidence[slots[d]]
         if v <= -KNOWN_AT:
             return OPEN if self._fits(cell[0] + DIRS[d][0], cell[1] + DIRS[d][1]) else WALL
         return WALL if v >= KNOWN_AT else UNKNOWN
