@@ -72,7 +72,9 @@ def distances(m: MazeMap, source: Cell) -> dict[Cell, int]:
 
 
 def shortest_route(m: MazeMap, start: Cell, goal: Cell, heading: int = 0) -> list[Cell] | None:
-    parent, _ = bfs(m, start, heading)
+    # The search may stop at the goal: a parent, once set, never changes, so the route is the
+    # one the whole search gives.
+    parent, _ = bfs(m, start, heading, goal.__eq__)
     return route_to(parent, goal) if goal in parent else None
 
 

@@ -63,7 +63,7 @@ class HeadingFilter:
 
     def predict(self, in_left: float, in_right: float) -> None:
         in_left, in_right = clip(in_left), clip(in_right)
-        _, out_left, out_right = self.kf.x[:, 0].tolist()
+        _, out_left, out_right = self.kf.x.ravel().tolist()
         sl = (self.motor_noise * (in_left + out_left) / 2) ** 2
         sr = (self.motor_noise * (in_right + out_right) / 2) ** 2
         q = self.kf.Q  # noise w = [wR − wL, wL, wR] on the new outputs
@@ -84,17 +84,14 @@ class HeadingFilter:
         result is the same to the bit.
         """
         kf = self.kf
-        x0, x1, x2 = kf.x[:, 0].tolist()
+        x0, x1, x2 = kf.x.ravel().tolist()
         (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = kf.P.tolist()
         y = wrap(math.radians(compass_deg) - x0)
         s = p00 + self._r
         k0, k1, k2 = p00 / s, p10 / s, p20 / s
         self.theta = wrap(x0 + k0 * y)
-        kf.x = np.array([[self.theta], [x1 + k1 * y], [x2 + k2 * y]])
-        kf.P = np.array(
-            [
-                [p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02],
-                [p10 - k1 * p00, p11 - k1 * p01, p12 - k1 * p02],
-                [p20 - k2 * p00, p21 - k2 * p01, p22 - k2 * p02],
-            ]
-        )
+        x, p = kf.x, kf.P  # written in place: filterpy keeps its priors as copies
+        x[0, 0], x[1, 0], x[2, 0] = self.theta, x1 + k1 * y, x2 + k2 * y
+        p[0, 0], p[0, 1], p[0, 2] = p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02
+        p[1, 0], p[1, 1], p[1, 2] = p10 - k1 * p00, p11 - k1 * p01, p12 - k1 * p02
+        p[2, 0], p[2, 1], p[2, 2] = p20 - k2 * p00, p21 - k2 * p01, p22 - k2 * p02

@@ -208,7 +208,8 @@ class MazeMap:
                 yield d, (cell[0] + dx, cell[1] + dy)
 
     def complete(self, cell: Cell) -> bool:
-        return all(self.side(cell, d) != UNKNOWN for d in range(4))
+        side = self.side  # spelled out rather than all(genexpr): asked several times a cycle
+        return side(cell, 0) != UNKNOWN and side(cell, 1) != UNKNOWN and side(cell, 2) != UNKNOWN and side(cell, 3) != UNKNOWN
 
     def clearly_open(self, cell: Cell, d: int) -> bool:
         """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):
