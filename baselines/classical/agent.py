@@ -280,13 +280,19 @@ class ClassicalAgent:
         theta = self._steering_heading()
         return math.degrees(wrap(theta - base)), math.degrees(wrap(theta - base - math.pi))
 
+    def _run_distance(self, target: Cell) -> float:
+        """The distance to target's centre along the run."""
+        ax, ay = DIRS[self.run_dir]
+        tx, ty = centre(target)
+        odo = self.odometry
+        return (tx - odo.x) * ax + (ty - odo.y) * ay
+
     def _run_geometry(self, target: Cell) -> tuple[float, float, float]:
         """(distance to target's centre along the run, cross-track in heading frame, heading error)."""
         ax, ay = DIRS[self.run_dir]
         cx, cy = centre(self.cell)
-        tx, ty = centre(target)
         x, y = self.odometry.x, self.odometry.y
-        distance = (tx - x) * ax + (ty - y) * ay
+        distance = self._run_distance(target)
         cross = (x - cx) * -ay + (y - cy) * ax
         fwd, back = self._axis_errors(self.run_dir)
         if self.reverse:
@@ -313,7 +319,7 @@ class ClassicalAgent:
         """Pop route cells that are reached; replan when the route runs out or goes stale."""
         while self.route and self.motion is Motion.DRIVE and direction(self.cell, self.route[0]) == self.run_dir:
             nxt = self.route[0]
-            distance, _, _ = self._run_geometry(nxt)
+            distance = self._run_distance(nxt)
             # Wait for the next cell's sides before deciding, unless it is already well known.
             known = self._map.complete(nxt) or distance < 0.05
             if distance > self.config.arrive or not known:
@@ -367,7 +373,7 @@ class ClassicalAgent:
         weight = (math.cos(math.radians(err_deg)) - roll_cos) / (1.0 - roll_cos)
         if weight <= 0.0:
             return 0.0
-        distance, _, _ = self._run_geometry(self._stop_cell())
+        distance = self._run_distance(self._stop_cell())
         power = max(-MAX_POWER, min(MAX_POWER, self.gains.kp * distance)) * weight
         return -power if self.reverse else power
 
@@ -461,7 +467,7 @@ class ClassicalAgent:
         return self.cell in self._map.visited or not self._need_visits()
 
     def _settled(self) -> bool:
-        distance, _, _ = self._run_geometry(self.cell)
+        distance = self._run_distance(self.cell)
         cfg = self.config
         return abs(distance) < cfg.settled_distance and abs(self.odometry.motors.linear) < cfg.settled_speed
 

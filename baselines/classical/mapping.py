@@ -10,6 +10,7 @@ near reading (``NEAR_WALL``), which is a wall whatever odometry says and overrul
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Iterator
@@ -86,6 +87,13 @@ def side_slots(nx: int, ny: int) -> dict[Cell, tuple[int, int, int, int]]:
         for i in range(-nx, nx + 1)
         for j in range(-ny, ny + 1)
     }
+
+
+@functools.cache
+def lengthwise_sensor(alpha: float) -> bool:
+    """Whether a sensor mounted at ``alpha`` (radians) looks along the run: front/back (cached:
+    the mounting angles are asked for every reading)."""
+    return abs(math.cos(alpha)) > 0.5
 
 
 Geometry = tuple[Cell, int, float, float, float]  # cell, side, along, perpendicular, deviation
@@ -238,7 +246,7 @@ class MazeMap:
             near = abs(perpendicular) <= NEAR_PERPENDICULAR and ir[k] > 1.0 / NEAR_WALL
             if near:
                 self.confirm_wall(cell, d)
-            lengthwise = abs(math.cos(angles[k])) > 0.5  # front/back sensor
+            lengthwise = lengthwise_sensor(angles[k])
             low = -sense_ahead if lengthwise else SENSE_ALONG[0]
             if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and low <= along <= SENSE_ALONG[1]:
                 excess = ir_excess(float(ir[k]), along, deviation)
