@@ -217,7 +217,12 @@ class MazeMap:
 
     def complete(self, cell: Cell) -> bool:
         side = self.side  # spelled out rather than all(genexpr): asked several times a cycle
-        return side(cell, 0) != UNKNOWN and side(cell, 1) != UNKNOWN and side(cell, 2) != UNKNOWN and side(cell, 3) != UNKNOWN
+        return (
+            side(cell, 0) != UNKNOWN
+            and side(cell, 1) != UNKNOWN
+            and side(cell, 2) != UNKNOWN
+            and side(cell, 3) != UNKNOWN
+        )
 
     def clearly_open(self, cell: Cell, d: int) -> bool:
         """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):
