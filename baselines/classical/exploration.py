@@ -33,13 +33,14 @@ def bfs(
     parent: dict[Cell, Cell | None] = {start: None}
     todo = deque([start])
     steps = [(d, DIRS[d]) for d in (heading % 4, (heading + 1) % 4, (heading + 3) % 4, (heading + 2) % 4)]
-    side = m.side  # bound once: the planners run this search several times a replan
+    sides = m.sides  # bound once: the planners run this search several times a replan
     while todo:
         c = todo.popleft()
         if goal is not None and c != start and goal(c):
             return parent, c
+        states = sides(c)
         for d, (dx, dy) in steps:
-            if side(c, d) != OPEN:
+            if states[d] != OPEN:
                 continue
             n = (c[0] + dx, c[1] + dy)
             if n not in parent:
@@ -112,8 +113,9 @@ def route_costs(m: MazeMap, start: Cell, heading: int, turn_cost: float) -> dict
         c, d = state
         if c not in reached:
             reached[c] = (cost, state)
+        states = m.sides(c)
         for nd in (d, (d + 1) % 4, (d + 3) % 4, (d + 2) % 4):
-            if m.side(c, nd) != OPEN:
+            if states[nd] != OPEN:
                 continue
             nxt = ((c[0] + DIRS[nd][0], c[1] + DIRS[nd][1]), nd)
             new = cost + 1.0 + (turn_cost if nd != d else 0.0)

@@ -136,11 +136,16 @@ class MazeMap:
         # One evidence value per side, in a flat list (per-cycle reads of numpy scalars cost more
         # than the rest of a side's state); ``_sides`` gives each grid cell's four slots in it.
         self._sides = side_slots(self.nx, self.ny)
-        self.evidence = [0] * (1 + max(k for slots in self._sides.values() for k in slots))
+        self._evidence = [0] * (1 + max(k for slots in self._sides.values() for k in slots))
         self.excess: dict[int, list[float]] = {}  # slot → [sum, count] over wall votes
         self.clear_open: set[int] = set()  # slots with a clear (weight 2) open vote
         self.visited: set[Cell] = set()
         self._extent = (0, 0, 0, 0)  # min i, max i, min j, max j of the visited cells
+        # ``sides`` remembers cells' side states while neither the evidence nor the extent changes
+        # (every write of either bumps ``_changes``): one replan's searches ask for the same cells.
+        self._changes = 0
+        self._memo: dict[Cell, tuple[int, int, int, int]] = {}
+        self._memo_at = 0
         self.targets: dict[int, Cell] = {}
         self.version = 0  # bumped whenever a side's state changes: plans depend on it
 
@@ -150,7 +155,7 @@ class MazeMap:
         return abs(cell[0]) <= self.nx and abs(cell[1]) <= self.ny
 
     def _slot(self, cell: Cell, d: int) -> int | None:
-        """The index of side d of ``cell`` in ``evidence``; None beyond the grid."""
+        """The index of side d of ``cell`` in ``_evidence``; None beyond the grid."""
         slots = self._sides.get(cell)
         if slots is None or slots[d] < 0:
             return None
@@ -160,7 +165,7 @@ class MazeMap:
         slots = self._sides.get(cell)  # ``_slot`` inlined: BFS asks this for every side it looks at
         if slots is None or slots[d] < 0:
             return WALL
-        v = self.evidence[slots[d]]
+        v = self._evidence[slots[d]]
         if v <= -KNOWN_AT:
             return OPEN if self._fits(cell[0] + DIRS[d][0], cell[1] + DIRS[d][1]) else WALL
         return WALL if v >= KNOWN_AT else UNKNOWN
@@ -177,6 +182,7 @@ class MazeMap:
             self.visited.add(cell)
             lo_i, hi_i, lo_j, hi_j = self._extent
             self._extent = (min(lo_i, cell[0]), max(hi_i, cell[0]), min(lo_j, cell[1]), max(hi_j, cell[1]))
+            self._changes += 1
             self.version += 1
 
     def vote(self, cell: Cell, d: int, weight: int) -> None:
@@ -184,7 +190,8 @@ class MazeMap:
         if k is None or weight == 0:
             return
         before = self.side(cell, d)
-        self.evidence[k] = max(-8, min(8, self.evidence[k] + weight))
+        self._evidence[k] = max(-8, min(8, self._evidence[k] + weight))
+        self._changes += 1
         if weight <= -2:
             self.clear_open.add(k)
         if self.side(cell, d) != before:
@@ -195,13 +202,14 @@ class MazeMap:
         certain readings are overruled at once."""
         k = self._slot(cell, d)
         if k is not None:
-            self.vote(cell, d, max(0, -self.evidence[k]) + KNOWN_AT)
+            self.vote(cell, d, max(0, -self._evidence[k]) + KNOWN_AT)
 
     def set_side(self, cell: Cell, d: int, state: int) -> None:
         """Force a side's state (tests, priors)."""
         k = self._slot(cell, d)
         if k is not None:
-            self.evidence[k] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+            self._evidence[k] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+            self._changes += 1
             self.version += 1
 
     def forget_visits(self) -> None:
@@ -215,14 +223,19 @@ class MazeMap:
             if self.side(cell, d) == OPEN:
                 yield d, (cell[0] + dx, cell[1] + dy)
 
+    def sides(self, cell: Cell) -> tuple[int, int, int, int]:
+        """``side(cell, d)`` for d = 0 … 3, remembered until the evidence or the extent changes."""
+        if self._memo_at != self._changes:
+            self._memo.clear()
+            self._memo_at = self._changes
+        states = self._memo.get(cell)
+        if states is None:
+            side = self.side
+            states = self._memo[cell] = (side(cell, 0), side(cell, 1), side(cell, 2), side(cell, 3))
+        return states
+
     def complete(self, cell: Cell) -> bool:
-        side = self.side  # spelled out rather than all(genexpr): asked several times a cycle
-        return (
-            side(cell, 0) != UNKNOWN
-            and side(cell, 1) != UNKNOWN
-            and side(cell, 2) != UNKNOWN
-            and side(cell, 3) != UNKNOWN
-        )
+        return UNKNOWN not in self.sides(cell)
 
     def clearly_open(self, cell: Cell, d: int) -> bool:
         """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):

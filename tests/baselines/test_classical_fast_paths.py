@@ -4,6 +4,7 @@
   from its neighbour, and beyond the grid (twice the maze size each way) every side is a wall.
 * The written-out compass update is filterpy's generic Kalman update with H = [1, 0, 0].
 * The route home may stop searching at home: it is the route the whole breadth-first search gives.
+* The remembered side states follow every change of the evidence and of the visited extent.
 """
 
 from __future__ import annotations
@@ -76,3 +77,21 @@ def test_the_route_home_is_the_whole_searchs_route() -> None:
             for goal in cells:
                 expected = route_to(parent, goal) if goal in parent else None
                 assert shortest_route(m, start, goal, heading) == expected
+
+
+def test_the_remembered_sides_follow_every_vote_and_visit() -> None:
+    """``sides`` remembers states between changes; a vote, a forced side or a visit that
+    widens the extent (a cell beyond the maze's width can no longer exist) shows at once."""
+    m = MazeMap(3, 3)  # cells −2..2: the maze is 3 wide
+    cell = (0, 0)
+    assert m.sides(cell) == (UNKNOWN,) * 4
+    m.vote(cell, 0, -2)
+    assert m.sides(cell)[0] == OPEN
+    m.set_side(cell, 1, WALL)
+    assert m.sides(cell)[:2] == (OPEN, WALL)
+    m.visit((-1, 0))  # with (−1, 0) there, (1, 0) still fits in 3 columns
+    assert m.sides(cell)[0] == OPEN
+    m.visit((-2, 0))  # now (1, 0) would make 4 columns: that side is a wall
+    assert m.sides(cell)[0] == WALL
+    for c in [(i, j) for i in range(-3, 4) for j in range(-3, 4)]:
+        assert m.sides(c) == tuple(m.side(c, d) for d in range(4))
