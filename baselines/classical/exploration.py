@@ -91,21 +91,27 @@ def cheapest_route(
 
     A Dijkstra over (cell, heading), neighbours in ``bfs``'s straight-first order; None if no cell qualifies.
     """
-    for c, (_, route) in route_costs(m, start, heading, turn_cost).items():  # in order of cost
+    reached, parent = cheapest_states(m, start, heading, turn_cost)
+    for c, (_, state) in reached.items():  # in order of cost
         if c != start and goal(c):
-            return route
+            return state_route(parent, state)
     return None
 
 
-def route_costs(m: MazeMap, start: Cell, heading: int, turn_cost: float) -> dict[Cell, tuple[float, list[Cell]]]:
-    """Every reachable cell's cheapest (cost, route) from ``start``: 1 per cell, ``turn_cost`` more
-    per change of direction (a Dijkstra over (cell, heading), ``bfs``'s straight-first order on ties)."""
+State = tuple[Cell, int]  # (cell, heading)
+
+
+def cheapest_states(
+    m: MazeMap, start: Cell, heading: int, turn_cost: float
+) -> tuple[dict[Cell, tuple[float, State]], dict[State, State | None]]:
+    """The Dijkstra of ``route_costs``: every reachable cell's cheapest (cost, state), in order of
+    cost, and the parent of every state reached (``state_route`` turns one into its route)."""
     first = (start, heading % 4)
     tie = count()
     todo = [(0.0, next(tie), first)]
-    best: dict[tuple[Cell, int], float] = {first: 0.0}
-    parent: dict[tuple[Cell, int], tuple[Cell, int] | None] = {first: None}
-    reached: dict[Cell, tuple[float, tuple[Cell, int]]] = {}
+    best: dict[State, float] = {first: 0.0}
+    parent: dict[State, State | None] = {first: None}
+    reached: dict[Cell, tuple[float, State]] = {}
     while todo:
         cost, _, state = heapq.heappop(todo)
         if cost > best[state]:
@@ -122,15 +128,24 @@ def route_costs(m: MazeMap, start: Cell, heading: int, turn_cost: float) -> dict
             if new < best.get(nxt, float("inf")):
                 best[nxt], parent[nxt] = new, state
                 heapq.heappush(todo, (new, next(tie), nxt))
-    routes = {}
-    for c, (cost, state) in reached.items():
-        path: list[Cell] = []
-        at: tuple[Cell, int] | None = state
-        while at is not None and parent[at] is not None:
-            path.append(at[0])
-            at = parent[at]
-        routes[c] = (cost, path[::-1])
-    return routes
+    return reached, parent
+
+
+def state_route(parent: dict[State, State | None], state: State) -> list[Cell]:
+    """The cells after the start up to ``state``'s cell, from a ``cheapest_states`` parent map."""
+    path: list[Cell] = []
+    at: State | None = state
+    while at is not None and parent[at] is not None:
+        path.append(at[0])
+        at = parent[at]
+    return path[::-1]
+
+
+def route_costs(m: MazeMap, start: Cell, heading: int, turn_cost: float) -> dict[Cell, tuple[float, list[Cell]]]:
+    """Every reachable cell's cheapest (cost, route) from ``start``: 1 per cell, ``turn_cost`` more
+    per change of direction (a Dijkstra over (cell, heading), ``bfs``'s straight-first order on ties)."""
+    reached, parent = cheapest_states(m, start, heading, turn_cost)
+    return {c: (cost, state_route(parent, state)) for c, (cost, state) in reached.items()}
 
 
 def home_weighted_route(
@@ -144,14 +159,15 @@ def home_weighted_route(
 ) -> list[Cell] | None:
     """Route to the goal cell with the least route cost + ``home_weight`` × its distance from ``home``."""
     home_distance = distances(m, home)
-    best: tuple[float, list[Cell]] | None = None
-    for c, (cost, route) in route_costs(m, start, heading, turn_cost).items():  # in order of cost
+    best: tuple[float, State] | None = None
+    reached, parent = cheapest_states(m, start, heading, turn_cost)
+    for c, (cost, state) in reached.items():  # in order of cost
         if c == start or not goal(c):
             continue
         score = cost + home_weight * home_distance.get(c, 0)
         if best is None or score < best[0]:
-            best = (score, route)
-    return None if best is None else best[1]
+            best = (score, state)
+    return None if best is None else state_route(parent, best[1])
 
 
 def endgame_route(m: MazeMap, start: Cell, goal: Callable[[Cell], bool], home: Cell, k: int) -> list[Cell] | None:
