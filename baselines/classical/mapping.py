@@ -10,6 +10,7 @@ near reading (``NEAR_WALL``), which is a wall whatever odometry says and overrul
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Iterator
@@ -68,6 +69,33 @@ def ir_vote(excess: float, lengthwise: bool) -> int:
     return 0
 
 
+def side_slots(nx: int, ny: int) -> dict[Cell, tuple[int, int, int, int]]:
+    """Each cell of the grid −nx..nx × −ny..ny → the evidence slots of its four sides (−1 beyond
+    the grid): the east sides (i, j)|(i+1, j) first, then the north sides (i, j)|(i, j+1), a
+    side shared by its two cells. Cells off the grid have no side in it."""
+    w, h = 2 * nx + 1, 2 * ny + 1
+    north_base = (w - 1) * h
+
+    def east(i: int, j: int) -> int:  # the side between (i, j) and (i + 1, j)
+        return (i + nx) * h + (j + ny) if -nx <= i < nx else -1
+
+    def north(i: int, j: int) -> int:  # the side between (i, j) and (i, j + 1)
+        return north_base + (i + nx) * (h - 1) + (j + ny) if -ny <= j < ny else -1
+
+    return {
+        (i, j): (east(i, j), north(i, j), east(i - 1, j), north(i, j - 1))
+        for i in range(-nx, nx + 1)
+        for j in range(-ny, ny + 1)
+    }
+
+
+@functools.cache
+def lengthwise_sensor(alpha: float) -> bool:
+    """Whether a sensor mounted at ``alpha`` (radians) looks along the run: front/back (cached:
+    the mounting angles are asked for every reading)."""
+    return abs(math.cos(alpha)) > 0.5
+
+
 Geometry = tuple[Cell, int, float, float, float]  # cell, side, along, perpendicular, deviation
 
 
@@ -78,16 +106,25 @@ def sensor_geometry(x: float, y: float, theta: float, alpha: float) -> Geometry 
     offset across the sensor axis and ``deviation`` the sensor's angle off the axis; None when the
     sensor is not within ``ALIGN_TOLERANCE`` of an axis.
     """
-    phi = theta + alpha
-    d = round(phi / (math.pi / 2)) % 4
-    deviation = wrap(phi - d * math.pi / 2)
-    if abs(deviation) > ALIGN_TOLERANCE:
-        return None
+    return sensor_geometries(x, y, theta, (alpha,))[0]
+
+
+def sensor_geometries(x: float, y: float, theta: float, alphas: tuple[float, ...]) -> list[Geometry | None]:
+    """``sensor_geometry`` of every sensor mounted at ``alphas`` (the robot's cell found once)."""
     cell = relative_cell(x, y)
     cx, cy = relative_centre(cell)
     ux, uy = x - cx, y - cy
-    ax, ay = DIRS[d]
-    return cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation
+    geometries: list[Geometry | None] = []
+    for alpha in alphas:
+        phi = theta + alpha
+        d = round(phi / (math.pi / 2)) % 4
+        deviation = wrap(phi - d * math.pi / 2)
+        if abs(deviation) > ALIGN_TOLERANCE:
+            geometries.append(None)
+            continue
+        ax, ay = DIRS[d]
+        geometries.append((cell, d, ux * ax + uy * ay, ux * ay - uy * ax, deviation))
+    return geometries
 
 
 class MazeMap:
@@ -95,14 +132,20 @@ class MazeMap:
 
     def __init__(self, width: int = 14, height: int = 7) -> None:
         self.nx, self.ny = width - 1, height - 1  # the start can be anywhere: cells −n..n
-        w, h = 2 * self.nx + 1, 2 * self.ny + 1
         # Sides between grid cells only: beyond the grid's own border nothing exists (a wall).
-        self.east = np.zeros((w - 1, h), dtype=np.int16)  # side between (i, j) and (i+1, j)
-        self.north = np.zeros((w, h - 1), dtype=np.int16)  # side between (i, j) and (i, j+1)
-        self.excess: dict[tuple[int, int, int], list[float]] = {}  # slot → [sum, count] over wall votes
-        self.clear_open: set[tuple[int, int, int]] = set()  # slots with a clear (weight 2) open vote
+        # One evidence value per side, in a flat list (per-cycle reads of numpy scalars cost more
+        # than the rest of a side's state); ``_sides`` gives each grid cell's four slots in it.
+        self._sides = side_slots(self.nx, self.ny)
+        self._evidence = [0] * (1 + max(k for slots in self._sides.values() for k in slots))
+        self.excess: dict[int, list[float]] = {}  # slot → [sum, count] over wall votes
+        self.clear_open: set[int] = set()  # slots with a clear (weight 2) open vote
         self.visited: set[Cell] = set()
         self._extent = (0, 0, 0, 0)  # min i, max i, min j, max j of the visited cells
+        # ``sides`` remembers cells' side states while neither the evidence nor the extent changes
+        # (every write of either bumps ``_changes``): one replan's searches ask for the same cells.
+        self._changes = 0
+        self._memo: dict[Cell, tuple[int, int, int, int]] = {}
+        self._memo_at = 0
         self.targets: dict[int, Cell] = {}
         self.version = 0  # bumped whenever a side's state changes: plans depend on it
 
@@ -111,24 +154,18 @@ class MazeMap:
     def inside(self, cell: Cell) -> bool:
         return abs(cell[0]) <= self.nx and abs(cell[1]) <= self.ny
 
-    def _slot(self, cell: Cell, d: int) -> tuple[np.ndarray, int, int] | None:
-        i, j = cell
-        if d == 2:
-            i, d = i - 1, 0
-        elif d == 3:
-            j, d = j - 1, 1
-        arr = self.east if d == 0 else self.north
-        ii, jj = i + self.nx, j + self.ny
-        if not (0 <= ii < arr.shape[0] and 0 <= jj < arr.shape[1]):
+    def _slot(self, cell: Cell, d: int) -> int | None:
+        """The index of side d of ``cell`` in ``_evidence``; None beyond the grid."""
+        slots = self._sides.get(cell)
+        if slots is None or slots[d] < 0:
             return None
-        return arr, ii, jj
+        return slots[d]
 
     def side(self, cell: Cell, d: int) -> int:
-        slot = self._slot(cell, d)
-        if slot is None:
+        slots = self._sides.get(cell)  # ``_slot`` inlined: BFS asks this for every side it looks at
+        if slots is None or slots[d] < 0:
             return WALL
-        arr, ii, jj = slot
-        v = arr[ii, jj]
+        v = self._evidence[slots[d]]
         if v <= -KNOWN_AT:
             return OPEN if self._fits(cell[0] + DIRS[d][0], cell[1] + DIRS[d][1]) else WALL
         return WALL if v >= KNOWN_AT else UNKNOWN
@@ -136,40 +173,43 @@ class MazeMap:
     def _fits(self, i: int, j: int) -> bool:
         """Whether a cell can exist: visited cells must fit with it in the width × height maze."""
         lo_i, hi_i, lo_j, hi_j = self._extent
-        return max(hi_i, i) - min(lo_i, i) <= self.nx and max(hi_j, j) - min(lo_j, j) <= self.ny
+        # max(hi, i) − min(lo, i), spelled out: this runs for every open side BFS looks at.
+        width = (hi_i if hi_i > i else i) - (lo_i if lo_i < i else i)
+        return width <= self.nx and (hi_j if hi_j > j else j) - (lo_j if lo_j < j else j) <= self.ny
 
     def visit(self, cell: Cell) -> None:
         if cell not in self.visited:
             self.visited.add(cell)
             lo_i, hi_i, lo_j, hi_j = self._extent
             self._extent = (min(lo_i, cell[0]), max(hi_i, cell[0]), min(lo_j, cell[1]), max(hi_j, cell[1]))
+            self._changes += 1
             self.version += 1
 
     def vote(self, cell: Cell, d: int, weight: int) -> None:
-        slot = self._slot(cell, d)
-        if slot is None or weight == 0:
+        k = self._slot(cell, d)
+        if k is None or weight == 0:
             return
-        arr, ii, jj = slot
         before = self.side(cell, d)
-        arr[ii, jj] = max(-8, min(8, arr[ii, jj] + weight))
+        self._evidence[k] = max(-8, min(8, self._evidence[k] + weight))
+        self._changes += 1
         if weight <= -2:
-            self.clear_open.add((d % 2, ii, jj))
+            self.clear_open.add(k)
         if self.side(cell, d) != before:
             self.version += 1
 
     def confirm_wall(self, cell: Cell, d: int) -> None:
         """A wall for certain (a near reading, ``NEAR_WALL``): open votes from farther, less
         certain readings are overruled at once."""
-        slot = self._slot(cell, d)
-        if slot is not None:
-            arr, ii, jj = slot
-            self.vote(cell, d, max(0, -int(arr[ii, jj])) + KNOWN_AT)
+        k = self._slot(cell, d)
+        if k is not None:
+            self.vote(cell, d, max(0, -self._evidence[k]) + KNOWN_AT)
 
     def set_side(self, cell: Cell, d: int, state: int) -> None:
         """Force a side's state (tests, priors)."""
-        slot = self._slot(cell, d)
-        if slot is not None:
-            slot[0][slot[1], slot[2]] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+        k = self._slot(cell, d)
+        if k is not None:
+            self._evidence[k] = {WALL: KNOWN_AT, OPEN: -KNOWN_AT, UNKNOWN: 0}[state]
+            self._changes += 1
             self.version += 1
 
     def forget_visits(self) -> None:
@@ -183,14 +223,24 @@ class MazeMap:
             if self.side(cell, d) == OPEN:
                 yield d, (cell[0] + dx, cell[1] + dy)
 
+    def sides(self, cell: Cell) -> tuple[int, int, int, int]:
+        """``side(cell, d)`` for d = 0 … 3, remembered until the evidence or the extent changes."""
+        if self._memo_at != self._changes:
+            self._memo.clear()
+            self._memo_at = self._changes
+        states = self._memo.get(cell)
+        if states is None:
+            side = self.side
+            states = self._memo[cell] = (side(cell, 0), side(cell, 1), side(cell, 2), side(cell, 3))
+        return states
+
     def complete(self, cell: Cell) -> bool:
-        return all(self.side(cell, d) != UNKNOWN for d in range(4))
+        return UNKNOWN not in self.sides(cell)
 
     def clearly_open(self, cell: Cell, d: int) -> bool:
         """Open, and some reading put the obstacle far beyond a wall face (a weight-2 open vote):
         drift cannot fake that, while weak open votes alone can be a border seen from 0.15 off."""
-        slot = self._slot(cell, d)
-        return self.side(cell, d) == OPEN and slot is not None and (d % 2, slot[1], slot[2]) in self.clear_open
+        return self.side(cell, d) == OPEN and self._slot(cell, d) in self.clear_open
 
     # --- sensing ---------------------------------------------------------------------------------
 
@@ -214,7 +264,7 @@ class MazeMap:
             near = abs(perpendicular) <= NEAR_PERPENDICULAR and ir[k] > 1.0 / NEAR_WALL
             if near:
                 self.confirm_wall(cell, d)
-            lengthwise = abs(math.cos(angles[k])) > 0.5  # front/back sensor
+            lengthwise = lengthwise_sensor(angles[k])
             low = -sense_ahead if lengthwise else SENSE_ALONG[0]
             if abs(perpendicular) <= SENSE_PERPENDICULAR[lengthwise] and low <= along <= SENSE_ALONG[1]:
                 excess = ir_excess(float(ir[k]), along, deviation)
@@ -226,19 +276,19 @@ class MazeMap:
                     self._add_excess(cell, d, excess)
 
     def _add_excess(self, cell: Cell, d: int, excess: float) -> None:
-        slot = self._slot(cell, d)
-        if slot is not None:
-            acc = self.excess.setdefault((d % 2, slot[1], slot[2]), [0.0, 0])
+        k = self._slot(cell, d)
+        if k is not None:
+            acc = self.excess.setdefault(k, [0.0, 0])
             acc[0] += excess
             acc[1] += 1
 
     def wall_face(self, cell: Cell, d: int) -> float | None:
         """Distance from the cell centre to its wall's face on side d: 1.0 for the border, 0.9 for
         inner walls, None while the readings have not told them apart yet."""
-        slot = self._slot(cell, d)
-        if slot is None:
+        k = self._slot(cell, d)
+        if k is None:
             return 1.0
-        acc = self.excess.get((d % 2, slot[1], slot[2]))
+        acc = self.excess.get(k)
         if acc is None or acc[1] < BORDER_SAMPLES:
             return None
         return 1.0 if acc[0] / acc[1] > BORDER_EXCESS else 0.9
