@@ -1,0 +1,189 @@
+"""``np.random.default_rng(seed)``, bit-identical, without most of its cost for int seeds.
+
+Every reset seeds a fresh Generator from a Python int. ``default_rng`` spends most of its
+~30 µs in ``SeedSequence``: it mixes the seed's 32-bit words into a pool of 4 and hashes the
+pool into 4 64-bit words, one NumPy uint32 scalar operation at a time. That algorithm is
+NumPy's documented, stable seeding (NEP 19; ``SeedSequence`` in ``bit_generator.pyx``, after
+Melissa O'Neill's ``seed_seq_fe``), so here it is redone in plain Python integer arithmetic
+and the 4 words are handed to ``PCG64``, which seeds itself from them exactly as it does from
+a real ``SeedSequence`` (``pcg64_set_seed``: state and increment from the words, then PCG's
+``srandom`` steps). Everything drawn afterwards is therefore the same as from
+``default_rng(seed)``.
+
+Only ints in [0, 2**64) (one or two entropy words) take this path; anything else (``None``,
+negative or larger ints, arrays, SeedSequences, ...) goes to ``default_rng`` itself. Because
+the result must stay bit-identical whatever NumPy is installed, the first call checks a few
+seeds against ``default_rng``; if any state differs (a future NumPy changed its seeding) every
+call uses ``default_rng`` from then on: slower, never different.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.random.bit_generator import ISpawnableSeedSequence, SeedSequence
+
+# SeedSequence's constants (NEP 19 / bit_generator.pyx), for 32-bit words.
+_MASK32 = 0xFFFF_FFFF
+_POOL_SIZE = 4
+_INIT_A = 0x43B0D7E5
+_MULT_A = 0x931E8875
+_INIT_B = 0x8B51F9DD
+_MULT_B = 0x58F38DED
+_MIX_MULT_L = 0xCA01F9DD
+_MIX_MULT_R = 0x4973F715
+_XSHIFT = 16  # half the bits of a word
+
+# Seeds the fast path takes: the ints whose entropy is one or two 32-bit words.
+_FAST_LIMIT = 1 << 64
+# Seeds the first call checks against default_rng: both word counts and their edges.
+_CHECK_SEEDS = (0, 1, 12345, (1 << 32) - 1, 1 << 32, (1 << 63) - 1, (1 << 64) - 1)
+# PCG64 reads the 4 state words as native uint64s; the words are built little-endian.
+_LITTLE_ENDIAN = sys.byteorder == "little"
+_UINT64 = np.dtype("<u8")
+_frombuffer = np.frombuffer
+
+
+def _hash_constants(init: int, mult: int, count: int) -> list[tuple[int, int]]:
+    """The (xor, multiply) constants of successive hash steps: the constant is stepped between."""
+    steps, const = [], init
+    for _ in range(count):
+        nxt = (const * mult) & _MASK32
+        steps.append((const, nxt))
+        const = nxt
+    return steps
+
+
+def _hash(value: int, xor: int, mult: int) -> int:
+    """SeedSequence's ``hashmix`` of a 32-bit word with given hash constants."""
+    v = ((value ^ xor) * mult) & _MASK32
+    return v ^ (v >> _XSHIFT)
+
+
+def _state_words_source() -> str:
+    """Source of ``state_bytes(seed)``: the bytes of ``SeedSequence(seed).generate_state(4,
+    np.uint64)`` for 0 <= seed < 2**64, as straight-line code.
+
+    The algorithm (mix_entropy, then generate_state) is a fixed sequence of 32-bit steps whose
+    hash constants do not depend on the seed, so it is written out once, here, with every
+    constant folded in: a loop over the steps, or NumPy arithmetic, costs several times more.
+    The seed's words are p0 and p1; the pool's other two words start from zero padding, which
+    is the same whether the seed has one word or two, so those are computed here too.
+    """
+    steps_a = iter(_hash_constants(_INIT_A, _MULT_A, _POOL_SIZE * _POOL_SIZE))
+    lines = ["def state_bytes(seed):", f"    p0 = seed & {_MASK32}", "    p1 = seed >> 32"]
+    known: dict[int, int] = {}  # pool words that do not depend on the seed yet
+    for i in range(_POOL_SIZE):  # hash every entropy word into the pool
+        x, m = next(steps_a)
+        if i < 2:
+            lines.append(f"    v = ((p{i} ^ {x}) * {m}) & {_MASK32}; p{i} = v ^ (v >> {_XSHIFT})")
+        else:
+            known[i] = _hash(0, x, m)
+    for src in range(_POOL_SIZE):  # mix every word into every other (mix_entropy's ``mix``)
+        for dst in range(_POOL_SIZE):
+            if src == dst:
+                continue
+            x, m = next(steps_a)
+            left = f"{(_MIX_MULT_L * known.pop(dst)) & _MASK32}" if dst in known else f"{_MIX_MULT_L} * p{dst}"
+            lines.append(
+                f"    v = ((p{src} ^ {x}) * {m}) & {_MASK32}; "
+                f"v = ({left} - {_MIX_MULT_R} * (v ^ (v >> {_XSHIFT}))) & {_MASK32}; "
+                f"p{dst} = v ^ (v >> {_XSHIFT})"
+            )
+    outs = []  # generate_state: 8 uint32 words, cycling over the pool
+    for i, (x, m) in enumerate(_hash_constants(_INIT_B, _MULT_B, 2 * _POOL_SIZE)):
+        lines.append(f"    v = ((p{i % _POOL_SIZE} ^ {x}) * {m}) & {_MASK32}; o{i} = v ^ (v >> {_XSHIFT})")
+        outs.append(f"o{i}")
+    lines.append(f"    return pack({', '.join(outs)})")
+    return "\n".join(lines) + "\n"
+
+
+def _compile_state_bytes() -> Callable[[int], bytes]:
+    namespace: dict[str, Any] = {"pack": struct.Struct("<8I").pack}  # uint64 k = words 2k, 2k+1
+    exec(_state_words_source(), namespace)  # our own generated source: no outside input
+    return namespace["state_bytes"]  # type: ignore[no-any-return]
+
+
+_state_bytes = _compile_state_bytes()
+
+
+def _state_words(seed: int) -> np.ndarray:
+    """``SeedSequence(seed).generate_state(4, np.uint64)`` for 0 <= seed < 2**64."""
+    return _frombuffer(_state_bytes(seed), _UINT64)
+
+
+class _IntSeedSequence(ISpawnableSeedSequence):
+    """The seed sequence of a fast-seeded Generator: ``SeedSequence(seed)`` for what it is asked.
+
+    PCG64 asks it once for its 4 state words, already computed. Anything else (``spawn``,
+    ``pool``, other ``generate_state`` sizes, pickling) is answered by a real
+    ``SeedSequence(seed)``, made on first need, so a Generator from ``generator`` spawns and
+    pickles as one from ``default_rng`` does.
+    """
+
+    __slots__ = ("entropy", "_words", "_real")
+
+    def __init__(self, seed: int, words: np.ndarray) -> None:
+        self.entropy = seed
+        self._words: np.ndarray | None = words
+        self._real: SeedSequence | None = None
+
+    def _seed_sequence(self) -> SeedSequence:
+        if self._real is None:
+            self._real = SeedSequence(self.entropy)
+        return self._real
+
+    def generate_state(self, n_words: int, dtype: Any = np.uint32) -> np.ndarray:
+        words, self._words = self._words, None
+        if words is not None and n_words == _POOL_SIZE and dtype is np.uint64:
+            return words  # PCG64's one request (later ones get a fresh, writable array)
+        return self._seed_sequence().generate_state(n_words, dtype)
+
+    def spawn(self, n_children: int) -> list[Any]:
+        return self._seed_sequence().spawn(n_children)
+
+    def __getattr__(self, name: str) -> Any:  # whatever SeedSequence has
+        if name.startswith("_"):  # our own slots (and protocol probes) never reach SeedSequence
+            raise AttributeError(name)
+        return getattr(self._seed_sequence(), name)
+
+    def __reduce__(self) -> Any:  # pickles as the SeedSequence it stands for
+        return self._seed_sequence().__reduce__()
+
+    def __repr__(self) -> str:
+        return repr(self._seed_sequence())
+
+
+def _fast_generator(seed: int) -> np.random.Generator:
+    """``default_rng(seed)`` for 0 <= seed < 2**64, seeding PCG64 from precomputed words."""
+    return np.random.Generator(np.random.PCG64(_IntSeedSequence(seed, _state_words(seed))))
+
+
+def _fast_path_matches() -> bool:
+    """Whether this NumPy seeds as ``_fast_generator`` does (checked on a few edge seeds)."""
+    if not _LITTLE_ENDIAN:
+        return False
+    try:
+        return all(
+            _fast_generator(s).bit_generator.state == np.random.default_rng(s).bit_generator.state for s in _CHECK_SEEDS
+        )
+    except Exception:  # any NumPy that refuses the seed sequence: use default_rng
+        return False
+
+
+_fast_ok: bool | None = None  # None until the first int seed checks the fast path
+
+
+def generator(seed: int | None) -> np.random.Generator:
+    """A Generator in the state of ``np.random.default_rng(seed)``, made faster for int seeds."""
+    global _fast_ok
+    if type(seed) is int and 0 <= seed < _FAST_LIMIT:
+        if _fast_ok is None:
+            _fast_ok = _fast_path_matches()
+        if _fast_ok:
+            return _fast_generator(seed)
+    return np.random.default_rng(seed)
