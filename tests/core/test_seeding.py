@@ -1,0 +1,104 @@
+"""seeding.generator(seed) is np.random.default_rng(seed): same state, same draws, any seed."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ciberrato_gym.physics import seeding
+
+EDGE_SEEDS = [0, 1, 2, 12345, 2**31 - 1, 2**31, 2**32 - 1, 2**32, 2**32 + 1, 2**63 - 1, 2**63, 2**64 - 1]
+
+
+def assert_same_generator(seed: object) -> None:
+    """generator(seed) and default_rng(seed) agree on state and on the draws that follow."""
+    ours, numpy_rng = seeding.generator(seed), np.random.default_rng(seed)  # type: ignore[arg-type]
+    assert ours.bit_generator.state == numpy_rng.bit_generator.state
+    np.testing.assert_array_equal(ours.standard_normal((3, 5)), numpy_rng.standard_normal((3, 5)))
+    np.testing.assert_array_equal(ours.random(7), numpy_rng.random(7))
+    assert ours.integers(2**63) == numpy_rng.integers(2**63)
+    assert ours.bit_generator.state == numpy_rng.bit_generator.state
+
+
+@pytest.mark.parametrize("seed", EDGE_SEEDS)
+def test_edge_seeds_match_default_rng(seed: int) -> None:
+    assert_same_generator(seed)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(min_value=0, max_value=2**64 - 1))
+def test_any_seed_below_2_64_matches_default_rng(seed: int) -> None:
+    assert_same_generator(seed)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_one_word_seeds_match_default_rng(seed: int) -> None:
+    assert_same_generator(seed)
+
+
+def test_int_seeds_take_the_fast_path() -> None:
+    """With this NumPy the self-check passes, so the state words come from seeding itself."""
+    seed_seq = seeding.generator(7).bit_generator.seed_seq
+    assert seeding._fast_ok is True
+    assert not isinstance(seed_seq, np.random.SeedSequence)
+    assert seed_seq.entropy == 7  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("seed", [2**64, 2**200 + 5, [1, 2, 3], np.int64(5), np.random.SeedSequence(9)])
+def test_other_seeds_fall_back_to_default_rng(seed: object) -> None:
+    ours = seeding.generator(seed)  # type: ignore[arg-type]
+    assert isinstance(ours.bit_generator.seed_seq, np.random.SeedSequence)
+    if not isinstance(seed, np.random.SeedSequence):  # a SeedSequence seeds only once by spawning
+        assert_same_generator(seed)
+
+
+def test_negative_seed_is_refused_as_by_default_rng() -> None:
+    with pytest.raises(ValueError):
+        seeding.generator(-1)
+
+
+def test_none_seed_falls_back_to_fresh_entropy() -> None:
+    first, second = seeding.generator(None), seeding.generator(None)
+    assert isinstance(first.bit_generator.seed_seq, np.random.SeedSequence)
+    assert first.bit_generator.state != second.bit_generator.state
+
+
+def test_seed_sequence_behaves_as_default_rngs() -> None:
+    """Entropy, spawn, pickle, deepcopy and later generate_state answer as SeedSequence(seed) does."""
+    seed = 2**40 + 3
+    ours, numpy_rng = seeding.generator(seed), np.random.default_rng(seed)
+    ours_seq, numpy_seq = ours.bit_generator.seed_seq, numpy_rng.bit_generator.seed_seq
+    assert ours_seq.entropy == numpy_seq.entropy == seed  # type: ignore[attr-defined]
+    assert ours_seq.spawn_key == numpy_seq.spawn_key  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(ours_seq.pool, numpy_seq.pool)  # type: ignore[attr-defined]
+    for dtype in (np.uint32, np.uint64):
+        state = ours_seq.generate_state(4, dtype)
+        np.testing.assert_array_equal(state, numpy_seq.generate_state(4, dtype))
+        state[0] = 0  # a fresh, writable array, as SeedSequence gives
+    for child, numpy_child in zip(ours.spawn(3), numpy_rng.spawn(3)):
+        assert child.bit_generator.state == numpy_child.bit_generator.state
+    ours.random(11)
+    numpy_rng.random(11)
+    for clone in (pickle.loads(pickle.dumps(ours)), copy.deepcopy(ours)):
+        assert clone.bit_generator.state == numpy_rng.bit_generator.state
+        assert clone.random() == copy.deepcopy(numpy_rng).random()
+
+
+def test_a_wrong_algorithm_is_caught_and_default_rng_used(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The first call's check against default_rng catches a seeding that differs (as a future
+    NumPy's could): from then on every seed goes to default_rng, so the states still match."""
+    monkeypatch.setattr(seeding, "_MIX_MULT_L", seeding._MIX_MULT_L ^ 1)
+    monkeypatch.setattr(seeding, "_state_bytes", seeding._compile_state_bytes())
+    monkeypatch.setattr(seeding, "_fast_ok", None)
+    wrong = seeding._fast_generator(5).bit_generator.state
+    assert wrong != np.random.default_rng(5).bit_generator.state  # the patch does break seeding
+    for seed in (5, 0, 2**32, 2**63 - 1):
+        assert_same_generator(seed)
+        assert isinstance(seeding.generator(seed).bit_generator.seed_seq, np.random.SeedSequence)
+    assert seeding._fast_ok is False
