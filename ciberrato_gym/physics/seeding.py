@@ -1,14 +1,16 @@
-"""``np.random.default_rng(seed)``, bit-identical, without most of its cost for int seeds.
+"""``np.random.default_rng(seed)``, bit-identical, at about half its cost for int seeds.
 
 Every reset seeds a fresh Generator from a Python int. ``default_rng`` spends most of its
 ~30 µs in ``SeedSequence``: it mixes the seed's 32-bit words into a pool of 4 and hashes the
-pool into 4 64-bit words, one NumPy uint32 scalar operation at a time. That algorithm is
-NumPy's documented, stable seeding (NEP 19; ``SeedSequence`` in ``bit_generator.pyx``, after
-Melissa O'Neill's ``seed_seq_fe``), so here it is redone in plain Python integer arithmetic
-and the 4 words are handed to ``PCG64``, which seeds itself from them exactly as it does from
-a real ``SeedSequence`` (``pcg64_set_seed``: state and increment from the words, then PCG's
-``srandom`` steps). Everything drawn afterwards is therefore the same as from
-``default_rng(seed)``.
+pool into 4 64-bit words, a few dozen 32-bit operations wrapped in much NumPy array handling.
+That algorithm is NumPy's documented, stable seeding (NEP 19; ``SeedSequence`` in
+``bit_generator.pyx``, after Melissa O'Neill's ``seed_seq_fe``), so here it is redone in plain
+Python integer arithmetic and the 4 words are handed to ``PCG64``, which seeds itself from
+them exactly as it does from a real ``SeedSequence`` (``pcg64_set_seed``: state and increment
+from the words, then PCG's ``srandom`` steps). Everything drawn afterwards is therefore the
+same as from ``default_rng(seed)``. (Doing PCG's steps in Python and assigning
+``PCG64.state`` instead is slower: a new PCG64 has to be built anyway, and the setter alone
+costs more than its C seeding.)
 
 Only ints in [0, 2**64) (one or two entropy words) take this path; anything else (``None``,
 negative or larger ints, arrays, SeedSequences, ...) goes to ``default_rng`` itself. Because
