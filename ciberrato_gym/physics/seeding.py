@@ -47,7 +47,8 @@ _CHECK_SEEDS = (0, 1, 12345, (1 << 32) - 1, 1 << 32, (1 << 63) - 1, (1 << 64) - 
 # PCG64 reads the 4 state words as native uint64s; the words are built little-endian.
 _LITTLE_ENDIAN = sys.byteorder == "little"
 _UINT64 = np.dtype("<u8")
-_frombuffer = np.frombuffer
+# Looked up once: a reset should not pay for attribute lookups it can skip.
+_Generator, _PCG64 = np.random.Generator, np.random.PCG64
 
 
 def _hash_constants(init: int, mult: int, count: int) -> list[tuple[int, int]]:
@@ -67,8 +68,8 @@ def _hash(value: int, xor: int, mult: int) -> int:
 
 
 def _state_words_source() -> str:
-    """Source of ``state_bytes(seed)``: the bytes of ``SeedSequence(seed).generate_state(4,
-    np.uint64)`` for 0 <= seed < 2**64, as straight-line code.
+    """Source of ``state_words(seed)``: ``SeedSequence(seed).generate_state(4, np.uint64)`` for
+    0 <= seed < 2**64, as straight-line code.
 
     The algorithm (mix_entropy, then generate_state) is a fixed sequence of 32-bit steps whose
     hash constants do not depend on the seed, so it is written out once, here, with every
@@ -77,7 +78,7 @@ def _state_words_source() -> str:
     is the same whether the seed has one word or two, so those are computed here too.
     """
     steps_a = iter(_hash_constants(_INIT_A, _MULT_A, _POOL_SIZE * _POOL_SIZE))
-    lines = ["def state_bytes(seed):", f"    p0 = seed & {_MASK32}", "    p1 = seed >> 32"]
+    lines = ["def state_words(seed):", f"    p0 = seed & {_MASK32}", "    p1 = seed >> 32"]
     known: dict[int, int] = {}  # pool words that do not depend on the seed yet
     for i in range(_POOL_SIZE):  # hash every entropy word into the pool
         x, m = next(steps_a)
@@ -100,22 +101,18 @@ def _state_words_source() -> str:
     for i, (x, m) in enumerate(_hash_constants(_INIT_B, _MULT_B, 2 * _POOL_SIZE)):
         lines.append(f"    v = ((p{i % _POOL_SIZE} ^ {x}) * {m}) & {_MASK32}; o{i} = v ^ (v >> {_XSHIFT})")
         outs.append(f"o{i}")
-    lines.append(f"    return pack({', '.join(outs)})")
+    lines.append(f"    return frombuffer(pack({', '.join(outs)}), uint64)")
     return "\n".join(lines) + "\n"
 
 
-def _compile_state_bytes() -> Callable[[int], bytes]:
-    namespace: dict[str, Any] = {"pack": struct.Struct("<8I").pack}  # uint64 k = words 2k, 2k+1
+def _compile_state_words() -> Callable[[int], np.ndarray]:
+    """``state_words`` compiled; its 8 uint32 words are packed so that uint64 k is words 2k, 2k+1."""
+    namespace: dict[str, Any] = {"pack": struct.Struct("<8I").pack, "frombuffer": np.frombuffer, "uint64": _UINT64}
     exec(_state_words_source(), namespace)  # our own generated source: no outside input
-    return namespace["state_bytes"]  # type: ignore[no-any-return]
+    return namespace["state_words"]  # type: ignore[no-any-return]
 
 
-_state_bytes = _compile_state_bytes()
-
-
-def _state_words(seed: int) -> np.ndarray:
-    """``SeedSequence(seed).generate_state(4, np.uint64)`` for 0 <= seed < 2**64."""
-    return _frombuffer(_state_bytes(seed), _UINT64)
+_state_words = _compile_state_words()
 
 
 class _IntSeedSequence(ISpawnableSeedSequence):
@@ -162,7 +159,7 @@ class _IntSeedSequence(ISpawnableSeedSequence):
 
 def _fast_generator(seed: int) -> np.random.Generator:
     """``default_rng(seed)`` for 0 <= seed < 2**64, seeding PCG64 from precomputed words."""
-    return np.random.Generator(np.random.PCG64(_IntSeedSequence(seed, _state_words(seed))))
+    return _Generator(_PCG64(_IntSeedSequence(seed, _state_words(seed))))
 
 
 def _fast_path_matches() -> bool:

@@ -94,7 +94,7 @@ def test_a_wrong_algorithm_is_caught_and_default_rng_used(monkeypatch: pytest.Mo
     """The first call's check against default_rng catches a seeding that differs (as a future
     NumPy's could): from then on every seed goes to default_rng, so the states still match."""
     monkeypatch.setattr(seeding, "_MIX_MULT_L", seeding._MIX_MULT_L ^ 1)
-    monkeypatch.setattr(seeding, "_state_bytes", seeding._compile_state_bytes())
+    monkeypatch.setattr(seeding, "_state_words", seeding._compile_state_words())
     monkeypatch.setattr(seeding, "_fast_ok", None)
     wrong = seeding._fast_generator(5).bit_generator.state
     assert wrong != np.random.default_rng(5).bit_generator.state  # the patch does break seeding
