@@ -120,6 +120,7 @@ class Robot:
 
     def __post_init__(self) -> None:
         p = self.params
+        world = self.world
         self.left = Motor(p.motors_noise)
         self.right = Motor(p.motors_noise)
         self.nx, self.ny, self.ntheta, self.lin = self.x, self.y, self.theta, 0.0
@@ -129,11 +130,11 @@ class Robot:
         self.received_returning_led = False  # a ReturningLed field arrived this cycle (§8.6)
         self.was_colliding = False  # previous cycle's, for the rising-edge counter
         self.collisions = 0
-        self.score = ScoreInfo(visited_mask="0" * len(self.world.lab.targets))
+        self.score = ScoreInfo(visited_mask="0" * len(world.lab.targets))
         self.requests: set[str] = set()
         self.say: str | None = None
         self.messages: tuple[tuple[int, str], ...] = ()
-        n_b = len(self.world.lab.beacons)
+        n_b = len(world.lab.beacons)
         self.ir = [0.0] * len(self.ir_angles)
         self.ir_distance = [0.0] * len(self.ir_angles)
         self.compass = 0
@@ -142,9 +143,17 @@ class Robot:
         self.collision_reading = False
         self.gps = (0.0, 0.0)
         self.line = "0" * 7
-        self._targets = [(t.x, t.y, t.radius) for t in self.world.lab.targets]
-        self._beacon_filters = [self.world.blocking_filter(b.height) for b in self.world.lab.beacons]
-        self._line_inside = self.world.inside_any_polygon(self.x, self.y)
+        self._targets = world.target_discs
+        self._beacon_sights = world.beacon_sights
+        # The noise scales of update_sensors, once: the same products it would form each cycle
+        # (x·a·z is (x·a)·z in Python, so the readings are bit for bit the same).
+        rad = math.pi / 180.0
+        self._compass_scale = p.compass_noise * rad
+        self._beacon_scale = p.beacon_noise * rad
+        # The start point's inside-state (line sensor) and beacon line of sight, shared by every
+        # robot built there; the sight is then kept for the last point it was computed at.
+        self._line_inside, self._hidden = world.start_facts(self.x, self.y)
+        self._hidden_at = (self.x, self.y)
         self._delays = self._make_delays(n_b)
 
     def _make_delays(self, n_beacons: int) -> dict[str, object] | None:
@@ -219,19 +228,24 @@ class Robot:
         if dists is None:
             dists = S.ir_distances(self.world, x, y, theta, self.ir_angles, others)
         self.ir_distance = dists
-        ir = [S.ir_value(d, p.obstacle_noise * z[2 + k]) for k, d in enumerate(dists)]
-        rad = math.pi / 180.0
-        compass = S.compass_value(theta, p.compass_noise * rad * z[2 + n_ir])
+        ir_value, sigma = S.ir_value, p.obstacle_noise
+        ir = [ir_value(d, sigma * zk) for d, zk in zip(dists, z[2 : 2 + n_ir])]
+        compass = S.compass_value(theta, self._compass_scale * z[2 + n_ir])
+        if blocked is None:
+            # The walls never move: a robot that stands still (stopped, blocked, the registration
+            # and STOPPED cycles) sees its beacons as it did, without asking pymunk again.
+            if self._hidden_at != (x, y):
+                self._hidden, self._hidden_at = self.world.beacons_hidden(x, y), (x, y)
+            blocked = self._hidden
         beacons: list[int | None] = []
         base = 3 + n_ir
-        for b, (beacon, flt) in enumerate(zip(self.world.lab.beacons, self._beacon_filters)):
-            if flt is not None and (
-                self.world.segment_blocked((x, y), (beacon.x, beacon.y), flt) if blocked is None else blocked[b]
-            ):
+        bearing, wrap, value = S.beacon_bearing, S.wrap_once, S.beacon_value
+        scale, aperture = self._beacon_scale, p.beacon_aperture
+        for (bx, by, flt), hidden, zb in zip(self._beacon_sights, blocked, z[base:]):
+            if flt is not None and hidden:
                 beacons.append(None)
-                continue
-            rel = S.wrap_once(S.beacon_bearing(x, y, beacon.x, beacon.y) - theta)
-            beacons.append(S.beacon_value(rel, p.beacon_noise * rad * z[base + b], p.beacon_aperture))
+            else:
+                beacons.append(value(wrap(bearing(x, y, bx, by) - theta), scale * zb, aperture))
         g = base + len(beacons)
         if p.gps:
             self.gps = (

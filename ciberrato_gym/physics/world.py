@@ -24,6 +24,7 @@ from .vertex_index import shared_vertex_index
 
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _MAX_CATEGORIES = 31  # pymunk has 32 category bits; one height class per bit
+_START_MEMO = 4096  # start points whose facts World.start_facts keeps (a grid has a handful)
 
 
 def _edges(corners: tuple[Point, ...]) -> list[tuple[Point, Point]]:
@@ -118,6 +119,13 @@ class World:
         self._solid = _RawQueries(self.space, raw_queries)
         self._outline: _RawQueries | None = None  # built on first use: only the line sensor needs it
         self.has_lines = any(w.is_line for w in lab.walls)
+        self._filters: dict[float, pymunk.ShapeFilter | None] = {}
+        # Per beacon: its position and the filter of the walls that can hide it (None: none can).
+        self.beacon_sights: tuple[tuple[float, float, pymunk.ShapeFilter | None], ...] = tuple(
+            (b.x, b.y, self.blocking_filter(b.height)) for b in lab.beacons
+        )
+        self.target_discs: tuple[tuple[float, float, float], ...] = tuple((t.x, t.y, t.radius) for t in lab.targets)
+        self._start_facts: dict[tuple[float, float], tuple[bool, tuple[bool, ...]]] = {}
 
     @property
     def outline_space(self) -> pymunk.Space:
@@ -158,11 +166,18 @@ class World:
 
     def blocking_filter(self, height: float) -> pymunk.ShapeFilter | None:
         """A filter selecting walls with height >= ``height``; ``None`` if no wall is that high."""
+        # Memoized: every robot asks for one per beacon at its construction (each reset), and a
+        # ShapeFilter costs a few µs to build; filters are immutable, so one can be shared.
+        try:
+            return self._filters[height]
+        except KeyError:
+            pass
         mask = 0
         for i, h in enumerate(self._heights):
             if h >= height:
                 mask |= 1 << i
-        return pymunk.ShapeFilter(mask=mask) if mask else None
+        flt = self._filters[height] = pymunk.ShapeFilter(mask=mask) if mask else None
+        return flt
 
     # --- queries ----------------------------------------------------------------------------
 
@@ -191,6 +206,28 @@ class World:
     def segment_blocked(self, a: Point, b: Point, flt: pymunk.ShapeFilter | None = None) -> bool:
         """Whether the segment a→b crosses a solid wall edge (selected by ``flt``)."""
         return self._solid.first_hit(a, b, flt or _NO_FILTER) is not None
+
+    def beacons_hidden(self, x: float, y: float) -> tuple[bool, ...]:
+        """Per beacon, whether walls high enough hide it from (x, y) (§5.5): ``segment_blocked``
+        with the beacon's ``blocking_filter``, False when no wall is that high."""
+        blocked = self.segment_blocked
+        return tuple(flt is not None and blocked((x, y), (bx, by), flt) for bx, by, flt in self.beacon_sights)
+
+    def start_facts(self, x: float, y: float) -> tuple[bool, tuple[bool, ...]]:
+        """``inside_any_polygon`` and ``beacons_hidden`` at a robot's start point, memoized.
+
+        Every reset builds a robot on one of the grid's few slots and senses there twice (the
+        registration and the STOPPED cycle); both answers are pure functions of the walls and the
+        point, so each slot pays for them once per world. The memo is bounded: a caller placing
+        robots anywhere (a replay, a test) only ever holds its last few thousand points.
+        """
+        key = (x, y)
+        facts = self._start_facts.get(key)
+        if facts is None:
+            if len(self._start_facts) >= _START_MEMO:
+                self._start_facts.clear()
+            facts = self._start_facts[key] = (self.inside_any_polygon(x, y), self.beacons_hidden(x, y))
+        return facts
 
     def reachable(self, a: Point, b: Point) -> bool:
         """The simulator's ``reachable``: no wall edge between two points (cell centres)."""
