@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -80,10 +81,20 @@ def collision_penalty(robot: Robot, params: SimParams) -> int:
 
 def target_at(lab: Lab, x: float, y: float) -> int:
     """The first target whose disc holds the robot with margin R (§5.6's condition), else −1."""
-    for i, t in enumerate(lab.targets):
-        if math.hypot(x - t.x, y - t.y) <= t.radius - ROBOT_RADIUS:
+    return first_target([(t.x, t.y, t.radius) for t in lab.targets], x, y)
+
+
+def first_target(discs: Sequence[tuple[float, float, float]], x: float, y: float) -> int:
+    """:func:`target_at` over the targets' (x, y, radius) discs (``World.target_discs``)."""
+    for i, (tx, ty, radius) in enumerate(discs):
+        if math.hypot(x - tx, y - ty) <= radius - ROBOT_RADIUS:
             return i
     return -1
+
+
+def visited_mask(visited: Sequence[bool]) -> str:
+    """The ``VisitedMask`` field: one "1"/"0" per target, in target order."""
+    return "".join("1" if v else "0" for v in visited)
 
 
 @dataclass
@@ -93,6 +104,7 @@ class _Run:
     visited: list[bool] = field(default_factory=list)
     dist_at_arrival: float = 0.0
     return_start: int = 0
+    mask: str = ""  # visited_mask(visited), rebuilt only when a target is first visited
 
 
 class CompetitiveScorer:
@@ -105,6 +117,7 @@ class CompetitiveScorer:
         self.initial_penalty = initial_penalty
         self.returning = returning
         self.world = world if world is not None and world.lab is lab else World(lab)
+        self._discs = self.world.target_discs  # looked up every cycle: plain tuples, not Target objects
         self._graph: ReturnGraph | None = None
         self._runs: dict[int, _Run] = {}
 
@@ -114,7 +127,8 @@ class CompetitiveScorer:
         if self._graph is None:  # every grid position is a start point of the graph (§8.6.1)
             world = sim.world if sim.world.lab is self.lab else self.world
             self._graph = ReturnGraph(world, [(p.x, p.y) for p in sim.grid.positions])
-        self._runs[robot.id] = _Run(self.initial_penalty, (robot.x, robot.y), [False] * len(self.lab.targets))
+        visited = [False] * len(self.lab.targets)
+        self._runs[robot.id] = _Run(self.initial_penalty, (robot.x, robot.y), visited, mask=visited_mask(visited))
 
     def update(self, sim: Simulator, robot: Robot, collision_started: bool) -> None:
         run = self._runs.get(robot.id)
@@ -128,20 +142,20 @@ class CompetitiveScorer:
         else:
             score = self._running(sim, robot, run)
         robot.score.score = signed_score(score)
-        robot.score.visited_mask = "".join("1" if v else "0" for v in run.visited)
+        robot.score.visited_mask = run.mask
 
     def update_state(self, sim: Simulator, robot: Robot) -> None:
         """Mode 0: ReturningLed ends the run, or starts the return from a target once all are visited."""
         run = self._runs.get(robot.id)
         if self.returning and robot.returning_led and run is not None:
-            home_ready = target_at(self.lab, robot.x, robot.y) >= 0 and all(run.visited)
+            home_ready = first_target(self._discs, robot.x, robot.y) >= 0 and all(run.visited)
             robot.state = RobotState.RETURNING if home_ready else RobotState.FINISHED
 
     # --- the two states ----------------------------------------------------------------------
 
     def _running(self, sim: Simulator, robot: Robot, run: _Run) -> int:
         score = run.penalty
-        in_target = target_at(self.lab, robot.x, robot.y)
+        in_target = first_target(self._discs, robot.x, robot.y)
         ready = in_target >= 0 and all(run.visited)
         if robot.end_led and ready:
             self._start_return(sim, robot, run)
@@ -162,7 +176,7 @@ class CompetitiveScorer:
         if sim.time == self.params.sim_time and not robot.end_led:
             run.penalty += NOT_FINISHED_PENALTY
         robot.score.returning_time = sim.time - run.return_start
-        in_target = target_at(self.lab, robot.x, robot.y)
+        in_target = first_target(self._discs, robot.x, robot.y)
         if robot.returning_led and robot.received_returning_led and in_target >= 0 and all(run.visited):
             self._start_return(sim, robot, run)  # a new ReturningLed restarts the return
         elif robot.visiting_led:
@@ -174,6 +188,7 @@ class CompetitiveScorer:
             run.penalty += COMPETITIVE_VISITING_OUTSIDE
         elif not run.visited[target]:
             run.visited[target] = True
+            run.mask = visited_mask(run.visited)
             run.penalty -= COMPETITIVE_TARGET_PENALTY
 
     def _start_return(self, sim: Simulator, robot: Robot, run: _Run) -> None:
