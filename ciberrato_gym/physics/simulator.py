@@ -41,6 +41,10 @@ class SimState(str, Enum):
     FINISHED = "Finished"
 
 
+# The states EndLed ends (§2.4): a frozenset, so the test each cycle is one hash lookup.
+_FINISHABLE = frozenset((RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING))
+
+
 class RegistrationError(ValueError):
     """A robot could not take the requested grid slot (taken, out of range, run locked)."""
 
@@ -319,6 +323,10 @@ class Simulator:
 
     def _deliver_messages(self, robots: list[Robot]) -> None:
         senders = [r for r in robots if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH]
+        if not senders:  # the common cycle: nobody spoke, everyone hears nothing
+            for robot in robots:
+                robot.messages = ()
+            return
         for robot in robots:
             robot.messages = tuple(
                 (s.id, s.say)  # type: ignore[misc]
@@ -330,12 +338,13 @@ class Simulator:
         if self.state is SimState.RUNNING and self.params.sim_time > 0 and self.time >= self.params.sim_time:
             self.state = SimState.FINISHED
         rule = self._state_rule
+        finished = self.state is SimState.FINISHED
         for robot in robots:
             if rule is not None and robot.state is RobotState.RUNNING and not robot.end_led:
                 rule(self, robot)
-            if robot.end_led and robot.state in (RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING):
+            if robot.end_led and robot.state in _FINISHABLE:
                 robot.state = RobotState.FINISHED
-            elif self.state is SimState.FINISHED and robot.state is not RobotState.FINISHED:
+            elif finished and robot.state is not RobotState.FINISHED:
                 robot.state = RobotState.STOPPED
 
     # --- what a robot is told --------------------------------------------------------------------
