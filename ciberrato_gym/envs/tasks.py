@@ -189,16 +189,21 @@ class ChallengeEnv(CiberRatoEnv):
     def _exploration_terms(self) -> dict[str, float]:
         """``explore``: cells entered for the first time; ``target``: targets first stood on
         (ground sensor); ``collision``: collision episodes begun (rising edges), this cycle."""
-        robot = self.robot
+        robot = self._robot
+        assert robot is not None  # the terms are asked for in step(), after a reset
         cell = cell_of(robot.x, robot.y)
-        new_cell = cell not in self._visited_cells
-        self._visited_cells.add(cell)
-        new_target = robot.ground >= 0 and robot.ground not in self._targets_found
+        visited = self._visited_cells
+        new_cell = cell not in visited
+        if new_cell:
+            visited.add(cell)
+        ground = robot.ground
+        new_target = ground >= 0 and ground not in self._targets_found
         if new_target:
-            self._targets_found.add(robot.ground)
+            self._targets_found.add(ground)
         collisions = robot.collisions - self._last_collisions
         self._last_collisions = robot.collisions
-        return {"explore": float(new_cell), "target": float(new_target), "collision": float(collisions)}
+        explore, target = (1.0 if new_cell else 0.0), (1.0 if new_target else 0.0)
+        return {"explore": explore, "target": target, "collision": float(collisions)}
 
     def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
         return grade_episode(

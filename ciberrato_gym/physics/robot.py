@@ -203,10 +203,11 @@ class Robot:
         """Motors, then the candidate pose: translate with the old heading, then rotate (§3.3)."""
         out_l = self.left.update(z_left)
         out_r = self.right.update(z_right)
+        theta = self.theta
         self.lin = lin = (out_l + out_r) / 2.0
-        self.nx = self.x + lin * math.cos(self.theta)
-        self.ny = self.y + lin * math.sin(self.theta)
-        self.ntheta = S.wrap_once(self.theta + (out_r - out_l) / WHEEL_BASE)
+        self.nx = self.x + lin * math.cos(theta)
+        self.ny = self.y + lin * math.sin(theta)
+        self.ntheta = S.wrap_once(theta + (out_r - out_l) / WHEEL_BASE)
 
     def commit(self) -> None:
         """Commit the candidate pose, or only its rotation after a collision (§4)."""

@@ -55,7 +55,7 @@ def quantize(value: float, quantum: float) -> float:
 def round_degrees(angle: float) -> int:
     """An angle in radians to whole degrees, C ``round`` (halves away from zero)."""
     deg = angle * _DEG
-    return int(math.floor(deg + 0.5)) if deg >= 0 else -int(math.floor(-deg + 0.5))
+    return math.floor(deg + 0.5) if deg >= 0 else -math.floor(-deg + 0.5)  # floor of a float is an int
 
 
 # --- obstacle (IR) sensors, §5.2 ---------------------------------------------------------------
@@ -144,9 +144,12 @@ def beacon_value(relative: float, noise_rad: float, aperture: float) -> int | No
 def ground_value(x: float, y: float, targets: Sequence[tuple[float, float, float]]) -> int:
     """Index of the last target whose disc contains the robot with margin R (§5.6), else −1."""
     found = -1
-    for i, (tx, ty, radius) in enumerate(targets):
-        if math.hypot(x - tx, y - ty) <= radius - ROBOT_RADIUS:
+    hypot = math.hypot
+    i = 0  # counted by hand: enumerate's tuples cost a fifth of this loop, run every cycle
+    for tx, ty, radius in targets:
+        if hypot(x - tx, y - ty) <= radius - ROBOT_RADIUS:
             found = i
+        i += 1
     return found
 
 
