@@ -144,12 +144,10 @@ def beacon_value(relative: float, noise_rad: float, aperture: float) -> int | No
 def ground_value(x: float, y: float, targets: Sequence[tuple[float, float, float]]) -> int:
     """Index of the last target whose disc contains the robot with margin R (§5.6), else −1."""
     found = -1
-    hypot = math.hypot
-    i = 0  # counted by hand: enumerate's tuples cost a fifth of this loop, run every cycle
-    for tx, ty, radius in targets:
+    hypot = math.hypot  # a local: this loop runs for every target every cycle
+    for i, (tx, ty, radius) in enumerate(targets):
         if hypot(x - tx, y - ty) <= radius - ROBOT_RADIUS:
             found = i
-        i += 1
     return found
 
 
