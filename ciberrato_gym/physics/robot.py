@@ -153,7 +153,7 @@ class Robot:
         # The start point's inside-state (line sensor) and beacon line of sight, shared by every
         # robot built there; the sight is then kept for the last point it was computed at.
         self._line_inside, self._hidden = world.start_facts(self.x, self.y)
-        self._hidden_at = (self.x, self.y)
+        self._hidden_x, self._hidden_y = self.x, self.y
         self._delays = self._make_delays(n_b)
 
     def _make_delays(self, n_beacons: int) -> dict[str, object] | None:
@@ -235,8 +235,8 @@ class Robot:
         if blocked is None:
             # The walls never move: a robot that stands still (stopped, blocked, the registration
             # and STOPPED cycles) sees its beacons as it did, without asking pymunk again.
-            if self._hidden_at != (x, y):
-                self._hidden, self._hidden_at = self.world.beacons_hidden(x, y), (x, y)
+            if x != self._hidden_x or y != self._hidden_y:
+                self._hidden, self._hidden_x, self._hidden_y = self.world.beacons_hidden(x, y), x, y
             blocked = self._hidden
         beacons: list[int | None] = []
         base = 3 + n_ir

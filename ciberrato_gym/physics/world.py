@@ -210,8 +210,13 @@ class World:
     def beacons_hidden(self, x: float, y: float) -> tuple[bool, ...]:
         """Per beacon, whether walls high enough hide it from (x, y) (§5.5): ``segment_blocked``
         with the beacon's ``blocking_filter``, False when no wall is that high."""
-        blocked = self.segment_blocked
-        return tuple(flt is not None and blocked((x, y), (bx, by), flt) for bx, by, flt in self.beacon_sights)
+        # A plain loop: asked every cycle a robot moves, and a generator or a comprehension
+        # (a function of its own before Python 3.12) costs more than the loop.
+        hidden = []
+        point = (x, y)
+        for bx, by, flt in self.beacon_sights:
+            hidden.append(flt is not None and self.segment_blocked(point, (bx, by), flt))
+        return tuple(hidden)
 
     def start_facts(self, x: float, y: float) -> tuple[bool, tuple[bool, ...]]:
         """``inside_any_polygon`` and ``beacons_hidden`` at a robot's start point, memoized.
