@@ -160,6 +160,7 @@ class CiberRatoEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.ir_angles = tuple(float(a) for a in ir_angles)
         self.leds = tuple(leds)
+        self._led_fields = tuple(f"{name}_led" for name in self.leds)  # the Action fields they set
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=1000.0 / p.cycle_time)
         # What gym.make accepts: gym.make(id, **env.unwrapped.config) builds the same env (the
@@ -267,9 +268,9 @@ class CiberRatoEnv(gym.Env):
                 )
             obs, terminated, truncated, info = copy.deepcopy(self._over)  # new objects, as gymnasium asks
             return obs, 0.0, terminated, truncated, {**info, "rewards": {}}
-        act = Action(left=a[0] * MAX_POWER, right=a[1] * MAX_POWER)
-        for name, value in zip(self.leds, a[2:]):
-            setattr(act, f"{name}_led", bool(value > 0))
+        act = Action(a[0] * MAX_POWER, a[1] * MAX_POWER)  # positional: a third of keywords' cost
+        for field, value in zip(self._led_fields, a[2:]):
+            setattr(act, field, value > 0)
         self.sim.queue_action(1, act)
         return None
 
