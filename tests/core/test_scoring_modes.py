@@ -4,6 +4,8 @@ never a guess from a file name (spec §8, §8.1)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -53,9 +55,11 @@ def _lab_files(mode: int) -> tuple[Path, Path, Path]:
 
 
 @pytest.fixture
-def recorded(monkeypatch: pytest.MonkeyPatch) -> dict[int, list[object]]:
+def recorded(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[int, list[object]]]:
     """Every row's factory wrapped to note the scorers it builds, every writer to write a marker,
-    and every default script a version no year uses by default (2309)."""
+    and every default script a version no year uses by default (2309). The reference texts are
+    cached for the table as it is: the cache is emptied for the patched table and after it."""
+    modes.reference_text.cache_clear()
     made: dict[int, list[object]] = {m: [] for m in modes.MODES}
     for mode, row in list(modes.MODES.items()):
 
@@ -66,7 +70,8 @@ def recorded(monkeypatch: pytest.MonkeyPatch) -> dict[int, list[object]]:
 
         writer = None if row.writer is None else (lambda lab, start, _m=mode: f"from the table, mode {_m}\n")
         monkeypatch.setitem(modes.MODES, mode, replace(row, scorer=factory, writer=writer, script="2309"))
-    return made
+    yield made
+    modes.reference_text.cache_clear()
 
 
 @pytest.mark.parametrize("mode", range(8))
