@@ -75,12 +75,13 @@ def fill(template: str, values: Mapping[str, object]) -> str:
 def absolute_paths(command: Sequence[str], base: Path) -> tuple[str, ...]:
     """``command`` with every argument that names an existing file or folder under ``base`` made
     absolute, as the agent runs in another working directory (``./run.sh`` and ``python3 shim.py``
-    keep working)."""
+    keep working). Symbolic links are kept, not followed: ``venv/bin/python`` is a link to the
+    base interpreter, and only through the link does it run in its virtual environment."""
     out = []
     for part in command:
         candidate = base / part
         relative = part and not Path(part).is_absolute() and "{" not in part
-        out.append(str(candidate.resolve()) if relative and candidate.exists() else part)
+        out.append(os.path.abspath(candidate) if relative and candidate.exists() else part)
     return tuple(out)
 
 

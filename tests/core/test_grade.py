@@ -285,3 +285,16 @@ def test_a_stop_while_an_agent_is_started_waits_until_it_is_recorded() -> None:
     finally:
         run._launched()
     assert stopped == [2] and not run._launch["active"] and run._launch["held"] is None
+
+
+def test_a_relative_virtualenv_interpreter_runs_in_its_environment(tmp_path: Path) -> None:
+    """``-- venv/bin/python shim.py``: the agent runs in another folder, so the command's relative
+    paths are made absolute, but through the venv's link (followed, it would be the base interpreter,
+    without the venv's packages: the README's recipe for the slides' agent pins numpy there)."""
+    from ciberrato_gym.grade.agent import absolute_paths
+
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(tmp_path / "venv")], check=True, timeout=120)
+    argv = absolute_paths(("venv/bin/python", "-c", "import sys; print(sys.prefix)"), tmp_path)
+    assert argv[0] == str(tmp_path / "venv" / "bin" / "python")
+    out = subprocess.run(argv, cwd=tmp_path.parent, capture_output=True, text=True, check=True, timeout=60)
+    assert Path(out.stdout.strip()) == tmp_path / "venv"
