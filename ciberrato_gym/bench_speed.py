@@ -56,10 +56,16 @@ def spread(values: Sequence[float]) -> dict[str, float]:
     return {"min": min(values), "median": statistics.median(values), "max": max(values)}
 
 
-def run(env_ids: Sequence[str], steps: int, cartpole_steps: int, repeats: int, resets: int) -> dict[str, Any]:
-    """Measure every env ``repeats`` times, in turn; ratios are to the same repeat's CartPole."""
-    ids = [CARTPOLE, *env_ids]
-    envs = {i: gym.make(i) for i in ids}
+def run(
+    env_ids: Sequence[str], steps: int, cartpole_steps: int, repeats: int, resets: int, fast: bool = False
+) -> dict[str, Any]:
+    """Measure every env ``repeats`` times, in turn; ratios are to the same repeat's CartPole.
+    ``fast``: each CiberRato id also as ``gym.make(id, fast=True)`` (the compiled kernels), named ``id fast``."""
+    made: dict[str, tuple[str, dict[str, Any]]] = {CARTPOLE: (CARTPOLE, {})} | {i: (i, {}) for i in env_ids}
+    if fast:
+        made |= {f"{i} fast": (i, {"fast": True}) for i in env_ids}
+    ids = list(made)
+    envs = {name: gym.make(env_id, **kwargs) for name, (env_id, kwargs) in made.items()}
     actions = {i: draw_actions(envs[i], cartpole_steps if i == CARTPOLE else steps, 1) for i in ids}
     rates: dict[str, list[float]] = {i: [] for i in ids}
     resets_ms: dict[str, list[float]] = {i: [] for i in ids}
@@ -85,10 +91,10 @@ def print_table(result: dict[str, Any], steps: int, cartpole_steps: int, repeats
     print(
         f"{repeats} repeats; {steps:,} steps per CiberRato env, {cartpole_steps:,} for {CARTPOLE}; min / median / max"
     )
-    print(f"{'env':24} {'steps/s':>26} {'× CartPole':>22} {'reset ms':>24}")
+    print(f"{'env':30} {'steps/s':>26} {'× CartPole':>22} {'reset ms':>24}")
     for env_id, r in result["envs"].items():
         rate, ratio, reset = _fmt(r["steps_per_s"], ",.0f"), _fmt(r["ratio"], ".3f"), _fmt(r["reset_ms"], ".3f")
-        print(f"{env_id:24} {rate:>26} {ratio:>22} {reset:>24}")
+        print(f"{env_id:30} {rate:>26} {ratio:>22} {reset:>24}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,12 +105,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--resets", type=int, default=20, help="timed resets per env per repeat")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    ap.add_argument("--fast", action="store_true", help='also each env with fast=True (compiled kernels, extra "fast")')
     args = ap.parse_args(argv)
     for flag in ("steps", "cartpole_steps", "repeats", "resets"):
         if getattr(args, flag) < 1:
             ap.error(f"--{flag.replace('_', '-')} must be at least 1")
     env_ids = args.env or list(DEFAULT_ENVS)
-    result = run(env_ids, args.steps, args.cartpole_steps, args.repeats, args.resets)
+    result = run(env_ids, args.steps, args.cartpole_steps, args.repeats, args.resets, args.fast)
     if args.json:
         print(json.dumps(result))
     else:

@@ -34,3 +34,10 @@ def test_bad_count_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
         bench_speed.main(["--repeats", "0"])
     assert exc.value.code == 2
     assert "--repeats must be at least 1" in capsys.readouterr().err
+
+
+def test_fast_adds_each_env_with_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("numba")
+    args = ["--steps", "3", "--cartpole-steps", "3", "--repeats", "1", "--resets", "1", "--json", "--fast"]
+    assert bench_speed.main([*args, "--env", "CiberRato-C4-v0"]) == 0
+    assert list(json.loads(capsys.readouterr().out)["envs"]) == ["CartPole-v1", "CiberRato-C4-v0", "CiberRato-C4-v0 fast"]
