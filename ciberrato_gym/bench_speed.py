@@ -61,9 +61,10 @@ def run(
 ) -> dict[str, Any]:
     """Measure every env ``repeats`` times, in turn; ratios are to the same repeat's CartPole.
     ``fast``: each CiberRato id also as ``gym.make(id, fast=True)`` (the compiled kernels), named ``id fast``."""
-    made: dict[str, tuple[str, dict[str, Any]]] = {CARTPOLE: (CARTPOLE, {})} | {i: (i, {}) for i in env_ids}
+    made: dict[str, tuple[str, dict[str, Any]]] = {CARTPOLE: (CARTPOLE, {})}
+    made.update({i: (i, {}) for i in env_ids})
     if fast:
-        made |= {f"{i} fast": (i, {"fast": True}) for i in env_ids}
+        made.update({f"{i} fast": (i, {"fast": True}) for i in env_ids})
     ids = list(made)
     envs = {name: gym.make(env_id, **kwargs) for name, (env_id, kwargs) in made.items()}
     actions = {i: draw_actions(envs[i], cartpole_steps if i == CARTPOLE else steps, 1) for i in ids}
