@@ -167,8 +167,11 @@ def _grade_command(out: Path, *extra: str) -> list[str]:
 def test_an_interrupted_campaign_resumes_without_losing_or_repeating_a_run(tmp_path: Path, stop, said) -> None:
     out = tmp_path / "runs.jsonl"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # SIGINT as a terminal's Ctrl-C reaches it, whatever this process inherited (a shell's background
+    # job, e.g. a CI script's `&`, ignores SIGINT, and Python then installs no KeyboardInterrupt).
     proc = subprocess.Popen(_grade_command(out), cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     try:
         end = time.monotonic() + SUBPROCESS_S
         while time.monotonic() < end and proc.poll() is None and not (out.exists() and out.read_text().count("\n")):
