@@ -58,8 +58,8 @@ class BatchLOS:
         cy = self.y0 + (np.arange(self.ny) + 0.5) * CELL
         gx, gy = np.meshgrid(cx, cy)  # row iy, column ix: cell index iy * nx + ix
         centres = np.stack([gx.reshape(-1), gy.reshape(-1)], axis=1)
-        self.beacons = [(b.x, b.y) for b in world.lab.beacons]
-        self.filters = [world.blocking_filter(b.height) for b in world.lab.beacons]
+        self.beacons = [(bx, by) for bx, by, _ in world.beacon_sights]
+        self.filters = [flt for _, _, flt in world.beacon_sights]
         # Per beacon: per cell the candidate edges (left-packed, padded with the NaN edge) and their counts.
         self._tables: list[tuple[np.ndarray, np.ndarray] | None] = []
         for (bx_, by_), flt in zip(self.beacons, self.filters):

@@ -31,7 +31,7 @@ class FastSight:
         self._kernels = fast_kernels
         self.world = world
         beacons = world.lab.beacons
-        self._filters = [world.blocking_filter(b.height) for b in beacons]
+        self._filters = [flt for _, _, flt in world.beacon_sights]
         segments = [s for s in world.space.shapes if isinstance(s, pymunk.Segment)]
         rows = [
             [(s.a.x, s.a.y, s.b.x, s.b.y, s.normal.x, s.normal.y) for s in segments if s.filter.categories & f.mask]

@@ -95,7 +95,6 @@ class _Noise:
 
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
         self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
-        self._drawn = _BLOCK  # rows of this block's normals drawn so far (lazy)
         self._began = False  # a block was begun: a lazy one owes its uniforms at its end
         self._z = self._u = np.empty((0, 0))
         self.z: list[list[float]] = []
@@ -109,7 +108,6 @@ class _Noise:
         if k == 0:
             if self.lazy:
                 self.z = self.rng.standard_normal((_CHUNK, self.n_normal)).tolist()
-                self._drawn = i + _CHUNK
             else:
                 self.z = self._z[i : i + _CHUNK].tolist()
                 self.u = self._u[i : i + _CHUNK].tolist()
@@ -120,7 +118,6 @@ class _Noise:
         if self.lazy:
             if self._began:  # the previous block's normals are all drawn: now its uniforms
                 self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
-            self._drawn = 0
             self.u = _UNUSED
         else:
             self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
@@ -135,8 +132,9 @@ class _Noise:
         self.lazy = False
         if not self._began:  # nothing drawn yet: the next call draws a whole block
             return
-        self._z = np.empty((_BLOCK, self.n_normal))  # rows before self._drawn are used or in self.z
-        self._z[self._drawn :] = self.rng.standard_normal((_BLOCK - self._drawn, self.n_normal))
+        drawn = -(-self.i // _CHUNK) * _CHUNK  # lazily, rows are drawn up to the end of the current chunk
+        self._z = np.empty((_BLOCK, self.n_normal))  # rows before `drawn` are used or in self.z
+        self._z[drawn:] = self.rng.standard_normal((_BLOCK - drawn, self.n_normal))
         self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
         row = self.i - self.i % _CHUNK
         self.u = self._u[row : row + _CHUNK].tolist()
@@ -379,7 +377,7 @@ class Simulator:
         if lone is not None and not others:
             if dists is None and not start:
                 dists = lone.ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
-            if blocked is None and robot.world.lab.beacons:
+            if blocked is None and not start and self.lab.beacons:  # at the start: the world's start facts
                 blocked = lone.hidden_beacons(self.world, robot.x, robot.y)
         if dists is None and start and not others:
             key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
