@@ -17,7 +17,7 @@ import numpy as np
 import pymunk
 
 from .batch_ir import _TOUCH
-from .fast_ir import PerLab, fast_ir, require
+from .fast_ir import FastIR, PerLab, fast_ir, require
 from .world import World
 
 
@@ -46,12 +46,17 @@ class FastSight:
                 self._edges[b, : len(r)] = r
         self._counts = np.array([len(r) for r in rows], dtype=np.intp)
         self._beacons = np.array([(b.x, b.y) for b in beacons], dtype=float).reshape(-1, 2)
+        # The row :meth:`hidden` writes and reads back at once (an np.empty saved per call).
+        self._row = np.empty((1, len(beacons)), dtype=np.intp)
 
     def hidden(self, x: float, y: float) -> list[bool]:
         """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
-        out = np.empty((1, len(self._beacons)), dtype=np.intp)
-        asks = self._kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
-        return self._resolved(out, asks, ((x, y),))[0]
+        out, kernels = self._row, self._kernels
+        asks = kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
+        if asks:
+            return self._resolved(out, asks, ((x, y),))[0]
+        blocked = kernels.BLOCKED  # no ASK: the answers as they are (_resolved's first line, one row)
+        return [a == blocked for a in out[0].tolist()]
 
     def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
         """:meth:`hidden` of each point (a robot's centre): ``BatchLOS.blocked``'s interface."""
@@ -85,11 +90,30 @@ class FastLone:
 
     def __init__(self) -> None:
         require()
+        # The kernels of the last world asked about (a simulator keeps its world): two PerLab
+        # lookups saved per cycle, ~0.8 µs. Not pickled: found again on first use.
+        self._world: World | None = None
+        self._ir: FastIR | None = None
+        self._sight: FastSight | None = None
 
-    @staticmethod
-    def ir_distances(world: World, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
-        return fast_ir(world).robot(x, y, theta, angles)
+    def __getstate__(self) -> dict[str, object]:
+        return {}
 
-    @staticmethod
-    def hidden_beacons(world: World, x: float, y: float) -> list[bool]:
-        return fast_sight(world).hidden(x, y)
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self._world = self._ir = self._sight = None
+
+    def ir_distances(self, world: World, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
+        kernel = self._ir
+        if kernel is None or world is not self._world:
+            kernel = self._bind(world)[0]
+        return kernel.robot(x, y, theta, angles)
+
+    def hidden_beacons(self, world: World, x: float, y: float) -> list[bool]:
+        sight = self._sight
+        if sight is None or world is not self._world:
+            sight = self._bind(world)[1]
+        return sight.hidden(x, y)
+
+    def _bind(self, world: World) -> tuple[FastIR, FastSight]:
+        self._world, self._ir, self._sight = world, fast_ir(world), fast_sight(world)
+        return self._ir, self._sight

@@ -37,7 +37,10 @@ from .world import World
 
 Pose = tuple[float, float, float]
 Point = tuple[float, float]
-REACH = 2.5  # BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex)
+# BatchIR's cull reach for the kernel's per-cell candidates (beyond it: every edge and vertex).
+# 3.0, not 2.5: in the C2-C4 labs a sensor then sweeps every edge half as often; a lone robot's
+# kernel call took 2.6 µs instead of 5.1 (random actions, resets included), C1's 2.6 instead of 2.2.
+REACH = 3.0
 TRIG_HINT = "numba's compiled sin/cos differ from Python's math on this platform: the fast kernel would not be exact"
 SVML_HINT = "numba uses Intel SVML here (its vector maths may differ from libm): set NUMBA_DISABLE_INTEL_SVML=1"
 
@@ -111,6 +114,9 @@ class FastIR(BatchIR):
         self._all_edges = np.ascontiguousarray(edges[:-1])
         self._all_vertices = np.ascontiguousarray(vertices[:-1])
         self._angle_arrays: dict[tuple[float, ...], np.ndarray] = {}
+        # Per mounting, the angles and the output row :meth:`robot` reuses (it copies the row out
+        # at once): an np.empty and a tuple() saved per call, ~0.5 µs of a lone robot's step.
+        self._lone_rows: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray]] = {}
         self._tables = (
             self._geom,
             self._grid,
@@ -154,10 +160,17 @@ class FastIR(BatchIR):
 
     def robot(self, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
         """One lone robot's distances: ``ir_distances(world, x, y, theta, angles)``."""
-        mounts = self._angles(angles)
-        out = np.empty(len(mounts))
+        key = angles if type(angles) is tuple else tuple(angles)  # a robot's ir_angles are a tuple
+        row = self._lone_rows.get(key)
+        if row is None:
+            mounts = self._angles(key)
+            row = self._lone_rows[key] = (mounts, np.empty(len(mounts)))
+        mounts, out = row
         slow = self._kernels.robot(float(x), float(y), float(theta), mounts, self._tables, out, 0)
-        return self._finish(out, slow, ((x, y, theta),), mounts)
+        if slow:
+            return self._finish(out, slow, ((x, y, theta),), mounts)
+        self.last_fallbacks = 0
+        return out.tolist()  # type: ignore[no-any-return]
 
 
 fast_ir: PerLab[FastIR] = PerLab(FastIR)  # FastIR checks require() as it is built

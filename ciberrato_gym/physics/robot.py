@@ -229,8 +229,7 @@ class Robot:
         if dists is None:
             dists = S.ir_distances(self.world, x, y, theta, self.ir_angles, others)
         self.ir_distance = dists
-        ir_value, sigma = S.ir_value, p.obstacle_noise
-        ir = [ir_value(d, sigma * zk) for d, zk in zip(dists, z[2 : 2 + n_ir])]
+        ir = S.ir_values(dists, z[2 : 2 + n_ir], p.obstacle_noise)
         compass = S.compass_value(theta, self._compass_scale * z[2 + n_ir])
         if blocked is None:
             # The walls never move: a robot that stands still (stopped, blocked, the registration
@@ -238,15 +237,10 @@ class Robot:
             if x != self._hidden_x or y != self._hidden_y:
                 self._hidden, self._hidden_x, self._hidden_y = self.world.beacons_hidden(x, y), x, y
             blocked = self._hidden
-        beacons: list[int | None] = []
         base = 3 + n_ir
-        bearing, wrap, value = S.beacon_bearing, S.wrap_once, S.beacon_value
-        scale, aperture = self._beacon_scale, p.beacon_aperture
-        for (bx, by, flt), hidden, zb in zip(self._beacon_sights, blocked, z[base:]):
-            if flt is not None and hidden:
-                beacons.append(None)
-            else:
-                beacons.append(value(wrap(bearing(x, y, bx, by) - theta), scale * zb, aperture))
+        beacons = S.beacon_values(
+            x, y, theta, self._beacon_sights, blocked, z[base:], self._beacon_scale, p.beacon_aperture
+        )
         g = base + len(beacons)
         if p.gps:
             self.gps = (

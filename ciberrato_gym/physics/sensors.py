@@ -112,7 +112,25 @@ def ir_ideal(distance: float) -> float:
 
 def ir_value(distance: float, noise: float) -> float:
     """Reported IR value: round_0.1(1/d + noise), 100 at saturation; no clamping (§5.2)."""
-    return quantize(ir_ideal(distance) + noise, IR_QUANTUM)
+    return ir_values((distance,), (noise,), 1.0)[0]  # σ·z = 1.0·noise is noise, bit for bit
+
+
+_IR_STEPS = 1.0 / IR_QUANTUM  # quantize's s for the IR quantum (the same float it computes)
+
+
+def ir_values(distances: Sequence[float], normals: Sequence[float], sigma: float) -> list[float]:
+    """The reported values of a robot's IR sensors, :func:`ir_value` of each distance with the
+    noise σ·z of its standard normal: the rule's one implementation (§5.2).
+
+    One loop over the sensors with ``ir_ideal`` and ``quantize`` written out: their two calls per
+    sensor cost more than the arithmetic (about 1.5 µs a cycle of 4 sensors here).
+    """
+    steps, floor = _IR_STEPS, math.floor
+    values = []
+    for d, zk in zip(distances, normals):
+        reading = (1.0 / d if d > IR_SATURATION_DISTANCE else IR_SATURATION_VALUE) + sigma * zk  # ir_ideal + noise
+        values.append(floor(steps * reading + 0.5) / steps)  # quantize(reading, IR_QUANTUM)
+    return values
 
 
 # --- compass, GPS, beacons, ground, line --------------------------------------------------------
@@ -128,17 +146,38 @@ def gps_value(coord: float, noise: float, offset: float) -> float:
     return quantize(coord + noise + offset, GPS_QUANTUM)
 
 
-def beacon_bearing(x: float, y: float, bx: float, by: float) -> float:
-    """Bearing to a beacon with the original's special case for equal x (±90°, §5.5)."""
-    if bx == x:
-        return math.pi / 2 if by > y else -math.pi / 2
-    return math.atan2(by - y, bx - x)
+_HALF_PI = math.pi / 2
 
 
-def beacon_value(relative: float, noise_rad: float, aperture: float) -> int | None:
-    """Beacon reading in whole degrees in the robot frame, ``None`` for NotVisible."""
-    v = wrap_once(relative + noise_rad)
-    return round_degrees(v) if abs(v) <= aperture else None
+def beacon_values(
+    x: float,
+    y: float,
+    theta: float,
+    sights: Sequence[tuple[float, float, object]],
+    hidden: Sequence[bool],
+    normals: Sequence[float],
+    scale: float,
+    aperture: float,
+) -> list[int | None]:
+    """A robot's beacon readings (§5.5), in whole degrees in the robot frame, ``None`` for
+    NotVisible: per beacon ``(bx, by, filter)`` of ``World.beacon_sights``, hidden when walls high
+    enough stand between (``hidden``, counted only where the beacon has a filter), else the
+    bearing (the original's ±90° for equal x) relative to θ, wrapped, plus the noise ``scale``·z,
+    wrapped again, visible within ±``aperture``.
+
+    The rule's one implementation: one loop per robot, the bearing inline (a call per beacon
+    saved; with 4 beacons about 1 µs a cycle).
+    """
+    wrap, degrees, atan2 = wrap_once, round_degrees, math.atan2
+    readings: list[int | None] = []
+    for (bx, by, flt), blocked, zb in zip(sights, hidden, normals):
+        if flt is not None and blocked:
+            readings.append(None)
+            continue
+        bearing = (_HALF_PI if by > y else -_HALF_PI) if bx == x else atan2(by - y, bx - x)
+        v = wrap(wrap(bearing - theta) + scale * zb)
+        readings.append(degrees(v) if abs(v) <= aperture else None)
+    return readings
 
 
 def ground_value(x: float, y: float, targets: Sequence[tuple[float, float, float]]) -> int:

@@ -54,24 +54,29 @@ class ObsLayout:
 def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     """The observation dict of one Measures: float32/int8 arrays, ``ground`` and ``collision`` ints.
 
-    Called once per env step: the common case (every sensor sent) takes no per-element loop.
-    Each key's value is the row rule :func:`measures_to_obs_batch` stacks, so both agree.
+    Called once per env step: the common case (every sensor sent) takes no per-element loop but
+    the beacons' one. Each key's value is the row rule :func:`measures_to_obs_batch` stacks, so
+    both agree. Every array is new (an agent may keep an observation across steps).
     """
+    array = np.array  # positional dtypes and a local: ~0.1 µs an array, 4 to 6 arrays a step
     obs: dict[str, Any] = {
-        "ir": np.array(_ir(m.ir, layout.n_ir), dtype=np.float32),
+        "ir": array(_ir(m.ir, layout.n_ir), _F32),
         "ground": _ground(m.ground),
         "collision": _collision(m.collision),
     }
     if layout.compass:
-        obs["compass"] = np.array(_compass(m.compass), dtype=np.float32)
+        obs["compass"] = array(_compass(m.compass), _F32)
     if layout.n_beacons:
         readings, visible = _beacons(m.beacons, m.beacon_sent, layout.n_beacons)
-        obs["beacons"], obs["beacon_visible"] = np.array(readings, dtype=np.float32), np.array(visible, dtype=np.int8)
+        obs["beacons"], obs["beacon_visible"] = array(readings, _F32), array(visible, _I8)
     if layout.gps:
-        obs["gps"] = np.array(_gps(m.gps), dtype=np.float32)
+        obs["gps"] = array(_gps(m.gps), _F32)
     if layout.line:
-        obs["line"] = np.array(_line(m.line), dtype=np.int8)
+        obs["line"] = array(_line(m.line), _I8)
     return obs
+
+
+_F32, _I8 = np.float32, np.int8
 
 
 def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str, np.ndarray]:
@@ -172,4 +177,10 @@ def _beacons(
         flags = sent or (True,) * len(values)
         padded = [v if k < len(flags) and flags[k] else None for k, v in enumerate(values[:n])]
         values = (*padded, *(None,) * (n - len(padded)))
-    return [0.0 if v is None else v for v in values], [v is not None for v in values]
+    # One loop for both lists: two comprehensions cost ~0.5 µs more a step (4 beacons).
+    readings: list[float] = []
+    visible: list[bool] = []
+    for v in values:
+        readings.append(0.0 if v is None else v)
+        visible.append(v is not None)
+    return readings, visible
