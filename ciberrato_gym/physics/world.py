@@ -49,25 +49,57 @@ class _RawQueries:
         try:
             from pymunk._chipmunk import ffi, lib
 
-            self._lib, self._null, self._ptr = lib, ffi.NULL, space._space
+            self._lib, self._null, self._ptr, self._ffi = lib, ffi.NULL, space._space, ffi
             self._seg_info = ffi.new("cpSegmentQueryInfo *")
             self._pt_info = ffi.new("cpPointQueryInfo *")
+            self._structs: dict[pymunk.ShapeFilter, tuple[object, object]] = {}
+            self._no_filter = self._built(_NO_FILTER)
             self.raw = True
         except (ImportError, AttributeError):  # pragma: no cover - other pymunk layouts
             self.raw = False
 
+    def _struct(self, flt: pymunk.ShapeFilter) -> object:
+        """``flt`` as the C struct Chipmunk takes, built once per filter: cffi converts a
+        ShapeFilter's three fields at every call otherwise (~0.4 µs of a 2 µs query). The same
+        field values, so the same query."""
+        return self._no_filter if flt is _NO_FILTER else self._built(flt)  # most queries: no hash
+
+    def _built(self, flt: pymunk.ShapeFilter) -> object:
+        found = self._structs.get(flt)
+        if found is None:
+            owner = self._ffi.new("cpShapeFilter *", tuple(flt))
+            found = self._structs[flt] = (owner, owner[0])  # the owner keeps the struct's memory
+        return found[1]
+
     def first_hit(self, a: Point, b: Point, flt: pymunk.ShapeFilter) -> float | None:
         """Fraction along a→b of the first edge hit, or ``None``."""
         if self.raw:
-            hit = self._lib.cpSpaceSegmentQueryFirst(self._ptr, a, b, 0.0, flt, self._seg_info)
+            hit = self._lib.cpSpaceSegmentQueryFirst(self._ptr, a, b, 0.0, self._struct(flt), self._seg_info)
             return None if hit == self._null else self._seg_info.alpha
         info = self.space.segment_query_first(a, b, 0.0, flt)
         return None if info is None else info.alpha
 
+    def least_hit(self, a: Point, ends: tuple[Point, ...], flt: pymunk.ShapeFilter) -> float:
+        """The least of :meth:`first_hit`'s fractions along a→b over the ``ends`` b, ``inf`` if
+        no segment hits (an IR cone's three rays in one call: ~1 µs a sensor saved)."""
+        best = math.inf
+        if self.raw:
+            query, space, info, null = self._lib.cpSpaceSegmentQueryFirst, self._ptr, self._seg_info, self._null
+            c_flt = self._struct(flt)
+            for b in ends:
+                if query(space, a, b, 0.0, c_flt, info) != null and info.alpha < best:
+                    best = info.alpha
+            return best
+        for b in ends:
+            alpha = self.first_hit(a, b, flt)
+            if alpha is not None and alpha < best:
+                best = alpha
+        return best
+
     def nearest(self, p: Point, max_distance: float, flt: pymunk.ShapeFilter) -> float:
         """Distance to the nearest edge within ``max_distance``, else ``inf``."""
         if self.raw:
-            hit = self._lib.cpSpacePointQueryNearest(self._ptr, p, max_distance, flt, self._pt_info)
+            hit = self._lib.cpSpacePointQueryNearest(self._ptr, p, max_distance, self._struct(flt), self._pt_info)
             return math.inf if hit == self._null else self._pt_info.distance
         info = self.space.point_query_nearest(p, max_distance, flt)
         return math.inf if info is None else info.distance
@@ -194,14 +226,15 @@ class World:
 
     def cone_ray_distance(self, x: float, y: float, angle: float, half_aperture: float) -> float:
         """Nearest edge hit along the three rays at ``angle`` and ``angle ± half_aperture``."""
-        length = self.ray_length
-        first_hit = self._solid.first_hit
-        best = math.inf
-        for phi in (angle, angle + half_aperture, angle - half_aperture):
-            alpha = first_hit((x, y), (x + length * math.cos(phi), y + length * math.sin(phi)), _NO_FILTER)
-            if alpha is not None and alpha * length < best:
-                best = alpha * length
-        return best
+        length, cos, sin = self.ray_length, math.cos, math.sin
+        left, right = angle + half_aperture, angle - half_aperture
+        ends = (
+            (x + length * cos(angle), y + length * sin(angle)),
+            (x + length * cos(left), y + length * sin(left)),
+            (x + length * cos(right), y + length * sin(right)),
+        )
+        # min over the rays of alpha·L is (min alpha)·L: a product by L > 0 keeps the order.
+        return self._solid.least_hit((x, y), ends, _NO_FILTER) * length
 
     def segment_blocked(self, a: Point, b: Point, flt: pymunk.ShapeFilter | None = None) -> bool:
         """Whether the segment a→b crosses a solid wall edge (selected by ``flt``)."""
