@@ -87,8 +87,10 @@ class _RawQueries:
             query, space, info, null = self._lib.cpSpaceSegmentQueryFirst, self._ptr, self._seg_info, self._null
             c_flt = self._struct(flt)
             for b in ends:
-                if query(space, a, b, 0.0, c_flt, info) != null and info.alpha < best:
-                    best = info.alpha
+                if query(space, a, b, 0.0, c_flt, info) != null:
+                    alpha = info.alpha  # one read of the struct field (cffi builds a float per read)
+                    if alpha < best:
+                        best = alpha
             return best
         for b in ends:
             alpha = self.first_hit(a, b, flt)
