@@ -97,7 +97,7 @@ class FastLone:
         self._sight: FastSight | None = None
 
     def __getstate__(self) -> dict[str, object]:
-        return {}
+        return {"bound": False}  # not empty: every pickle protocol then calls __setstate__
 
     def __setstate__(self, state: dict[str, object]) -> None:
         self._world = self._ir = self._sight = None
