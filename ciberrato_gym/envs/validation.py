@@ -119,17 +119,23 @@ def check_action(action: Any, n: int) -> list[float]:
     Refused with a ``ValueError`` naming what is wrong: another shape (``(3, 1)``), text,
     complex numbers (numpy would drop their imaginary part), NaN or infinity.
     """
-    if isinstance(action, (str, bytes)):
+    if type(action) is np.ndarray:  # the common case (a Box sample): nothing to convert
+        array = action
+    elif isinstance(action, (str, bytes)):
         raise ValueError(f"action must be {n} numbers (shape ({n},)), got text {action!r}")
-    try:
-        array = np.asarray(action)
-    except ValueError:  # ragged nesting
-        raise ValueError(f"action must be {n} numbers (shape ({n},)), got {action!r}") from None
-    if array.dtype.kind not in "iuf":
-        raise ValueError(f"action must hold real numbers, got dtype {array.dtype} ({action!r})")
+    else:
+        try:
+            array = np.asarray(action)
+        except ValueError:  # ragged nesting
+            raise ValueError(f"action must be {n} numbers (shape ({n},)), got {action!r}") from None
+    dtype = array.dtype
+    if dtype.kind not in "iuf":
+        raise ValueError(f"action must hold real numbers, got dtype {dtype} ({action!r})")
     if array.shape != (n,):
         raise ValueError(f"action must have shape ({n},), got shape {array.shape}")
-    values = array.astype(np.float64).tolist()
+    # float16/32/64 widen to Python floats exactly as astype(float64) would: tolist() alone
+    # is a fifth of the cost (~1 us a step); integers still become floats.
+    values = array.tolist() if dtype.char in "efd" else array.astype(np.float64).tolist()
     if not all(map(math.isfinite, values)):
         raise ValueError(f"action contains NaN or infinity: {values}")
     return values

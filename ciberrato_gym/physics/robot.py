@@ -29,6 +29,11 @@ class RobotState(str, Enum):
     REMOVED = "Removed"
 
 
+# The states whose poses commit (§2.4), once: a set built at import, as an Enum member looked
+# up through its class costs ~0.2 µs in Python 3.11 (twice per robot per cycle otherwise).
+_MOVING = frozenset((RobotState.RUNNING, RobotState.RETURNING))
+
+
 @dataclass
 class Action:
     """The fields of one ``<Actions>`` datagram; ``None`` leaves the current value (§9.3)."""
@@ -41,6 +46,8 @@ class Action:
     requests: tuple[str, ...] = ()
     say: str | None = None
 
+
+_cos, _sin, _wrap_once = math.cos, math.sin, S.wrap_once  # globals: one lookup each per call
 
 _SCORE_MASK = (1 << SCORE_BITS) - 1
 _SCORE_SIGN = 1 << (SCORE_BITS - 1)
@@ -173,7 +180,7 @@ class Robot:
     @property
     def blocked(self) -> bool:
         """Finished or stopped robots do not commit their poses (§2.4)."""
-        return self.state is not RobotState.RUNNING and self.state is not RobotState.RETURNING
+        return self.state not in _MOVING
 
     def apply(self, action: Action, max_requests: int) -> list[str]:
         """Merge one datagram's fields; returns the sensor requests that were dropped."""
@@ -205,13 +212,13 @@ class Robot:
         out_r = self.right.update(z_right)
         theta = self.theta
         self.lin = lin = (out_l + out_r) / 2.0
-        self.nx = self.x + lin * math.cos(theta)
-        self.ny = self.y + lin * math.sin(theta)
-        self.ntheta = S.wrap_once(theta + (out_r - out_l) / WHEEL_BASE)
+        self.nx = self.x + lin * _cos(theta)
+        self.ny = self.y + lin * _sin(theta)
+        self.ntheta = _wrap_once(theta + (out_r - out_l) / WHEEL_BASE)
 
     def commit(self) -> None:
         """Commit the candidate pose, or only its rotation after a collision (§4)."""
-        if self.blocked:
+        if self.state not in _MOVING:  # self.blocked, without a property call (~0.1 µs a cycle)
             return
         if not self.collided:
             self.x, self.y = self.nx, self.ny

@@ -45,6 +45,17 @@ class SimState(str, Enum):
 
 # The states EndLed ends (§2.4): a frozenset, so the test each cycle is one hash lookup.
 _FINISHABLE = frozenset((RobotState.RUNNING, RobotState.RETURNING, RobotState.WAITING))
+# The states a cycle tests, as module names: in Python 3.11 ``RobotState.RUNNING`` is a lookup
+# through the Enum's class (~0.2 µs), a global ~0.02; a cycle tests a dozen of them.
+_R_REMOVED, _R_RUNNING, _R_FINISHED, _R_STOPPED = (
+    RobotState.REMOVED,
+    RobotState.RUNNING,
+    RobotState.FINISHED,
+    RobotState.STOPPED,
+)
+
+
+_RUNNING, _FINISHED = SimState.RUNNING, SimState.FINISHED  # as the robot states above
 
 
 class RegistrationError(ValueError):
@@ -295,7 +306,7 @@ class Simulator:
     def step_motion(self) -> Cycle:
         """Phase A of a cycle: this cycle's actions, every robot's noise draws (in robot order,
         always the same count), and if running the move, the collisions and the commit."""
-        robots = [r for r in self.robots.values() if r.state is not RobotState.REMOVED]
+        robots = [r for r in self.robots.values() if r.state is not _R_REMOVED]
         pending, noise, max_requests = self._pending, self._noise, self.params.n_requests_per_cycle
         draws = {}
         for robot in robots:  # the draws never depend on the actions: one pass, in robot order
@@ -311,10 +322,9 @@ class Simulator:
                         robot.received_returning_led = True
                 actions.clear()
             draws[rid] = noise[rid].next()
-        if self.state is SimState.RUNNING:
+        if self.state is _RUNNING:
             self.time += 1
-            for robot in robots:
-                z = draws[robot.id][0]
+            for robot, (z, _) in zip(robots, draws.values()):  # draws: filled in robot order
                 robot.compute_next_position(z[0], z[1])
             self._check_collisions(robots)
             for robot in robots:
@@ -351,15 +361,17 @@ class Simulator:
         """Phase C: messages, collision counts and the live score, then the robot states."""
         robots = cycle.robots
         self._deliver_messages(robots)
-        if self.state is SimState.RUNNING:
+        if self.state is _RUNNING:
+            scorer = self.scorer
             for robot in robots:
+                score = robot.score
                 # A finished robot's score and collision count are frozen (§8.5.2, §8.6).
-                if robot.state is not RobotState.FINISHED:
+                if robot.state is not _R_FINISHED:
                     started = robot.update_collision_count()
-                    if self.scorer is not None:
-                        self.scorer.update(self, robot, started)
-                    robot.score.collisions = robot.collisions
-                robot.score.collision = robot.collided
+                    if scorer is not None:
+                        scorer.update(self, robot, started)
+                    score.collisions = robot.collisions
+                score.collision = robot.collided
         self._update_state(robots)
 
     def _sense(
@@ -390,9 +402,9 @@ class Simulator:
         robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists, blocked)
 
     def _check_collisions(self, robots: list[Robot]) -> None:
-        edge_distance = self.world.edge_distance
+        edge_within = self.world.edge_within
         for robot in robots:
-            robot.collided = robot.collided_wall = edge_distance(robot.nx, robot.ny, ROBOT_RADIUS) < ROBOT_RADIUS
+            robot.collided = robot.collided_wall = edge_within(robot.nx, robot.ny, ROBOT_RADIUS)
             robot.collided_robot = False
         if not self.robot_collisions or len(robots) < 2:
             return
@@ -405,7 +417,11 @@ class Simulator:
             robot.collided |= robot.collided_robot
 
     def _deliver_messages(self, robots: list[Robot]) -> None:
-        senders = [r for r in robots if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH]
+        # A loop, not a comprehension: no function frame in the common cycle where nobody spoke.
+        senders = []
+        for r in robots:
+            if r.say is not None and len(r.say) <= MESSAGE_MAX_LENGTH:
+                senders.append(r)
         if not senders:  # the common cycle: nobody spoke, everyone hears nothing
             for robot in robots:
                 robot.messages = ()
@@ -418,17 +434,18 @@ class Simulator:
             )
 
     def _update_state(self, robots: list[Robot]) -> None:
-        if self.state is SimState.RUNNING and self.params.sim_time > 0 and self.time >= self.params.sim_time:
-            self.state = SimState.FINISHED
+        sim_time = self.params.sim_time
+        if self.state is _RUNNING and sim_time > 0 and self.time >= sim_time:
+            self.state = _FINISHED
         rule = self._state_rule
-        finished = self.state is SimState.FINISHED
+        finished = self.state is _FINISHED
         for robot in robots:
-            if rule is not None and robot.state is RobotState.RUNNING and not robot.end_led:
+            if rule is not None and robot.state is _R_RUNNING and not robot.end_led:
                 rule(self, robot)
             if robot.end_led and robot.state in _FINISHABLE:
-                robot.state = RobotState.FINISHED
-            elif finished and robot.state is not RobotState.FINISHED:
-                robot.state = RobotState.STOPPED
+                robot.state = _R_FINISHED
+            elif finished and robot.state is not _R_FINISHED:
+                robot.state = _R_STOPPED
 
     # --- what a robot is told --------------------------------------------------------------------
 

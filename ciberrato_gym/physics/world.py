@@ -52,6 +52,8 @@ class _RawQueries:
             self._lib, self._null, self._ptr = lib, ffi.NULL, space._space
             self._seg_info = ffi.new("cpSegmentQueryInfo *")
             self._pt_info = ffi.new("cpPointQueryInfo *")
+            # The no-filter as a C struct: cffi converts a ShapeFilter tuple anew per call (~0.6 µs).
+            self._no_filter = ffi.new("cpShapeFilter *", tuple(pymunk.ShapeFilter()))[0]
             self.raw = True
         except (ImportError, AttributeError):  # pragma: no cover - other pymunk layouts
             self.raw = False
@@ -67,13 +69,18 @@ class _RawQueries:
     def nearest(self, p: Point, max_distance: float, flt: pymunk.ShapeFilter) -> float:
         """Distance to the nearest edge within ``max_distance``, else ``inf``."""
         if self.raw:
-            hit = self._lib.cpSpacePointQueryNearest(self._ptr, p, max_distance, flt, self._pt_info)
+            c_flt = self._no_filter if flt is _NO_FILTER else flt
+            hit = self._lib.cpSpacePointQueryNearest(self._ptr, p, max_distance, c_flt, self._pt_info)
             return math.inf if hit == self._null else self._pt_info.distance
         info = self.space.point_query_nearest(p, max_distance, flt)
         return math.inf if info is None else info.distance
 
 
 _NO_FILTER = pymunk.ShapeFilter()
+# World.edge_within: how far beyond the asked distance its query looks for clear room, and the
+# margin kept from it (far above a distance's rounding error, ~1e-14 in a lab of 30 units).
+_CLEAR_REACH = 1.0
+_CLEAR_MARGIN = 1e-9
 
 
 class World:
@@ -126,6 +133,7 @@ class World:
         )
         self.target_discs: tuple[tuple[float, float, float], ...] = tuple((t.x, t.y, t.radius) for t in lab.targets)
         self._start_facts: dict[tuple[float, float], tuple[bool, tuple[bool, ...]]] = {}
+        self._clear = (0.0, 0.0, 0.0, -1.0)  # edge_within's last clear disc: x, y, distance, room²
 
     @property
     def outline_space(self) -> pymunk.Space:
@@ -184,6 +192,28 @@ class World:
     def edge_distance(self, x: float, y: float, max_distance: float) -> float:
         """Distance from (x, y) to the nearest solid wall edge, ``inf`` beyond ``max_distance``."""
         return self._solid.nearest((x, y), max_distance, _NO_FILTER)
+
+    def edge_within(self, x: float, y: float, distance: float) -> bool:
+        """Whether a solid wall edge lies nearer than ``distance``: ``edge_distance(x, y, distance)
+        < distance`` (the bumper's test, §4), without pymunk inside the last clear disc.
+
+        A query that finds the nearest edge at ``d >= distance`` (looking ``_CLEAR_REACH`` further)
+        proves every point within ``d - distance`` of it clear; the next point asked (a robot
+        moves at most 0.15 a cycle) usually lies there. The margin keeps the answer the query's
+        own, bit for bit: pymunk's distance at those points exceeds ``distance`` by far more
+        than its rounding (tests/core/test_world.py). ~0.2 µs instead of ~1.5 (cold: ~7).
+        """
+        cx, cy, cd, room = self._clear
+        dx, dy = x - cx, y - cy
+        if cd == distance and dx * dx + dy * dy < room:
+            return False
+        reach = distance + _CLEAR_REACH
+        d = self._solid.nearest((x, y), reach, _NO_FILTER)
+        if d < distance:
+            return True
+        r = min(d, reach) - distance - _CLEAR_MARGIN
+        self._clear = (x, y, distance, r * r if r > 0.0 else -1.0)
+        return False
 
     def ray_distance(self, x: float, y: float, angle: float, flt: pymunk.ShapeFilter | None = None) -> float:
         """Distance along the ray from (x, y) at ``angle`` to the first solid wall edge."""

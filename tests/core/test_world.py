@@ -63,6 +63,25 @@ def test_edge_distance_is_the_plain_geometry_distance() -> None:
             assert world.edge_distance(x, y, 2.0) == pytest.approx(expected, abs=1e-12)
 
 
+def test_edge_within_answers_as_the_edge_distance_query_along_a_walk() -> None:
+    """The bumper's test (§4) with its clear-disc shortcut: the same answer as
+    ``edge_distance(x, y, R) < R`` at every point of random walks (steps up to 0.15, as a robot
+    moves), hugging walls too, for both query paths."""
+    lab = make_lab(BODY)
+    rng = np.random.default_rng(3)
+    for world in (World(lab), World(lab, raw_queries=False)):
+        for start in ((3.4, 5.0), (8.0, 5.0), (13.5, 3.0), (1.0, 1.0)):
+            x, y = start
+            for step in rng.uniform(-0.15, 0.15, (400, 2)):
+                x, y = x + float(step[0]), y + float(step[1])
+                for radius in (0.5, 0.3):
+                    assert world.edge_within(x, y, radius) == (world.edge_distance(x, y, radius) < radius)
+        # On the boundary: exactly R from an edge is not within R, a hair nearer is.
+        world.edge_within(3.0, 5.0, 0.5)  # a clear disc around (3, 5), the wall at x = 4
+        assert world.edge_within(3.5, 5.0, 0.5) == (world.edge_distance(3.5, 5.0, 0.5) < 0.5)
+        assert world.edge_within(math.nextafter(3.5, 4.0), 5.0, 0.5)
+
+
 def test_a_whole_noisy_episode_is_the_same_on_either_path() -> None:
     lab_path, grid_path, param_path = preset()
     lab, grid, params = parse_lab(lab_path), parse_grid(grid_path), parse_params(param_path)
