@@ -20,7 +20,7 @@ from ..physics.robot import Robot, RobotState
 from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
-from ..scoring.grading import grade_episode
+from ..scoring.grading import Point, episode_grade
 from . import validation as check
 
 if TYPE_CHECKING:  # pygame and PIL load only when rendering
@@ -34,6 +34,8 @@ LED_CHANNELS = ("end", "returning", "visiting")
 IR_LOW, IR_HIGH = -10.0, 110.0  # 1/d + noise: saturation 100, small negatives possible (§5.2)
 GPS_LOW, GPS_HIGH = -100.0, 1200.0  # positions plus an offset in [0, 1000)
 TRAIL_LENGTH = 6000  # more than SimTime: the whole run stays visible
+# Enum members read each step, as module names (a lookup through the Enum class: ~0.2 µs in 3.11).
+_FINISHED, _SIM_FINISHED = RobotState.FINISHED, SimState.FINISHED
 
 
 def load_lab(lab: PathOrLab) -> Lab:
@@ -160,7 +162,7 @@ class CiberRatoEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.ir_angles = tuple(float(a) for a in ir_angles)
         self.leds = tuple(leds)
-        self._led_fields = tuple(f"{name}_led" for name in self.leds)  # the Action fields they set
+        self._led_index = _led_index(self.leds)
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=1000.0 / p.cycle_time)
         # What gym.make accepts: gym.make(id, **env.unwrapped.config) builds the same env (the
@@ -268,9 +270,15 @@ class CiberRatoEnv(gym.Env):
                 )
             obs, terminated, truncated, info = copy.deepcopy(self._over)  # new objects, as gymnasium asks
             return obs, 0.0, terminated, truncated, {**info, "rewards": {}}
-        act = Action(a[0] * MAX_POWER, a[1] * MAX_POWER)  # positional: a third of keywords' cost
-        for field, value in zip(self._led_fields, a[2:]):
-            setattr(act, field, value > 0)
+        end, returning, visiting = self._led_index
+        # Positional, every field at once: a third of keywords' cost, a fourth of setattr's.
+        act = Action(
+            a[0] * MAX_POWER,
+            a[1] * MAX_POWER,
+            a[end] > 0 if end else None,
+            a[returning] > 0 if returning else None,
+            a[visiting] > 0 if visiting else None,
+        )
         self.sim.queue_action(1, act)
         return None
 
@@ -281,17 +289,23 @@ class CiberRatoEnv(gym.Env):
         robot = self.robot
         self.trail.append((robot.x, robot.y))
         terminated = self._terminated()
-        truncated = self.sim.state is SimState.FINISHED and not terminated
+        truncated = not terminated and self.sim.state is _SIM_FINISHED
+        ended = terminated or truncated
         info = self._info()
-        official = self.official_scores() if terminated or truncated else None
+        official = self.official_scores() if ended else None
         terms = self._reward_terms(official)
-        reward = float(sum([self.reward_weights[name] * value for name, value in terms.items()]))  # a list: faster
+        # A loop, not sum() over a comprehension (a function frame, ~1 µs cold): the same
+        # additions in the same order from 0.0, so the same float.
+        weights, reward = self.reward_weights, 0.0
+        for name, value in terms.items():
+            reward += weights[name] * value
+        reward = float(reward)  # a task's numpy term would make it numpy
         info["rewards"] = terms
         if official is not None:
             info["official"] = official
         if self.render_mode == "human":
             self.render()
-        if not (terminated or truncated):
+        if not ended:
             return self._obs() if obs else None, reward, terminated, truncated, info
         observation = self._obs()
         self._over = (observation, terminated, truncated, info)
@@ -308,7 +322,7 @@ class CiberRatoEnv(gym.Env):
 
     def _terminated(self) -> bool:
         """The episode's natural end: the robot sent Finish (EndLed) and finished (§2.4)."""
-        return self.robot.state is RobotState.FINISHED
+        return self.robot.state is _FINISHED
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         """This cycle's named reward terms (weighted by ``reward_weights``); none in the base env."""
@@ -320,17 +334,12 @@ class CiberRatoEnv(gym.Env):
 
     def official_scores(self) -> dict[str, Any]:
         """The grade every challenge shares (finished, finished at the start, collisions, cycles)."""
-        return grade_episode(**self._grade_facts())
+        return episode_grade(*self._grade_facts())
 
-    def _grade_facts(self) -> dict[str, Any]:
+    def _grade_facts(self) -> tuple[bool, Point, Point, int, int]:
+        """``grade_episode``'s first arguments, in its order: finished, position, start, collisions, cycles."""
         robot = self.robot
-        return {
-            "finished": robot.state is RobotState.FINISHED,
-            "position": (robot.x, robot.y),
-            "start": self.start_xy,
-            "collisions": robot.collisions,
-            "cycles": self.sim.time,
-        }
+        return robot.state is _FINISHED, (robot.x, robot.y), self.start_xy, robot.collisions, self.sim.time
 
     def _obs(self) -> dict[str, Any]:
         """What the server would send this robot now, as the observation space lays it out:
@@ -379,6 +388,14 @@ class CiberRatoEnv(gym.Env):
         if self._window is not None:
             self._window.close()
             self._window = None
+
+
+def _led_index(leds: Sequence[str]) -> tuple[int, int, int]:
+    """Per channel of ``LED_CHANNELS`` (the order of Action's LED fields), the action index that
+    sets it, 0 for none (index 0 is the left motor); a channel named twice: its last index."""
+    index = {name: 2 + k for k, name in enumerate(leds)}
+    end, returning, visiting = (index.get(name, 0) for name in LED_CHANNELS)
+    return end, returning, visiting
 
 
 def _fast_lone() -> LoneSensing:

@@ -42,7 +42,7 @@ from ..formats.lab import Lab
 from ..physics.simulator import Scorer
 from ..resources import DEFAULT_YEAR, challenge, challenge_base, preset
 from ..scoring.cells import Cell, cell_of
-from ..scoring.grading import grade_episode, map_ratio, year_script
+from ..scoring.grading import episode_grade, map_ratio, year_script
 from ..scoring.modes import MAPPING, MODES, PLANNING, SCORING_MODES, LapCounter, make_scorer, reference_text
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -206,13 +206,14 @@ class ChallengeEnv(CiberRatoEnv):
         return {"explore": explore, "target": target, "collision": float(collisions)}
 
     def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
-        return grade_episode(
-            **self._grade_facts(),
-            map_reference=map_reference,
-            path_reference=path_reference,
-            map_text=self._submitted.get("map"),
-            path_text=self._submitted.get("path"),
-            script=self.script,
+        submitted = self._submitted
+        return episode_grade(
+            *self._grade_facts(),
+            map_reference,
+            path_reference,
+            submitted.get("map"),
+            submitted.get("path"),
+            self.script,
         )
 
     # --- references (built on first use, the lab never changes) -------------------------------
@@ -464,7 +465,8 @@ class C4Env(ChallengeEnv):
         return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._graded_files(self.reference_planning, self.reference_planning)
+        planning = self.reference_planning
+        return self._graded_files(planning, planning)
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         terms = self._exploration_terms()

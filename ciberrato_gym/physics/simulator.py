@@ -306,7 +306,10 @@ class Simulator:
     def step_motion(self) -> Cycle:
         """Phase A of a cycle: this cycle's actions, every robot's noise draws (in robot order,
         always the same count), and if running the move, the collisions and the commit."""
-        robots = [r for r in self.robots.values() if r.state is not _R_REMOVED]
+        robots = []  # a loop, not a comprehension: no function frame (~0.3 µs)
+        for r in self.robots.values():
+            if r.state is not _R_REMOVED:
+                robots.append(r)
         pending, noise, max_requests = self._pending, self._noise, self.params.n_requests_per_cycle
         draws = {}
         for robot in robots:  # the draws never depend on the actions: one pass, in robot order

@@ -60,6 +60,9 @@ if TYPE_CHECKING:
     from ..physics.simulator import Simulator
 
 
+_RETURNING = RobotState.RETURNING  # read every cycle: a global, not the Enum's ~0.2 µs class lookup
+
+
 def float32(value: float) -> float:
     """Round to single precision (the simulator's graph distances are floats)."""
     return struct.unpack("f", struct.pack("f", value))[0]
@@ -137,12 +140,11 @@ class CompetitiveScorer:
             run = self._runs[robot.id]
         if collision_started:
             run.penalty += collision_penalty(robot, self.params)
-        if robot.state is RobotState.RETURNING:
-            score = self._returning(sim, robot, run)
-        else:
-            score = self._running(sim, robot, run)
-        robot.score.score = signed_score(score)
-        robot.score.visited_mask = run.mask
+        returning = robot.state is _RETURNING
+        score = self._returning(sim, robot, run) if returning else self._running(sim, robot, run)
+        info = robot.score
+        info.score = signed_score(score)
+        info.visited_mask = run.mask
 
     def update_state(self, sim: Simulator, robot: Robot) -> None:
         """Mode 0: ReturningLed ends the run, or starts the return from a target once all are visited."""
@@ -155,18 +157,20 @@ class CompetitiveScorer:
 
     def _running(self, sim: Simulator, robot: Robot, run: _Run) -> int:
         score = run.penalty
-        in_target = first_target(self._discs, robot.x, robot.y)
-        ready = in_target >= 0 and all(run.visited)
-        if robot.end_led and ready:
+        # Which target the robot stands in matters only with an LED on: ready (every target
+        # visited, standing in one) is asked only then, in the cheaper order (~1 µs a cycle).
+        end_led, returning_led = robot.end_led, robot.returning_led
+        ready = (end_led or returning_led) and all(run.visited) and first_target(self._discs, robot.x, robot.y) >= 0
+        if end_led and ready:
             self._start_return(sim, robot, run)
             robot.score.arrival_time = sim.time
             score = run.penalty + self._distance_term(robot, run)
-        elif robot.returning_led and ready:
+        elif returning_led and ready:
             self._start_return(sim, robot, run)
             run.penalty -= COMPETITIVE_TARGET_PENALTY
             score = run.penalty + self._distance_term(robot, run)
         elif robot.visiting_led:
-            self._visit(run, in_target)
+            self._visit(run, first_target(self._discs, robot.x, robot.y))
             score = COMPETITIVE_VISIT_SCORE + run.penalty
         if not any(run.visited):
             robot.score.arrival_time = sim.time

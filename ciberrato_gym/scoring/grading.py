@@ -91,12 +91,48 @@ def grade_episode(
     ``collisions`` and ``cycles``; the map keys when ``map_reference`` is given (C2, C4), the
     path keys when ``path_reference`` (the ``planning.out`` text) is given (C3, C4), and then
     ``script``, the name of the scoring-script version that graded them."""
+    return episode_grade(
+        finished, position, start, collisions, cycles, map_reference, path_reference, map_text, path_text, script
+    )
+
+
+def episode_grade(
+    finished: bool,
+    position: Point,
+    start: Point,
+    collisions: int,
+    cycles: int,
+    map_reference: str | None = None,
+    path_reference: str | None = None,
+    map_text: str | None = None,
+    path_text: str | None = None,
+    script: str | None = None,
+) -> dict[str, Any]:
+    """:func:`grade_episode` with positional arguments: the env grades every episode's end
+    with it (ten keyword arguments cost ~2 µs more a call)."""
     grade: dict[str, Any] = {
         "finished": bool(finished),
         "finished_at_start": finished_at_start(finished, position, start),
         "collisions": int(collisions),
         "cycles": int(cycles),
     }
+    if map_reference is not None or path_reference is not None:
+        grade.update(_file_grades(map_reference, path_reference, map_text, path_text, script))
+    return grade
+
+
+@lru_cache(maxsize=64)
+def _file_grades(
+    map_reference: str | None,
+    path_reference: str | None,
+    map_text: str | None,
+    path_text: str | None,
+    script: str | None,
+) -> dict[str, Any]:
+    """:func:`grade_episode`'s file keys: a pure function of the texts, so kept for the next
+    episode (a task grades the same references, mostly with nothing handed in, at every end:
+    ~3 µs an episode). The caller copies the items out; the dict itself is never handed on."""
+    grade: dict[str, Any] = {}
     if map_reference is not None:
         grade.update(map_grade(map_reference, map_text, script))
     if path_reference is not None:
