@@ -352,13 +352,13 @@ class CiberRatoEnv(gym.Env):
         return measures_to_obs(self.sim.measures(self.robot.id), layout)
 
     def _info(self) -> dict[str, Any]:
-        r = self.robot
+        r, sim = self.robot, self.sim
         return {
-            "time": self.sim.time,
+            "time": sim.time,
             "pose": (r.x, r.y, math.degrees(r.theta)),
             "collisions": r.collisions,
             "collision": r.collided,
-            "gps_offset": self.sim.gps_offset,
+            "gps_offset": sim.gps_offset,
             **self._task_info(),
         }
 

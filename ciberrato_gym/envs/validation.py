@@ -113,6 +113,9 @@ def check_scoring(scoring: Any, modes: Sequence[int]) -> int | None:
     return int(scoring)
 
 
+_FLOAT32 = np.dtype(np.float32)  # a Box action's dtype (numpy's builtin dtypes are singletons)
+
+
 def check_action(action: Any, n: int) -> list[float]:
     """A ``step`` action: ``n`` finite real numbers, shape ``(n,)`` (a list, tuple or array).
 
@@ -136,6 +139,9 @@ def check_action(action: Any, n: int) -> list[float]:
     # float16/32/64 widen to Python floats exactly as astype(float64) would: tolist() alone
     # is a fifth of the cost (~1 us a step); integers still become floats.
     values = array.tolist() if dtype.char in "efd" else array.astype(np.float64).tolist()
-    if not all(map(math.isfinite, values)):
+    # A sum of float32 values cannot overflow a double: it is finite iff they all are (NaN and
+    # ±inf carry through), at half the cost of testing each.
+    finite = math.isfinite(sum(values)) if dtype is _FLOAT32 else all(map(math.isfinite, values))
+    if not finite:
         raise ValueError(f"action contains NaN or infinity: {values}")
     return values

@@ -34,7 +34,7 @@ class RobotState(str, Enum):
 _MOVING = frozenset((RobotState.RUNNING, RobotState.RETURNING))
 
 
-@dataclass
+@dataclass(slots=True)  # slots: the env builds one every step, a quarter cheaper
 class Action:
     """The fields of one ``<Actions>`` datagram; ``None`` leaves the current value (§9.3)."""
 

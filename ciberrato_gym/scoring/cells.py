@@ -37,7 +37,7 @@ def cell_centre(cell: Cell) -> tuple[float, float]:
 
 def same_cell(a: tuple[float, float], b: tuple[float, float]) -> bool:
     """Whether two points lie in the same cell (e.g. "finished at the start", §8.4)."""
-    return cell_of(*a) == cell_of(*b)
+    return cell_of(a[0], a[1]) == cell_of(b[0], b[1])  # not cell_of(*a): unpacking costs a third more
 
 
 def relative_cell(dx: float, dy: float) -> Cell:
