@@ -221,9 +221,10 @@ class ChallengeEnv(CiberRatoEnv):
     def _reference(self, name: str) -> str:
         """Reference file ``name`` of this lab and start in the mode's map kind (the table of modes):
         the cell years' form (§8.2–8.3) or, in the line modes, the line years' (§8.5.6)."""
-        if name not in self._references:
-            self._references[name] = reference_text(self.maps, name, self.lab, self.start_xy)
-        return self._references[name]
+        text = self._references.get(name)  # read at every episode's end: one lookup
+        if text is None:
+            text = self._references[name] = reference_text(self.maps, name, self.lab, self.start_xy)
+        return text
 
     @property
     def reference_map(self) -> str:

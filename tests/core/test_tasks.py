@@ -93,6 +93,24 @@ def test_submit_after_the_end_grades_the_files() -> None:
     assert not official["path_submitted"] and official["path_score"] == 0
 
 
+def test_each_episode_end_has_its_own_grade_of_the_files() -> None:
+    """The files' grade is the same at every end with the same files (kept between episodes,
+    §8.2–8.4), yet each info["official"] is a dict of its own: changing one changes no other."""
+    env = gym.make(TASK_IDS[3], noise_free=True)
+    finish = np.array([0.0, 0.0, 1.0], dtype=np.float32)
+    grades = []
+    for submitted in (False, True, False):
+        env.reset(seed=0)
+        if submitted:
+            env.unwrapped.submit(map_text=env.unwrapped.reference_planning)
+        grades.append(env.step(finish)[4]["official"])
+    assert grades[0] == grades[2] and not grades[0]["map_submitted"]
+    assert grades[1]["map_submitted"] and grades[1]["map_score"] == grades[1]["map_max"] > 0
+    grades[0]["map_score"] = -1.0
+    env.reset(seed=0)
+    assert env.step(finish)[4]["official"] == grades[2]
+
+
 def test_c4_finish_outside_the_start_cell_is_not_at_start() -> None:
     """§8.4: return to the start and Finish; the start is (3, 11) in cell (1, 5) (§1 truncation)."""
     env = gym.make(TASK_IDS[3], noise_free=True)
