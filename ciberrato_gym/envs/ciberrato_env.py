@@ -20,7 +20,7 @@ from ..physics.robot import Robot, RobotState
 from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
-from ..scoring.grading import Point, episode_grade
+from ..scoring.grading import Point, grade_episode
 from . import validation as check
 
 if TYPE_CHECKING:  # pygame and PIL load only when rendering
@@ -334,7 +334,7 @@ class CiberRatoEnv(gym.Env):
 
     def official_scores(self) -> dict[str, Any]:
         """The grade every challenge shares (finished, finished at the start, collisions, cycles)."""
-        return episode_grade(*self._grade_facts())
+        return grade_episode(*self._grade_facts())
 
     def _grade_facts(self) -> tuple[bool, Point, Point, int, int]:
         """``grade_episode``'s first arguments, in its order: finished, position, start, collisions, cycles."""

@@ -42,7 +42,7 @@ from ..formats.lab import Lab
 from ..physics.simulator import Scorer
 from ..resources import DEFAULT_YEAR, challenge, challenge_base, preset
 from ..scoring.cells import Cell, cell_of
-from ..scoring.grading import episode_grade, map_ratio, year_script
+from ..scoring.grading import grade_episode, map_ratio, year_script
 from ..scoring.modes import MAPPING, MODES, PLANNING, SCORING_MODES, LapCounter, make_scorer, reference_text
 from . import validation as check
 from .ciberrato_env import CiberRatoEnv
@@ -207,7 +207,7 @@ class ChallengeEnv(CiberRatoEnv):
 
     def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
         submitted = self._submitted
-        return episode_grade(
+        return grade_episode(
             *self._grade_facts(),
             map_reference,
             path_reference,

@@ -75,7 +75,6 @@ def path_grade(planning: str, path_text: str | None, script: str | None = None) 
 
 
 def grade_episode(
-    *,
     finished: bool,
     position: Point,
     start: Point,
@@ -90,26 +89,10 @@ def grade_episode(
     """The official grade of an episode: always ``finished``, ``finished_at_start``,
     ``collisions`` and ``cycles``; the map keys when ``map_reference`` is given (C2, C4), the
     path keys when ``path_reference`` (the ``planning.out`` text) is given (C3, C4), and then
-    ``script``, the name of the scoring-script version that graded them."""
-    return episode_grade(
-        finished, position, start, collisions, cycles, map_reference, path_reference, map_text, path_text, script
-    )
+    ``script``, the name of the scoring-script version that graded them.
 
-
-def episode_grade(
-    finished: bool,
-    position: Point,
-    start: Point,
-    collisions: int,
-    cycles: int,
-    map_reference: str | None = None,
-    path_reference: str | None = None,
-    map_text: str | None = None,
-    path_text: str | None = None,
-    script: str | None = None,
-) -> dict[str, Any]:
-    """:func:`grade_episode` with positional arguments: the env grades every episode's end
-    with it (ten keyword arguments cost ~2 µs more a call)."""
+    The env passes the arguments by position at every episode's end (ten keywords cost ~2 µs
+    more a call); elsewhere name them."""
     grade: dict[str, Any] = {
         "finished": bool(finished),
         "finished_at_start": finished_at_start(finished, position, start),
