@@ -286,7 +286,8 @@ class CiberRatoEnv(gym.Env):
         """A step after the simulator's cycle: outcome, info, reward and observation. ``obs=False``:
         no observation (``None``) unless the episode ended (it is kept for the repeated outcome):
         the vector env builds the batch's from the Measures at once."""
-        robot = self.robot
+        robot = self._robot  # not the property: step() has checked it (~0.1 µs a read)
+        assert robot is not None
         self.trail.append((robot.x, robot.y))
         terminated = self._terminated()
         truncated = not terminated and self.sim.state is _SIM_FINISHED
