@@ -206,13 +206,14 @@ class ChallengeEnv(CiberRatoEnv):
         return {"explore": explore, "target": target, "collision": float(collisions)}
 
     def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:
+        submitted = self._submitted
         return grade_episode(
-            **self._grade_facts(),
-            map_reference=map_reference,
-            path_reference=path_reference,
-            map_text=self._submitted.get("map"),
-            path_text=self._submitted.get("path"),
-            script=self.script,
+            *self._grade_facts(),
+            map_reference,
+            path_reference,
+            submitted.get("map"),
+            submitted.get("path"),
+            self.script,
         )
 
     # --- references (built on first use, the lab never changes) -------------------------------
@@ -220,9 +221,10 @@ class ChallengeEnv(CiberRatoEnv):
     def _reference(self, name: str) -> str:
         """Reference file ``name`` of this lab and start in the mode's map kind (the table of modes):
         the cell years' form (§8.2–8.3) or, in the line modes, the line years' (§8.5.6)."""
-        if name not in self._references:
-            self._references[name] = reference_text(self.maps, name, self.lab, self.start_xy)
-        return self._references[name]
+        text = self._references.get(name)  # read at every episode's end: one lookup
+        if text is None:
+            text = self._references[name] = reference_text(self.maps, name, self.lab, self.start_xy)
+        return text
 
     @property
     def reference_map(self) -> str:
@@ -464,7 +466,8 @@ class C4Env(ChallengeEnv):
         return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        return self._graded_files(self.reference_planning, self.reference_planning)
+        planning = self.reference_planning
+        return self._graded_files(planning, planning)
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         terms = self._exploration_terms()

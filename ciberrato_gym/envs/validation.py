@@ -113,23 +113,35 @@ def check_scoring(scoring: Any, modes: Sequence[int]) -> int | None:
     return int(scoring)
 
 
+_FLOAT32 = np.dtype(np.float32)  # a Box action's dtype (numpy's builtin dtypes are singletons)
+
+
 def check_action(action: Any, n: int) -> list[float]:
     """A ``step`` action: ``n`` finite real numbers, shape ``(n,)`` (a list, tuple or array).
 
     Refused with a ``ValueError`` naming what is wrong: another shape (``(3, 1)``), text,
     complex numbers (numpy would drop their imaginary part), NaN or infinity.
     """
-    if isinstance(action, (str, bytes)):
+    if type(action) is np.ndarray:  # the common case (a Box sample): nothing to convert
+        array = action
+    elif isinstance(action, (str, bytes)):
         raise ValueError(f"action must be {n} numbers (shape ({n},)), got text {action!r}")
-    try:
-        array = np.asarray(action)
-    except ValueError:  # ragged nesting
-        raise ValueError(f"action must be {n} numbers (shape ({n},)), got {action!r}") from None
-    if array.dtype.kind not in "iuf":
-        raise ValueError(f"action must hold real numbers, got dtype {array.dtype} ({action!r})")
+    else:
+        try:
+            array = np.asarray(action)
+        except ValueError:  # ragged nesting
+            raise ValueError(f"action must be {n} numbers (shape ({n},)), got {action!r}") from None
+    dtype = array.dtype
+    if dtype.kind not in "iuf":
+        raise ValueError(f"action must hold real numbers, got dtype {dtype} ({action!r})")
     if array.shape != (n,):
         raise ValueError(f"action must have shape ({n},), got shape {array.shape}")
-    values = array.astype(np.float64).tolist()
-    if not all(map(math.isfinite, values)):
+    # float16/32/64 widen to Python floats exactly as astype(float64) would: tolist() alone
+    # is a fifth of the cost (~1 us a step); integers still become floats.
+    values = array.tolist() if dtype.char in "efd" else array.astype(np.float64).tolist()
+    # A sum of float32 values cannot overflow a double: it is finite iff they all are (NaN and
+    # ±inf carry through), at half the cost of testing each.
+    finite = math.isfinite(sum(values)) if dtype is _FLOAT32 else all(map(math.isfinite, values))
+    if not finite:
         raise ValueError(f"action contains NaN or infinity: {values}")
     return values
