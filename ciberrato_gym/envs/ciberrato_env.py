@@ -17,6 +17,7 @@ from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
+from ..physics.seeding import child_seed
 from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
@@ -228,8 +229,9 @@ class CiberRatoEnv(gym.Env):
         if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
             self.sim.scorer = self._make_scorer()
             self._scorer_built = True
-        # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
-        self.sim.reset(int(self.np_random.integers(2**63)))
+        # The simulator's own Generator is seeded from the env's (integers(2**63)), so one seed
+        # fixes everything.
+        self.sim.reset(child_seed(self.np_random))
         # The registration's Measures reach no one here (the observation is the first cycle's).
         robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles, observed=False)
         # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,

@@ -157,9 +157,10 @@ class _IntSeedSequence(ISpawnableSeedSequence):
         return repr(self._seed_sequence())
 
 
-def _fast_generator(seed: int) -> np.random.Generator:
-    """``default_rng(seed)`` for 0 <= seed < 2**64, seeding PCG64 from precomputed words."""
-    return _Generator(_PCG64(_IntSeedSequence(seed, _state_words(seed))))
+def _fast_generator(seed: int, words: Callable[[int], np.ndarray] | None = None) -> np.random.Generator:
+    """``default_rng(seed)`` for 0 <= seed < 2**64, seeding PCG64 from precomputed words
+    (``words(seed)``; by default ``_state_words``, looked up at the call)."""
+    return _Generator(_PCG64(_IntSeedSequence(seed, (words or _state_words)(seed))))
 
 
 def _fast_path_matches() -> bool:
@@ -174,15 +175,58 @@ def _fast_path_matches() -> bool:
         return False
 
 
+def _compiled_state_words() -> Callable[[int], np.ndarray]:
+    """``_state_words`` by the compiled kernel of the ``fast`` extra (~0.5 µs instead of ~15), if
+    numba imports and the kernel gives the same words on the check seeds; else ``_state_words``."""
+    try:
+        from .fast_seeding import state_words
+    except ImportError:
+        return _state_words
+    mix = _hash_constants(_INIT_A, _MULT_A, _POOL_SIZE * _POOL_SIZE)
+    out = _hash_constants(_INIT_B, _MULT_B, 2 * _POOL_SIZE)
+    table = [_POOL_SIZE, _MASK32, _MIX_MULT_L, _MIX_MULT_R, _XSHIFT] + [c for pair in mix + out for c in pair]
+    params = np.array(table, np.int64)  # the layout fast_seeding's constants table names
+
+    def compiled(seed: int) -> np.ndarray:
+        words = np.empty(_POOL_SIZE, _UINT64)  # a new array per Generator, as SeedSequence's
+        state_words(seed & _MASK32, seed >> 32, params, words)
+        return words
+
+    same = all(np.array_equal(compiled(s), _state_words(s)) for s in _CHECK_SEEDS)
+    return compiled if same else _state_words
+
+
 _fast_ok: bool | None = None  # None until the first int seed checks the fast path
+_SEED_SHIFT = 1  # a 64-bit raw draw, halved: 63 bits, the range of integers(2**63)
+_compiled_words: Callable[[int], np.ndarray] | None = None  # built by the first compiled=True call
 
 
-def generator(seed: int | None) -> np.random.Generator:
-    """A Generator in the state of ``np.random.default_rng(seed)``, made faster for int seeds."""
-    global _fast_ok
+def generator(seed: int | None, compiled: bool = False) -> np.random.Generator:
+    """A Generator in the state of ``np.random.default_rng(seed)``, made faster for int seeds;
+    ``compiled=True``: by the ``fast`` extra's kernel where numba imports (the same state)."""
+    global _fast_ok, _compiled_words
     if type(seed) is int and 0 <= seed < _FAST_LIMIT:
         if _fast_ok is None:
             _fast_ok = _fast_path_matches()
         if _fast_ok:
-            return _fast_generator(seed)
+            if not compiled:
+                return _fast_generator(seed)
+            if _compiled_words is None:
+                _compiled_words = _compiled_state_words()
+            return _fast_generator(seed, _compiled_words)
     return np.random.default_rng(seed)
+
+
+def child_seed(rng: np.random.Generator) -> int:
+    """``int(rng.integers(2**63))``, the same draw and the same state after it, at a fifth of its cost.
+
+    For ``[0, 2**63)`` NumPy's bounded-integer draw is Lemire's method with range ``2**63``: one
+    ``next_uint64`` ``x``, then the high word of ``x * 2**63``, i.e. ``x >> 1``; its rejection
+    threshold ``(2**64 - 2**63) % 2**63`` is 0, so it never draws again. ``random_raw`` is that
+    ``next_uint64`` for PCG64 (other bit generators' raw words may be 32 bits wide: they keep
+    ``integers``). tests/core/test_seeding.py checks draws and states against ``integers``.
+    """
+    bit_generator = rng.bit_generator
+    if type(bit_generator) is _PCG64:
+        return bit_generator.random_raw() >> _SEED_SHIFT  # type: ignore[no-any-return]
+    return int(rng.integers(2**63))

@@ -191,7 +191,9 @@ class Simulator:
     def reset(self, seed: int | None = None) -> None:
         """Remove every robot, rewind the clock, redraw the GPS offsets (as the original's Reset)."""
         self.seed = seed  # what the run's Generator was seeded with (a server seeded alike replays it)
-        self.rng = generator(seed)  # default_rng(seed), bit for bit, at ~60 % of its cost
+        # default_rng(seed), bit for bit, at ~60 % of its cost; with compiled sensing (fast=True)
+        # numba is loaded anyway, and its seeding kernel saves ~14 µs more per reset.
+        self.rng = generator(seed, compiled=self.lone is not None)
         self.time = 0
         self.state = SimState.INIT
         self.robots: dict[int, Robot] = {}

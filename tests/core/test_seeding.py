@@ -102,3 +102,52 @@ def test_a_wrong_algorithm_is_caught_and_default_rng_used(monkeypatch: pytest.Mo
         assert_same_generator(seed)
         assert isinstance(seeding.generator(seed).bit_generator.seed_seq, np.random.SeedSequence)
     assert seeding._fast_ok is False
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(min_value=0, max_value=2**64 - 1), st.integers(min_value=0, max_value=3))
+def test_child_seed_is_integers_2_63(seed: int, before: int) -> None:
+    """child_seed draws what integers(2**63) draws and leaves the Generator in the same state,
+    also after a 32-bit draw left half a word buffered."""
+    ours, numpy_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    for rng in (ours, numpy_rng):
+        rng.random(before)
+        rng.integers(7, size=before)  # 32-bit draws: a buffered half word when `before` is odd
+    for _ in range(3):
+        drawn = seeding.child_seed(ours)
+        assert type(drawn) is int
+        assert drawn == int(numpy_rng.integers(2**63))
+    assert ours.bit_generator.state == numpy_rng.bit_generator.state
+    assert ours.integers(2**40, size=3).tolist() == numpy_rng.integers(2**40, size=3).tolist()
+    assert ours.random() == numpy_rng.random()
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.MT19937, np.random.Philox, np.random.SFC64])
+def test_child_seed_of_other_bit_generators_is_integers(bit_generator: type) -> None:
+    ours, theirs = np.random.Generator(bit_generator(3)), np.random.Generator(bit_generator(3))
+    assert [seeding.child_seed(ours) for _ in range(4)] == [int(theirs.integers(2**63)) for _ in range(4)]
+    assert ours.random(5).tolist() == theirs.random(5).tolist()  # the same state after (MT19937's is an array)
+
+
+def compiled_words() -> object:
+    pytest.importorskip("numba")
+    words = seeding._compiled_state_words()
+    assert words is not seeding._state_words  # the kernel passed its check seeds
+    return words
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(min_value=0, max_value=2**64 - 1))
+def test_compiled_state_words_match_default_rng(seed: int) -> None:
+    """The fast extra's kernel gives the Python words, hence default_rng's state, for any seed."""
+    words = compiled_words()
+    np.testing.assert_array_equal(words(seed), seeding._state_words(seed))  # type: ignore[operator]
+    assert seeding._fast_generator(seed, words).bit_generator.state == np.random.default_rng(seed).bit_generator.state  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("seed", EDGE_SEEDS)
+def test_compiled_generator_is_default_rng(seed: int) -> None:
+    compiled_words()
+    ours, numpy_rng = seeding.generator(seed, compiled=True), np.random.default_rng(seed)
+    assert ours.bit_generator.state == numpy_rng.bit_generator.state
+    np.testing.assert_array_equal(ours.standard_normal((3, 5)), numpy_rng.standard_normal((3, 5)))
