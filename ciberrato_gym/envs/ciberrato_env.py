@@ -17,7 +17,7 @@ from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
-from ..physics.seeding import child_seed
+from ..physics.seeding import ChildSeeds
 from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
@@ -178,6 +178,7 @@ class CiberRatoEnv(gym.Env):
         )
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self.reward_weights: dict[str, float] = {}
+        self._child_seeds = ChildSeeds()  # the simulator's seeds, their state words computed ahead
         self._scorer_built = False
         self._n_actions = 2 + len(self.leds)
         self.action_space = spaces.Box(-1.0, 1.0, (self._n_actions,), np.float32)
@@ -231,7 +232,7 @@ class CiberRatoEnv(gym.Env):
             self._scorer_built = True
         # The simulator's own Generator is seeded from the env's (integers(2**63)), so one seed
         # fixes everything.
-        self.sim.reset(child_seed(self.np_random))
+        self.sim.reset(self._child_seeds.draw(self.np_random))
         # The registration's Measures reach no one here (the observation is the first cycle's).
         robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles, observed=False)
         # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,

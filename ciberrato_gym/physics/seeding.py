@@ -21,6 +21,7 @@ call uses ``default_rng`` from then on: slower, never different.
 
 from __future__ import annotations
 
+import copy
 import struct
 import sys
 from collections.abc import Callable
@@ -175,46 +176,83 @@ def _fast_path_matches() -> bool:
         return False
 
 
-def _compiled_state_words() -> Callable[[int], np.ndarray]:
-    """``_state_words`` by the compiled kernel of the ``fast`` extra (~0.5 µs instead of ~15), if
-    numba imports and the kernel gives the same words on the check seeds; else ``_state_words``."""
-    try:
-        from .fast_seeding import state_words
-    except ImportError:
-        return _state_words
-    mix = _hash_constants(_INIT_A, _MULT_A, _POOL_SIZE * _POOL_SIZE)
-    out = _hash_constants(_INIT_B, _MULT_B, 2 * _POOL_SIZE)
-    table = [_POOL_SIZE, _MASK32, _MIX_MULT_L, _MIX_MULT_R, _XSHIFT] + [c for pair in mix + out for c in pair]
-    params = np.array(table, np.int64)  # the layout fast_seeding's constants table names
+# --- many seeds at once ------------------------------------------------------------------------
 
-    def compiled(seed: int) -> np.ndarray:
-        words = np.empty(_POOL_SIZE, _UINT64)  # a new array per Generator, as SeedSequence's
-        state_words(seed & _MASK32, seed >> 32, params, words)
-        return words
 
-    same = all(np.array_equal(compiled(s), _state_words(s)) for s in _CHECK_SEEDS)
-    return compiled if same else _state_words
+def _state_words_batch(low: np.ndarray, high: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """``_state_words`` of many seeds ``high * 2**32 + low`` (int64 arrays of 32-bit words) at once,
+    as the bits of the uint64 words in an int64 (seeds, 4) array; ``table``: :data:`_BATCH_TABLE`.
+
+    The same steps as ``_state_words`` (its loop form), on arrays: ~2 µs a seed in batches of
+    hundreds, where one seed in Python ints costs ~14. An int64 product wraps modulo 2**64
+    (silently, for arrays), which keeps its low 32 bits: the only ones SeedSequence's 32-bit
+    arithmetic keeps.
+    """
+    n, mask, mult_l, mult_r, shift = table[0], table[1], table[2], table[3], table[4]
+    steps = table[5:].reshape(((table.shape[0] - 5) // 2, 2))  # (xor, multiply) of each hash step
+    pool = np.zeros((n, low.shape[0]), np.int64)
+    pool[0], pool[1] = low, high  # the words past the seed's are its zero padding
+    for i in range(n):  # hash every entropy word into the pool
+        v = ((pool[i] ^ steps[i, 0]) * steps[i, 1]) & mask
+        pool[i] = v ^ (v >> shift)
+    k = n
+    for src in range(n):  # mix every word into every other
+        for dst in range(n):
+            if src != dst:
+                v = ((pool[src] ^ steps[k, 0]) * steps[k, 1]) & mask
+                v = (mult_l * pool[dst] - mult_r * (v ^ (v >> shift))) & mask
+                pool[dst] = v ^ (v >> shift)
+                k += 1
+    words = np.empty((low.shape[0], n), np.int64)
+    for j in range(n):  # 8 hashed 32-bit words cycling over the pool; uint64 j is words 2j, 2j+1
+        v = ((pool[(2 * j) % n] ^ steps[k, 0]) * steps[k, 1]) & mask
+        first = v ^ (v >> shift)
+        v = ((pool[(2 * j + 1) % n] ^ steps[k + 1, 0]) * steps[k + 1, 1]) & mask
+        words[:, j] = first | ((v ^ (v >> shift)) << 32)
+        k += 2
+    return words
+
+
+# _state_words_batch's table: pool size, mask, the mix's multipliers, the shift, then the hash
+# steps' (xor, multiply) pairs: the pool's 16, then the 8 output words'.
+_BATCH_TABLE = np.array(
+    [_POOL_SIZE, _MASK32, _MIX_MULT_L, _MIX_MULT_R, _XSHIFT]
+    + [c for pair in _hash_constants(_INIT_A, _MULT_A, _POOL_SIZE * _POOL_SIZE) for c in pair]
+    + [c for pair in _hash_constants(_INIT_B, _MULT_B, 2 * _POOL_SIZE) for c in pair],
+    np.int64,
+)
+
+
+def _batch_words(seeds: np.ndarray) -> np.ndarray:
+    """The uint64 (len(seeds), 4) state words of uint64 ``seeds``."""
+    low = (seeds & np.uint64(_MASK32)).astype(np.int64)
+    high = (seeds >> np.uint64(32)).astype(np.int64)
+    return _state_words_batch(low, high, _BATCH_TABLE).view(_UINT64)
 
 
 _fast_ok: bool | None = None  # None until the first int seed checks the fast path
-_SEED_SHIFT = 1  # a 64-bit raw draw, halved: 63 bits, the range of integers(2**63)
-_compiled_words: Callable[[int], np.ndarray] | None = None  # built by the first compiled=True call
+# State words computed ahead for the seeds a ChildSeeds expects: a memo of _state_words (every
+# entry is that pure function's answer, whoever asks), emptied when it outgrows _AHEAD_LIMIT.
+_AHEAD: dict[int, np.ndarray] = {}
+_AHEAD_LIMIT = 1 << 14
 
 
-def generator(seed: int | None, compiled: bool = False) -> np.random.Generator:
-    """A Generator in the state of ``np.random.default_rng(seed)``, made faster for int seeds;
-    ``compiled=True``: by the ``fast`` extra's kernel where numba imports (the same state)."""
-    global _fast_ok, _compiled_words
+def generator(seed: int | None) -> np.random.Generator:
+    """A Generator in the state of ``np.random.default_rng(seed)``, made faster for int seeds, and
+    faster still when a :class:`ChildSeeds` expected ``seed`` (its words are then computed)."""
+    global _fast_ok
     if type(seed) is int and 0 <= seed < _FAST_LIMIT:
         if _fast_ok is None:
             _fast_ok = _fast_path_matches()
         if _fast_ok:
-            if not compiled:
-                return _fast_generator(seed)
-            if _compiled_words is None:
-                _compiled_words = _compiled_state_words()
-            return _fast_generator(seed, _compiled_words)
+            words = _AHEAD.pop(seed, None)
+            if words is None:
+                words = _state_words(seed)
+            return _Generator(_PCG64(_IntSeedSequence(seed, words)))
     return np.random.default_rng(seed)
+
+
+_SEED_SHIFT = 1  # a 64-bit raw draw, halved: 63 bits, the range of integers(2**63)
 
 
 def child_seed(rng: np.random.Generator) -> int:
@@ -230,3 +268,67 @@ def child_seed(rng: np.random.Generator) -> int:
     if type(bit_generator) is _PCG64:
         return bit_generator.random_raw() >> _SEED_SHIFT  # type: ignore[no-any-return]
     return int(rng.integers(2**63))
+
+
+class ChildSeeds:
+    """``child_seed`` for one env's resets, the state words of the seeds to come computed ahead.
+
+    An env seeds every episode's simulator with a child seed of its own Generator, and reseeding
+    costs ~14 µs of Python arithmetic (``_state_words``) per reset. When two draws in a row come
+    from the same parent unpredicted, the next :data:`BATCH` draws are predicted on a copy of
+    the parent (its next raw words) and their words computed in one vectorised batch
+    (~1 µs per seed) into :data:`_AHEAD`, where :func:`generator` finds them. Nothing depends on
+    the prediction being right: a seed not expected (a reseeded parent, a parent drawn from in
+    between) is computed as before; only the cost differs. Misses in a row predict again after
+    2, 4, 8, … of them, so a parent drawn from between resets wastes few batches.
+    """
+
+    BATCH = 256
+
+    def __init__(self) -> None:
+        self._parent: np.random.Generator | None = None  # the last draw's Generator
+        self._expected: list[int] = []  # the seeds predicted next, the next one last
+        self._misses = 0  # unpredicted draws in a row from _parent
+
+    def draw(self, rng: np.random.Generator) -> int:
+        """The next child seed of ``rng`` (``child_seed(rng)``)."""
+        seed = child_seed(rng)
+        expected = self._expected
+        if rng is self._parent and expected and expected[-1] == seed:
+            expected.pop()
+            self._misses = 1  # a miss right after the batch runs out predicts the next one
+            return seed
+        if rng is not self._parent:
+            self._parent, self._misses = rng, 0
+        self._misses += 1
+        misses = self._misses
+        for stale in expected:  # a prediction gone wrong: its words would only take room
+            _AHEAD.pop(stale, None)
+        self._expected = []
+        if misses > 1 and misses & (misses - 1) == 0 and _fast_ok and type(rng.bit_generator) is _PCG64:
+            self._predict(rng)
+        return seed
+
+    def _predict(self, rng: np.random.Generator) -> None:
+        if not _batch_matches():
+            return
+        twin = copy.copy(rng.bit_generator)  # the parent's state; drawing from it leaves the parent's
+        seeds = twin.random_raw(self.BATCH) >> np.uint64(_SEED_SHIFT)
+        if len(_AHEAD) > _AHEAD_LIMIT:
+            _AHEAD.clear()
+        expected = seeds.tolist()
+        _AHEAD.update(zip(expected, _batch_words(seeds)))
+        expected.reverse()
+        self._expected = expected
+
+
+_batch_ok: bool | None = None  # whether _state_words_batch passed its check (None: not asked yet)
+
+
+def _batch_matches() -> bool:
+    """Whether the batch kernel gives ``_state_words``'s words on the check seeds (asked once)."""
+    global _batch_ok
+    if _batch_ok is None:
+        got = _batch_words(np.array(_CHECK_SEEDS, np.uint64))
+        _batch_ok = all(np.array_equal(row, _state_words(s)) for row, s in zip(got, _CHECK_SEEDS))
+    return _batch_ok

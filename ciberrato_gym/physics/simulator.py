@@ -191,9 +191,7 @@ class Simulator:
     def reset(self, seed: int | None = None) -> None:
         """Remove every robot, rewind the clock, redraw the GPS offsets (as the original's Reset)."""
         self.seed = seed  # what the run's Generator was seeded with (a server seeded alike replays it)
-        # default_rng(seed), bit for bit, at ~60 % of its cost; with compiled sensing (fast=True)
-        # numba is loaded anyway, and its seeding kernel saves ~14 µs more per reset.
-        self.rng = generator(seed, compiled=self.lone is not None)
+        self.rng = generator(seed)  # default_rng(seed), bit for bit, at ~60 % of its cost (or less)
         self.time = 0
         self.state = SimState.INIT
         self.robots: dict[int, Robot] = {}

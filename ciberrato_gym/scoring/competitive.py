@@ -94,7 +94,7 @@ def first_target(discs: Sequence[tuple[float, float, float]], x: float, y: float
 
 def visited_mask(visited: Sequence[bool]) -> str:
     """The ``VisitedMask`` field: one "1"/"0" per target, in target order."""
-    return "".join("1" if v else "0" for v in visited)
+    return "".join(["1" if v else "0" for v in visited])  # a list, not a generator: half the cost
 
 
 @dataclass

@@ -129,25 +129,41 @@ def test_child_seed_of_other_bit_generators_is_integers(bit_generator: type) -> 
     assert ours.random(5).tolist() == theirs.random(5).tolist()  # the same state after (MT19937's is an array)
 
 
-def compiled_words() -> object:
-    pytest.importorskip("numba")
-    words = seeding._compiled_state_words()
-    assert words is not seeding._state_words  # the kernel passed its check seeds
-    return words
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.integers(min_value=0, max_value=2**64 - 1), min_size=1, max_size=40))
+def test_batch_words_are_the_python_words(seeds: list[int]) -> None:
+    """The vectorised kernel gives each seed's state words, hence default_rng's state."""
+    words = seeding._batch_words(np.array(seeds, np.uint64))
+    for row, seed in zip(words, seeds):
+        np.testing.assert_array_equal(row, seeding._state_words(seed))
+    assert seeding._batch_matches()
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.integers(min_value=0, max_value=2**64 - 1))
-def test_compiled_state_words_match_default_rng(seed: int) -> None:
-    """The fast extra's kernel gives the Python words, hence default_rng's state, for any seed."""
-    words = compiled_words()
-    np.testing.assert_array_equal(words(seed), seeding._state_words(seed))  # type: ignore[operator]
-    assert seeding._fast_generator(seed, words).bit_generator.state == np.random.default_rng(seed).bit_generator.state  # type: ignore[arg-type]
+@settings(max_examples=40, deadline=None)
+@given(st.integers(min_value=0, max_value=2**64 - 1), st.lists(st.integers(0, 3), min_size=1, max_size=40))
+def test_child_seeds_draw_and_seed_as_child_seed_and_default_rng(seed: int, between: list[int]) -> None:
+    """ChildSeeds.draw is child_seed, whatever else draws from the parent between (a prediction
+    gone wrong), and generator(seed) is default_rng(seed) for every seed drawn, predicted or not;
+    a reseeded parent (a new Generator) starts a new stream."""
+    children, parent, twin = seeding.ChildSeeds(), np.random.default_rng(seed), np.random.default_rng(seed)
+    for k, extra in enumerate(between):
+        if k == len(between) // 2:  # as Env.reset(seed=...) does: a new parent Generator
+            parent, twin = np.random.default_rng(seed + 1), np.random.default_rng(seed + 1)
+        drawn = children.draw(parent)
+        assert drawn == seeding.child_seed(twin)
+        assert seeding.generator(drawn).bit_generator.state == np.random.default_rng(drawn).bit_generator.state
+        for rng in (parent, twin):
+            rng.random(extra if extra < 3 else 0)  # 0 mostly: runs of predicted draws
+    assert parent.bit_generator.state == twin.bit_generator.state
 
 
-@pytest.mark.parametrize("seed", EDGE_SEEDS)
-def test_compiled_generator_is_default_rng(seed: int) -> None:
-    compiled_words()
-    ours, numpy_rng = seeding.generator(seed, compiled=True), np.random.default_rng(seed)
-    assert ours.bit_generator.state == numpy_rng.bit_generator.state
-    np.testing.assert_array_equal(ours.standard_normal((3, 5)), numpy_rng.standard_normal((3, 5)))
+def test_child_seeds_predict_unseeded_resets() -> None:
+    """Resets without a seed (draws in a row from one parent) find their words computed ahead."""
+    children, parent = seeding.ChildSeeds(), np.random.default_rng(3)
+    drawn = [children.draw(parent) for _ in range(2)]
+    assert all(seed not in seeding._AHEAD for seed in drawn)  # the second draw predicts what follows
+    for _ in range(seeding.ChildSeeds.BATCH):
+        seed = children.draw(parent)
+        assert seed in seeding._AHEAD
+        assert seeding.generator(seed).bit_generator.state == np.random.default_rng(seed).bit_generator.state
+        assert seed not in seeding._AHEAD  # used once
