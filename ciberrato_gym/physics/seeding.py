@@ -1,4 +1,4 @@
-"""``np.random.default_rng(seed)``, bit-identical, at about half its cost for int seeds.
+"""``np.random.default_rng(seed)``, bit-identical, at about half its cost for int seeds (less for an env's resets).
 
 Every reset seeds a fresh Generator from a Python int. ``default_rng`` spends most of its
 ~30 µs in ``SeedSequence``: it mixes the seed's 32-bit words into a pool of 4 and hashes the
@@ -11,6 +11,14 @@ from the words, then PCG's ``srandom`` steps). Everything drawn afterwards is th
 same as from ``default_rng(seed)``. (Doing PCG's steps in Python and assigning
 ``PCG64.state`` instead is slower: a new PCG64 has to be built anyway, and the setter alone
 costs more than its C seeding.)
+
+An env reseeds its simulator every reset with a child seed of its own Generator
+(:func:`child_seed`, ``integers(2**63)`` drawn as one raw word). Those seeds can be predicted on
+a copy of the parent, so :class:`ChildSeeds` computes the words of the next ones ahead, a
+thousand at a time, with the same steps on NumPy arrays (``_state_words_batch``, ~1 µs a seed
+instead of ~14); :func:`generator` finds them in a memo keyed by the seed. A wrong prediction
+(the parent reseeded or drawn from between resets) only costs time: the words are a function of
+the seed alone.
 
 Only ints in [0, 2**64) (one or two entropy words) take this path; anything else (``None``,
 negative or larger ints, arrays, SeedSequences, ...) goes to ``default_rng`` itself. Because
@@ -183,8 +191,8 @@ def _state_words_batch(low: np.ndarray, high: np.ndarray, table: np.ndarray) -> 
     """``_state_words`` of many seeds ``high * 2**32 + low`` (int64 arrays of 32-bit words) at once,
     as the bits of the uint64 words in an int64 (seeds, 4) array; ``table``: :data:`_BATCH_TABLE`.
 
-    The same steps as ``_state_words`` (its loop form), on arrays: ~2 µs a seed in batches of
-    hundreds, where one seed in Python ints costs ~14. An int64 product wraps modulo 2**64
+    The same steps as ``_state_words`` (its loop form), on arrays: ~1 µs a seed in batches of
+    a thousand, where one seed in Python ints costs ~14. An int64 product wraps modulo 2**64
     (silently, for arrays), which keeps its low 32 bits: the only ones SeedSequence's 32-bit
     arithmetic keeps.
     """
@@ -283,7 +291,7 @@ class ChildSeeds:
     2, 4, 8, … of them, so a parent drawn from between resets wastes few batches.
     """
 
-    BATCH = 256
+    BATCH = 1024
 
     def __init__(self) -> None:
         self._parent: np.random.Generator | None = None  # the last draw's Generator

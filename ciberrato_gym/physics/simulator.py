@@ -252,7 +252,7 @@ class Simulator:
         """Start (accepted only from STOPPED); robots begin running with the next cycle."""
         if self.state is SimState.STOPPED:
             self.state = SimState.RUNNING
-            for robot in self.active_robots():
+            for robot in self.robots.values():  # a STOPPED robot is active: no generator of active_robots (~1 µs)
                 if robot.state is RobotState.STOPPED:
                     robot.state = RobotState.RUNNING
                     if self.scorer is not None:
