@@ -239,10 +239,10 @@ def _batch_words(seeds: np.ndarray) -> np.ndarray:
 
 
 _fast_ok: bool | None = None  # None until the first int seed checks the fast path
-# State words computed ahead for the seeds a ChildSeeds expects: a memo of _state_words (every
-# entry is that pure function's answer, whoever asks), emptied when it outgrows _AHEAD_LIMIT.
+# The state words of seeds just drawn by a ChildSeeds, for generator() to take: a memo of
+# _state_words (every entry is that pure function's answer, whoever asks), mostly of one entry.
 _AHEAD: dict[int, np.ndarray] = {}
-_AHEAD_LIMIT = 1 << 14
+_AHEAD_LIMIT = 64  # entries nobody took (seeds drawn, never seeded with) are dropped past this
 
 
 def generator(seed: int | None) -> np.random.Generator:
@@ -284,11 +284,12 @@ class ChildSeeds:
     An env seeds every episode's simulator with a child seed of its own Generator, and reseeding
     costs ~14 µs of Python arithmetic (``_state_words``) per reset. When two draws in a row come
     from the same parent unpredicted, the next :data:`BATCH` draws are predicted on a copy of
-    the parent (its next raw words) and their words computed in one vectorised batch
-    (~1 µs per seed) into :data:`_AHEAD`, where :func:`generator` finds them. Nothing depends on
-    the prediction being right: a seed not expected (a reseeded parent, a parent drawn from in
-    between) is computed as before; only the cost differs. Misses in a row predict again after
-    2, 4, 8, … of them, so a parent drawn from between resets wastes few batches.
+    the parent (its next raw words) and their words computed in one vectorised batch (~1 µs a
+    seed). A predicted draw leaves its words in :data:`_AHEAD`, where :func:`generator` finds
+    them. Nothing depends on the prediction being right: a seed not expected (a reseeded
+    parent, a parent drawn from between resets) is computed as before; only the cost differs.
+    Misses in a row predict again after 2, 4, 8, … of them, so a parent drawn from between
+    resets wastes few batches.
     """
 
     BATCH = 1024
@@ -296,6 +297,7 @@ class ChildSeeds:
     def __init__(self) -> None:
         self._parent: np.random.Generator | None = None  # the last draw's Generator
         self._expected: list[int] = []  # the seeds predicted next, the next one last
+        self._words = np.empty((0, _POOL_SIZE), _UINT64)  # the predicted seeds' words, in draw order
         self._misses = 0  # unpredicted draws in a row from _parent
 
     def draw(self, rng: np.random.Generator) -> int:
@@ -304,14 +306,15 @@ class ChildSeeds:
         expected = self._expected
         if rng is self._parent and expected and expected[-1] == seed:
             expected.pop()
+            if len(_AHEAD) > _AHEAD_LIMIT:
+                _AHEAD.clear()
+            _AHEAD[seed] = self._words[len(self._words) - 1 - len(expected)]
             self._misses = 1  # a miss right after the batch runs out predicts the next one
             return seed
         if rng is not self._parent:
             self._parent, self._misses = rng, 0
         self._misses += 1
         misses = self._misses
-        for stale in expected:  # a prediction gone wrong: its words would only take room
-            _AHEAD.pop(stale, None)
         self._expected = []
         if misses > 1 and misses & (misses - 1) == 0 and _fast_ok and type(rng.bit_generator) is _PCG64:
             self._predict(rng)
@@ -322,12 +325,8 @@ class ChildSeeds:
             return
         twin = copy.copy(rng.bit_generator)  # the parent's state; drawing from it leaves the parent's
         seeds = twin.random_raw(self.BATCH) >> np.uint64(_SEED_SHIFT)
-        if len(_AHEAD) > _AHEAD_LIMIT:
-            _AHEAD.clear()
-        expected = seeds.tolist()
-        _AHEAD.update(zip(expected, _batch_words(seeds)))
-        expected.reverse()
-        self._expected = expected
+        self._words = _batch_words(seeds)
+        self._expected = seeds.tolist()[::-1]
 
 
 _batch_ok: bool | None = None  # whether _state_words_batch passed its check (None: not asked yet)

@@ -166,4 +166,4 @@ def test_child_seeds_predict_unseeded_resets() -> None:
         seed = children.draw(parent)
         assert seed in seeding._AHEAD
         assert seeding.generator(seed).bit_generator.state == np.random.default_rng(seed).bit_generator.state
-        assert seed not in seeding._AHEAD  # used once
+        assert seed not in seeding._AHEAD  # taken
