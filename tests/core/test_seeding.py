@@ -167,3 +167,37 @@ def test_child_seeds_predict_unseeded_resets() -> None:
         assert seed in seeding._AHEAD
         assert seeding.generator(seed).bit_generator.state == np.random.default_rng(seed).bit_generator.state
         assert seed not in seeding._AHEAD  # taken
+
+
+@pytest.mark.parametrize("seed", [0, 7, 2**40 + 1, 2**64 - 1, 2**64, 2**70 + 3])
+def test_env_reset_seed_sets_gymnasiums_np_random(seed: int) -> None:
+    """reset(seed=...) leaves env.np_random and np_random_seed as gymnasium's own seeding does."""
+    import gymnasium as gym
+    from gymnasium.utils import seeding as gym_seeding
+
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0").unwrapped
+    env.reset(seed=seed)
+    rng, np_seed = gym_seeding.np_random(seed)
+    rng.integers(2**63)  # the reset's one draw: the simulator's seed
+    assert env.np_random_seed == np_seed == seed
+    assert env.np_random.bit_generator.state == rng.bit_generator.state
+    assert env.np_random.random(3).tolist() == rng.random(3).tolist()
+    assert [child.random() for child in env.np_random.spawn(2)] == [child.random() for child in rng.spawn(2)]
+
+
+@pytest.mark.parametrize("seed", [-1, True, 1.5, np.int64(3)])
+def test_env_reset_odd_seeds_behave_as_gymnasiums(seed: object) -> None:
+    """Seeds the fast path does not take reach gymnasium unchanged: refused or accepted as there."""
+    import gymnasium as gym
+    from gymnasium.utils import seeding as gym_seeding
+
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0").unwrapped
+    try:
+        rng, _ = gym_seeding.np_random(seed)  # type: ignore[arg-type]
+    except gym.error.Error:
+        with pytest.raises(gym.error.Error):
+            env.reset(seed=seed)  # type: ignore[arg-type]
+        return
+    env.reset(seed=seed)  # type: ignore[arg-type]
+    rng.integers(2**63)
+    assert env.np_random.bit_generator.state == rng.bit_generator.state
