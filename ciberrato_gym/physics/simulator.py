@@ -96,7 +96,7 @@ class _Noise:
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
         self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
         self._began = False  # a block was begun: a lazy one owes its uniforms at its end
-        self._z = self._u = np.empty((0, 0))
+        self._z = self._u = _NO_BLOCK
         self.z: list[list[float]] = []
         self.u: list[list[float]] = []
 
@@ -141,6 +141,7 @@ class _Noise:
 
 
 _UNUSED: list[list[float]] = [[0.0] * LINE_SENSOR_ELEMENTS] * _CHUNK  # a lazy robot's uniforms: never read
+_NO_BLOCK = np.empty((0, 0))  # a _Noise's blocks before its first: shared (blocks are replaced, never written into)
 
 
 @dataclass
