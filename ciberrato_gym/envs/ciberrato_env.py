@@ -17,6 +17,7 @@ from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
+from ..physics.seeding import ChildSeeds, generator
 from ..physics.simulator import LoneSensing, Scorer
 from ..protocol import ObsLayout, measures_to_obs
 from ..resources import preset
@@ -179,6 +180,7 @@ class CiberRatoEnv(gym.Env):
         )
         self.start_xy = (self.grid.positions[0].x, self.grid.positions[0].y)
         self.reward_weights: dict[str, float] = {}
+        self._child_seeds = ChildSeeds()  # the simulator's seeds, their state words computed ahead
         self._scorer_built = False
         self._n_actions = 2 + len(self.leds)
         self.action_space = spaces.Box(-1.0, 1.0, (self._n_actions,), np.float32)
@@ -226,12 +228,18 @@ class CiberRatoEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
+        if type(seed) is int and seed >= 0:
+            # What Env.reset(seed) sets (gymnasium's seeding.np_random(seed): default_rng(seed)
+            # and the seed), by seeding.generator: the same state, ~15 µs sooner.
+            self._np_random, self._np_random_seed = generator(seed), seed
+            seed = None
         super().reset(seed=seed)
         if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
             self.sim.scorer = self._make_scorer()
             self._scorer_built = True
-        # The simulator's own Generator is seeded from the env's, so one seed fixes everything.
-        self.sim.reset(int(self.np_random.integers(2**63)))
+        # The simulator's own Generator is seeded from the env's (integers(2**63)), so one seed
+        # fixes everything.
+        self.sim.reset(self._child_seeds.draw(self.np_random))
         # The registration's Measures reach no one here (the observation is the first cycle's).
         robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles, observed=False)
         # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,

@@ -107,7 +107,7 @@ class _Noise:
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
         self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
         self._began = False  # a block was begun: a lazy one owes its uniforms at its end
-        self._z = self._u = np.empty((0, 0))
+        self._z = self._u = _NO_BLOCK
         self.z: list[list[float]] = []
         self.u: list[list[float]] = []
 
@@ -152,6 +152,7 @@ class _Noise:
 
 
 _UNUSED: list[list[float]] = [[0.0] * LINE_SENSOR_ELEMENTS] * _CHUNK  # a lazy robot's uniforms: never read
+_NO_BLOCK = np.empty((0, 0))  # a _Noise's blocks before its first: shared (blocks are replaced, never written into)
 
 
 @dataclass(slots=True)  # slots: built every cycle, a quarter cheaper
@@ -202,7 +203,7 @@ class Simulator:
     def reset(self, seed: int | None = None) -> None:
         """Remove every robot, rewind the clock, redraw the GPS offsets (as the original's Reset)."""
         self.seed = seed  # what the run's Generator was seeded with (a server seeded alike replays it)
-        self.rng = generator(seed)  # default_rng(seed), bit for bit, at ~60 % of its cost
+        self.rng = generator(seed)  # default_rng(seed), bit for bit, at ~60 % of its cost (or less)
         self.time = 0
         self.state = SimState.INIT
         self.robots: dict[int, Robot] = {}
@@ -263,7 +264,7 @@ class Simulator:
         """Start (accepted only from STOPPED); robots begin running with the next cycle."""
         if self.state is SimState.STOPPED:
             self.state = SimState.RUNNING
-            for robot in self.active_robots():
+            for robot in self.robots.values():  # a STOPPED robot is active: no generator of active_robots (~1 µs)
                 if robot.state is RobotState.STOPPED:
                     robot.state = RobotState.RUNNING
                     if self.scorer is not None:
