@@ -186,8 +186,7 @@ class Simulator:
         # the fast extra): the same answers as World's queries, faster.
         self.lone = lone
         self.world = world if world is not None and world.lab is lab else World(lab)
-        self.scorer = scorer
-        self._state_rule = getattr(scorer, "update_state", None)
+        self.scorer = scorer  # also sets the scorer's state rule (the property below)
         self.robot_collisions = robot_collisions
         # The line sensor is evaluated (and noise-flipped, §5.7) in every lab, as in [I]; a
         # caller that never reads it (the env in a lab without lines) may switch it off.
@@ -197,6 +196,17 @@ class Simulator:
         # distances are a pure function of (world, pose, mounting angles) when alone.
         self._start_ir: dict[tuple[object, ...], tuple[float, ...]] = {}
         self.reset(seed)
+
+    @property
+    def scorer(self) -> Scorer | None:
+        """The live scorer (§8); setting it also sets its robot-state rule (mode 0's ReturningLed,
+        §8.6), so a scorer plugged in after construction (the env's, at its first reset) acts too."""
+        return self._scorer
+
+    @scorer.setter
+    def scorer(self, scorer: Scorer | None) -> None:
+        self._scorer = scorer
+        self._state_rule = getattr(scorer, "update_state", None)
 
     # --- lifecycle -------------------------------------------------------------------------------
 

@@ -114,11 +114,11 @@ def _actions(env_id: str, n_actions: int, noisy: bool) -> list[np.ndarray]:
 
 
 def _env_run(
-    env_id: str, files: tuple[Path, Path, Path], leds: tuple[str, ...], actions: list[np.ndarray]
+    env_id: str, files: tuple[Path, Path, Path], leds: tuple[str, ...], actions: list[np.ndarray], **kw: Any
 ) -> tuple[Run, int, Any]:
-    """The env's run, the seed its Simulator got, and the env (closed)."""
+    """The env's run, the seed its Simulator got, and the env (closed); ``kw``: more of gym.make's."""
     lab, grid, param = files
-    env = gym.make(f"ciberrato_gym:{env_id}", lab=lab, grid=grid, params=param, leds=leds)
+    env = gym.make(f"ciberrato_gym:{env_id}", lab=lab, grid=grid, params=param, leds=leds, **kw)
     core: Any = env.unwrapped
     obs, info = env.reset(seed=SEED)
     sim_seed = int(core.sim.seed)  # what reset(seed=) seeded the Simulator with
@@ -226,15 +226,16 @@ def _compare(
     noisy: bool,
     leds: tuple[str, ...] | None = None,
     actions: list[np.ndarray] | None = None,
+    **make_kw: Any,
 ) -> Run:
     """Run ``env_id`` on both paths and assert every cycle equal; returns the env's run.
 
-    ``leds`` and ``actions`` default to :func:`_leds` and :func:`_actions`."""
+    ``leds`` and ``actions`` default to :func:`_leds` and :func:`_actions`; ``make_kw`` go to gym.make."""
     param = _param_file(tmp, params)
     files = (*files_in, param)
     leds = _leds(env_id) if leds is None else leds
     actions = _actions(env_id, 2 + len(leds), noisy) if actions is None else actions
-    own, sim_seed, env = _env_run(env_id, files, leds, actions)
+    own, sim_seed, env = _env_run(env_id, files, leds, actions, **make_kw)
     layout = P.ObsLayout.from_spaces(env.observation_space.spaces)
     line_sensor, ir_angles = env.sim.line_sensor, env.ir_angles
     served = _served_run(_serve_argv(files, task, sim_seed, tmp / "run.log"), tmp, ir_angles, layout, leds,
@@ -267,6 +268,23 @@ def test_serve_sync_gives_the_env_run(env_id: str, noisy: bool, tmp_path: Path) 
     assert own.end == (FINISH_AT if finishes else CYCLES)
     assert own.state[own.end][0] == ("Finished" if finishes else "Stopped")
     assert len({pose for _, _, pose in own.state.values()}) > CYCLES // 4  # the robot really moved
+
+
+def test_mode_0_returning_led_acts_in_the_env_as_in_serve(tmp_path: Path) -> None:
+    """``gym.make(C4, scoring=0)`` against ``serve --scoring 0``: mode 0's ReturningLed rule
+    (§8.6: it finishes a robot that has not visited every target) changes the robot's state in
+    the env too. The env plugs its scorer in at its first reset, after the Simulator is built."""
+    lab, grid, _, _ = _official("CiberRato-C4-v0")
+    env = gym.make("ciberrato_gym:CiberRato-C4-v0", scoring=0)
+    task: Any = env.unwrapped
+    env.close()
+    params = task.params.replace(sim_time=CYCLES).without_noise().replace(score_sensor=True)
+    actions = _actions("CiberRato-C4-v0", 2 + len(LEDS), noisy=False)
+    for k, a in enumerate(actions):  # ReturningLed first switched on at cycle 30, nothing visited
+        a[3] = 1.0 if k >= 30 else -1.0
+    own = _compare("CiberRato-C4-v0", params, task, (lab, grid), tmp_path, False, LEDS, actions, scoring=0)
+    assert own.end == 31  # Finished by ReturningLed, the episode's end (§2.4)
+    assert own.state[own.end][0] == "Finished"
 
 
 def test_registry_has_every_challenge() -> None:
