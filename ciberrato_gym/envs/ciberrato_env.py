@@ -331,7 +331,9 @@ class CiberRatoEnv(gym.Env):
 
     def _terminated(self) -> bool:
         """The episode's natural end: the robot sent Finish (EndLed) and finished (§2.4)."""
-        return self.robot.state is _FINISHED
+        robot = self._robot  # not the property: asked for in step(), which has checked it
+        assert robot is not None
+        return robot.state is _FINISHED
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:
         """This cycle's named reward terms (weighted by ``reward_weights``); none in the base env."""

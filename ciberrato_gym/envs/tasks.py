@@ -114,7 +114,6 @@ class ChallengeEnv(CiberRatoEnv):
         )
         require_finite_run(self.params, f"the {self.challenge} task (scored at the episode's end)")
         self._submitted: dict[str, str] = {}
-        self._ended = False
         self._references: dict[str, str] = {}
 
     @classmethod
@@ -153,7 +152,9 @@ class ChallengeEnv(CiberRatoEnv):
             self._submitted["map"] = map_text
         if path_text is not None:
             self._submitted["path"] = path_text
-        return self.official_scores() if self._ended else None
+        # The episode has ended iff its outcome is kept for repeating (CiberRatoEnv._step_end sets
+        # it, reset clears it): no flag of the task's own, so no _step_end override (~0.4 µs a step).
+        return self.official_scores() if self._over is not None else None
 
     # --- hooks ---------------------------------------------------------------------------------
 
@@ -171,20 +172,16 @@ class ChallengeEnv(CiberRatoEnv):
             raise type(err)(f"{self._lab_source} (--scoring {self.scoring})", err.message) from None
 
     def _task_info(self) -> dict[str, Any]:
-        return {"score": self.robot.score.score}
+        robot = self._robot  # not the property: asked for in step() and reset(), after the robot is placed
+        assert robot is not None
+        return {"score": robot.score.score}
 
     def _reset_task(self) -> None:
         robot = self.robot
         self._submitted = {}
-        self._ended = False
         self._visited_cells: set[Cell] = {cell_of(robot.x, robot.y)}
         self._last_collisions = 0
         self._targets_found: set[int] = {robot.ground} if robot.ground >= 0 else set()
-
-    def _step_end(self, obs=True):  # the repeated outcome after the end leaves _ended True
-        result = super()._step_end(obs)
-        self._ended = result[2] or result[3]
-        return result
 
     def _exploration_terms(self) -> dict[str, float]:
         """``explore``: cells entered for the first time; ``target``: targets first stood on
@@ -466,7 +463,9 @@ class C4Env(ChallengeEnv):
         return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        planning = self.reference_planning
+        planning = self._references.get(PLANNING)  # read at every episode's end: no property chain once built
+        if planning is None:
+            planning = self.reference_planning
         return self._graded_files(planning, planning)
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:

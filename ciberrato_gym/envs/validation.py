@@ -124,6 +124,13 @@ def check_action(action: Any, n: int) -> list[float]:
     """
     if type(action) is np.ndarray:  # the common case (a Box sample): nothing to convert
         array = action
+        if array.dtype is _FLOAT32 and array.shape == (n,):
+            # A Box sample, in one test (~0.4 µs less a step). A sum of float32 values cannot
+            # overflow a double: it is finite iff they all are (NaN and ±inf carry through).
+            values = array.tolist()
+            if not math.isfinite(sum(values)):
+                raise ValueError(f"action contains NaN or infinity: {values}")
+            return values
     elif isinstance(action, (str, bytes)):
         raise ValueError(f"action must be {n} numbers (shape ({n},)), got text {action!r}")
     else:
@@ -139,9 +146,6 @@ def check_action(action: Any, n: int) -> list[float]:
     # float16/32/64 widen to Python floats exactly as astype(float64) would: tolist() alone
     # is a fifth of the cost (~1 us a step); integers still become floats.
     values = array.tolist() if dtype.char in "efd" else array.astype(np.float64).tolist()
-    # A sum of float32 values cannot overflow a double: it is finite iff they all are (NaN and
-    # ±inf carry through), at half the cost of testing each.
-    finite = math.isfinite(sum(values)) if dtype is _FLOAT32 else all(map(math.isfinite, values))
-    if not finite:
+    if not all(map(math.isfinite, values)):
         raise ValueError(f"action contains NaN or infinity: {values}")
     return values

@@ -196,7 +196,9 @@ class Robot:
             self.visiting_led = action.visiting_led
         if action.say is not None:
             self.say = action.say
-        dropped = []
+        dropped: list[str] = []
+        if not action.requests:  # the env's actions request nothing: no loop set up (~0.1 µs a step)
+            return dropped
         for name in action.requests:
             if len(self.requests) < max_requests or name in self.requests:
                 self.requests.add(name)
