@@ -190,16 +190,16 @@ class ChallengeEnv(CiberRatoEnv):
         assert robot is not None  # the terms are asked for in step(), after a reset
         cell = cell_of(robot.x, robot.y)
         visited = self._visited_cells
-        new_cell = cell not in visited
-        if new_cell:
+        explore = target = 0.0  # branches, not flags turned into floats afterwards
+        if cell not in visited:
             visited.add(cell)
+            explore = 1.0
         ground = robot.ground
-        new_target = ground >= 0 and ground not in self._targets_found
-        if new_target:
+        if ground >= 0 and ground not in self._targets_found:
             self._targets_found.add(ground)
-        collisions = robot.collisions - self._last_collisions
-        self._last_collisions = robot.collisions
-        explore, target = (1.0 if new_cell else 0.0), (1.0 if new_target else 0.0)
+            target = 1.0
+        total = robot.collisions
+        collisions, self._last_collisions = total - self._last_collisions, total
         return {"explore": explore, "target": target, "collision": float(collisions)}
 
     def _graded_files(self, map_reference: str | None, path_reference: str | None) -> dict[str, Any]:

@@ -381,7 +381,7 @@ class Simulator:
         robots = cycle.robots
         self._deliver_messages(robots)
         if self.state is _RUNNING:
-            scorer = self.scorer
+            scorer = self._scorer  # not the property: ~0.1 µs a cycle
             for robot in robots:
                 score = robot.score
                 # A finished robot's score and collision count are frozen (§8.5.2, §8.6).

@@ -12,6 +12,7 @@ walk, the reference map and the tour distances all use the same ray test, World.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Iterator
 
@@ -20,6 +21,7 @@ from ..formats.lab import Lab
 from ..physics.world import World
 
 Cell = tuple[int, int]
+_trunc = math.trunc  # a global: one lookup a call
 
 # Headings in counter-clockwise order, so "left" is +1 and "right" is −1 (mod 4).
 DIRECTIONS: tuple[Cell, ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))  # east, north, west, south
@@ -27,7 +29,11 @@ DIRECTIONS: tuple[Cell, ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))  # east, north
 
 def cell_of(x: float, y: float) -> Cell:
     """The cell holding a point: truncation to int, as the simulator's getRobotCell does (§1)."""
-    return int(x / CELL_SIZE), int(y / CELL_SIZE)
+    qx, qy = x / CELL_SIZE, y / CELL_SIZE
+    try:  # math.trunc of a float is int() of it (one C function) without int's type call: ~0.15 µs less
+        return _trunc(qx), _trunc(qy)
+    except TypeError:  # a type without __trunc__ (numpy's float32): int() as the rule says
+        return int(qx), int(qy)
 
 
 def cell_centre(cell: Cell) -> tuple[float, float]:
