@@ -31,7 +31,11 @@ from .sensors import ir_distances
 from .world import World
 
 _BLOCK = 256  # cycles of noise drawn at once: one Generator call per 256 cycles, not per cycle
-_CHUNK = 16  # rows of a block made Python floats at once (divides _BLOCK)
+_CHUNK = 16  # rows of a block made Python floats at once, at most (divides _BLOCK)
+# A block's first chunk: 4 rows, then each chunk as long as the rows before it (4, 4, 8, 16, 16,
+# ...). A reset uses 2 rows and a random-action episode ~2 more: a 16-row chunk cost ~11 µs a
+# reset to draw and convert, a 4-row one ~4.5 (a Generator call costs ~2.4 µs, a row ~0.55).
+_FIRST_CHUNK = 4
 
 
 class SimState(str, Enum):
@@ -94,8 +98,9 @@ class _Noise:
     blocks so that the number of draws per cycle is fixed and cheap.
 
     A block is ``_BLOCK`` rows of normals, then ``_BLOCK`` rows of uniforms (the line sensor's).
-    The block is turned into Python floats a chunk of rows at a time: a short episode (a reset
-    every few cycles) then pays for the rows it uses, not for all 256.
+    The block is turned into Python floats a chunk of rows at a time (4, 4, 8, then 16: see
+    ``_FIRST_CHUNK``): a short episode (a reset every few cycles) then pays for the rows it
+    uses, not for all 256.
 
     *Lazy* (the robot is the Generator's only consumer and never reads the uniforms): the
     normals are drawn a chunk at a time and the uniforms at the block's end. A Generator fills
@@ -105,25 +110,35 @@ class _Noise:
     """
 
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
-        self.rng, self.n_normal, self.lazy, self.i = rng, n_normal, lazy, _BLOCK
+        self.rng, self.n_normal, self.lazy = rng, n_normal, lazy
+        # The current chunk: its first row in the block, its length, the next row's index in it
+        # (none yet: the first next() begins a block).
+        self.row, self.n, self.k = _BLOCK, 0, 0
         self._began = False  # a block was begun: a lazy one owes its uniforms at its end
         self._z = self._u = _NO_BLOCK
         self.z: list[list[float]] = []
         self.u: list[list[float]] = []
 
     def next(self) -> tuple[list[float], list[float]]:
-        if self.i == _BLOCK:
-            self._new_block()
-        i = self.i
-        k = i % _CHUNK
-        if k == 0:
-            if self.lazy:
-                self.z = self.rng.standard_normal((_CHUNK, self.n_normal)).tolist()
-            else:
-                self.z = self._z[i : i + _CHUNK].tolist()
-                self.u = self._u[i : i + _CHUNK].tolist()
-        self.i += 1
+        k = self.k
+        if k == self.n:
+            self._next_chunk()
+            k = 0
+        self.k = k + 1
         return self.z[k], self.u[k]
+
+    def _next_chunk(self) -> None:
+        row = self.row + self.n
+        if row == _BLOCK:
+            self._new_block()
+            row = 0
+        n = min(max(row, _FIRST_CHUNK), _CHUNK)  # as long as the rows before it: 4, 4, 8, 16, ...
+        if self.lazy:
+            self.z = self.rng.standard_normal((n, self.n_normal)).tolist()
+        else:
+            self.z = self._z[row : row + n].tolist()
+            self.u = self._u[row : row + n].tolist()
+        self.row, self.n = row, n
 
     def _new_block(self) -> None:
         if self.lazy:
@@ -133,7 +148,6 @@ class _Noise:
         else:
             self._z = self.rng.standard_normal((_BLOCK, self.n_normal))
             self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
-        self.i = 0
         self._began = True
 
     def eager(self) -> None:
@@ -143,12 +157,11 @@ class _Noise:
         self.lazy = False
         if not self._began:  # nothing drawn yet: the next call draws a whole block
             return
-        drawn = -(-self.i // _CHUNK) * _CHUNK  # lazily, rows are drawn up to the end of the current chunk
+        drawn = self.row + self.n  # lazily, rows are drawn up to the end of the current chunk
         self._z = np.empty((_BLOCK, self.n_normal))  # rows before `drawn` are used or in self.z
         self._z[drawn:] = self.rng.standard_normal((_BLOCK - drawn, self.n_normal))
         self._u = self.rng.random((_BLOCK, LINE_SENSOR_ELEMENTS))
-        row = self.i - self.i % _CHUNK
-        self.u = self._u[row : row + _CHUNK].tolist()
+        self.u = self._u[self.row : drawn].tolist()
 
 
 _UNUSED: list[list[float]] = [[0.0] * LINE_SENSOR_ELEMENTS] * _CHUNK  # a lazy robot's uniforms: never read

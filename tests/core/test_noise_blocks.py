@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ciberrato_gym.constants import LINE_SENSOR_ELEMENTS
 from ciberrato_gym.physics.simulator import _BLOCK, _Noise
 
 N_NORMAL = 14
@@ -29,9 +30,32 @@ def _run(lazy: bool, switch_at: int, cycles: int) -> tuple[list[object], list[ob
     return got_a, got_b
 
 
-@pytest.mark.parametrize("switch_at", [0, 1, 15, 16, 17, 100, _BLOCK - 1, _BLOCK, _BLOCK + 1, 2 * _BLOCK + 7, 10**9])
+def _block_rule(cycles: int) -> list[tuple[list[float], list[float]]]:
+    """A lone robot's draws by the rule itself: per block, its normals then its uniforms."""
+    rng = np.random.default_rng(2024)
+    rows: list[tuple[list[float], list[float]]] = []
+    while len(rows) < cycles:
+        z = rng.standard_normal((_BLOCK, N_NORMAL)).tolist()
+        u = rng.random((_BLOCK, LINE_SENSOR_ELEMENTS)).tolist()
+        rows += zip(z, u)
+    return rows[:cycles]
+
+
+@pytest.mark.parametrize("lazy", [False, True])
+def test_a_lone_robot_draws_whole_blocks(lazy: bool) -> None:
+    """Whatever the chunks the rows are converted in, a lone robot's rows are the blocks' rows."""
+    cycles = 2 * _BLOCK + 40
+    rule = _block_rule(cycles)
+    got, _ = _run(lazy, 10**9, cycles)
+    assert [z for z, _ in got] == [z for z, _ in rule]
+    if not lazy:  # a lazy robot never reads its uniforms
+        assert [u for _, u in got] == [u for _, u in rule]
+
+
+# A second consumer at every row of the first block and its neighbours (every chunk edge), then later.
+@pytest.mark.parametrize("switch_at", [*range(_BLOCK + 2), 2 * _BLOCK - 1, 2 * _BLOCK + 7, 10**9])
 def test_lazy_blocks_draw_the_eager_stream(switch_at: int) -> None:
-    cycles = 3 * _BLOCK + 20
+    cycles = min(switch_at, 2 * _BLOCK) + _BLOCK + 20
     eager_a, eager_b = _run(False, switch_at, cycles)
     lazy_a, lazy_b = _run(True, switch_at, cycles)
     for t, ((z_lazy, u_lazy), (z_eager, u_eager)) in enumerate(zip(lazy_a, eager_a)):
