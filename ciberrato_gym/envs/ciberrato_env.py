@@ -232,20 +232,21 @@ class CiberRatoEnv(gym.Env):
             # What Env.reset(seed) sets (gymnasium's seeding.np_random(seed): default_rng(seed)
             # and the seed), by seeding.generator: the same state, ~15 µs sooner.
             self._np_random, self._np_random_seed = generator(seed), seed
-            seed = None
-        super().reset(seed=seed)
+        elif seed is not None:  # Env.reset does nothing else (a call less without a seed)
+            super().reset(seed=seed)
         if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
             self.sim.scorer = self._make_scorer()
             self._scorer_built = True
+        sim = self.sim
         # The simulator's own Generator is seeded from the env's (integers(2**63)), so one seed
         # fixes everything.
-        self.sim.reset(self._child_seeds.draw(self.np_random))
+        sim.reset(self._child_seeds.draw(self.np_random))
         # The registration's Measures reach no one here (the observation is the first cycle's).
-        robot = self._robot = self.sim.add_robot("agent", 1, self.ir_angles, observed=False)
+        robot = self._robot = sim.add_robot("agent", 1, self.ir_angles, observed=False)
         # The registration cycle, as serve's: one STOPPED step (sensors only), then Start (§2.2,
         # §2.3), so the same seed draws the same noise here and there (tests/core/test_serve_equals_env.py).
-        self.sim.step()
-        self.sim.start()
+        sim.step()
+        sim.start()
         self.trail.clear()
         self.trail.append((robot.x, robot.y))
         self.ghost = None

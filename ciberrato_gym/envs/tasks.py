@@ -174,7 +174,8 @@ class ChallengeEnv(CiberRatoEnv):
         return {"score": self.robot.score.score}
 
     def _reset_task(self) -> None:
-        robot = self.robot
+        robot = self._robot  # not the property: reset() has just placed it
+        assert robot is not None
         self._submitted = {}
         self._ended = False
         self._visited_cells: set[Cell] = {cell_of(robot.x, robot.y)}

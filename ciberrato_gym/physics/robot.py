@@ -48,6 +48,7 @@ class Action:
 
 
 _cos, _sin, _wrap_once = math.cos, math.sin, S.wrap_once  # globals: one lookup each per call
+_new_object = object.__new__
 
 _SCORE_MASK = (1 << SCORE_BITS) - 1
 _SCORE_SIGN = 1 << (SCORE_BITS - 1)
@@ -128,8 +129,6 @@ class Robot:
     def __post_init__(self) -> None:
         p = self.params
         world = self.world
-        self.left = Motor(p.motors_noise)
-        self.right = Motor(p.motors_noise)
         self.nx, self.ny, self.ntheta, self.lin = self.x, self.y, self.theta, 0.0
         self.end_led = self.returning_led = self.visiting_led = False
         self.collided = False  # this cycle's move collided (the bumper)
@@ -137,15 +136,9 @@ class Robot:
         self.received_returning_led = False  # a ReturningLed field arrived this cycle (§8.6)
         self.was_colliding = False  # previous cycle's, for the rising-edge counter
         self.collisions = 0
-        self.score = ScoreInfo(visited_mask="0" * len(world.lab.targets))
-        self.requests: set[str] = set()
         self.say: str | None = None
         self.messages: tuple[tuple[int, str], ...] = ()
-        n_b = len(world.lab.beacons)
-        self.ir = [0.0] * len(self.ir_angles)
-        self.ir_distance = [0.0] * len(self.ir_angles)
         self.compass = 0
-        self.beacons: list[int | None] = [None] * n_b
         self.ground = -1
         self.collision_reading = False
         self.gps = (0.0, 0.0)
@@ -161,7 +154,30 @@ class Robot:
         # robot built there; the sight is then kept for the last point it was computed at.
         self._line_inside, self._hidden = world.start_facts(self.x, self.y)
         self._hidden_x, self._hidden_y = self.x, self.y
+        self._new_state()
+
+    def _new_state(self) -> None:
+        """The attributes a run changes in place (motors, score, requests, readings' lists, latency
+        FIFOs), new for each robot; every other attribute is a number, string or tuple."""
+        p = self.params
+        n_ir, n_b = len(self.ir_angles), len(self.world.lab.beacons)
+        self.left = Motor(p.motors_noise)
+        self.right = Motor(p.motors_noise)
+        self.score = ScoreInfo(0, 0, 0, 0, False, "0" * len(self.world.lab.targets))
+        self.requests: set[str] = set()
+        self.ir = [0.0] * n_ir
+        self.ir_distance = [0.0] * n_ir
+        self.beacons: list[int | None] = [None] * n_b
         self._delays = self._make_delays(n_b)
+
+    def at_start(self) -> Robot:
+        """A new robot as this one was built (``Robot(...)`` with its arguments), for a robot
+        never run (a template): its attributes by one dict update, then :meth:`_new_state`.
+        A reset builds its robot so in ~4 µs instead of ~9."""
+        robot = _new_object(Robot)
+        robot.__dict__.update(self.__dict__)
+        robot._new_state()
+        return robot
 
     def _make_delays(self, n_beacons: int) -> dict[str, object] | None:
         p = self.params

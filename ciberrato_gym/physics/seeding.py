@@ -278,6 +278,25 @@ def child_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(2**63))
 
 
+_DOUBLE_SHIFT, _DOUBLE_SCALE = 11, 1.0 / (1 << 53)  # a double of 53 random bits from a 64-bit word
+
+
+def uniform_pair(rng: np.random.Generator) -> tuple[float, float]:
+    """``tuple(rng.random(2).tolist())``, the same numbers and the same state after, at ~2/3 of its cost.
+
+    For PCG64 NumPy's ``next_double`` is ``(next_uint64 >> 11) * 2**-53`` and ``random(2)`` takes
+    two of them; ``random_raw`` is that ``next_uint64`` (as in :func:`child_seed`; the product of
+    an int below 2**53 and a power of two is exact in Python too). tests/core/test_seeding.py
+    checks the numbers and the states against ``random``.
+    """
+    bit_generator = rng.bit_generator
+    if type(bit_generator) is _PCG64:
+        raw = bit_generator.random_raw
+        return (raw() >> _DOUBLE_SHIFT) * _DOUBLE_SCALE, (raw() >> _DOUBLE_SHIFT) * _DOUBLE_SCALE
+    first, second = rng.random(2).tolist()
+    return first, second
+
+
 class ChildSeeds:
     """``child_seed`` for one env's resets, the state words of the seeds to come computed ahead.
 

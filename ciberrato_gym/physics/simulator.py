@@ -26,7 +26,7 @@ from ..formats.grid import Grid
 from ..formats.lab import Lab
 from ..formats.params import SimParams
 from .robot import Action, Measures, Robot, RobotState, default_ir_angles, noise_draws
-from .seeding import generator
+from .seeding import generator, uniform_pair
 from .sensors import ir_distances
 from .world import World
 
@@ -59,7 +59,7 @@ _R_REMOVED, _R_RUNNING, _R_FINISHED, _R_STOPPED = (
 )
 
 
-_RUNNING, _FINISHED = SimState.RUNNING, SimState.FINISHED  # as the robot states above
+_INIT, _STOPPED, _RUNNING, _FINISHED = SimState.INIT, SimState.STOPPED, SimState.RUNNING, SimState.FINISHED  # as above
 
 
 class RegistrationError(ValueError):
@@ -108,6 +108,8 @@ class _Noise:
     fraction of the cost when an episode lasts a few cycles. :meth:`eager` completes the block
     before anyone else draws from the Generator (a second robot registering).
     """
+
+    __slots__ = ("rng", "n_normal", "lazy", "row", "n", "k", "_began", "_z", "_u", "z", "u")  # one per robot per reset
 
     def __init__(self, rng: np.random.Generator, n_normal: int, lazy: bool = False) -> None:
         self.rng, self.n_normal, self.lazy = rng, n_normal, lazy
@@ -208,6 +210,9 @@ class Simulator:
         # IR distances at the grid's start poses: every reset senses there again, and the
         # distances are a pure function of (world, pose, mounting angles) when alone.
         self._start_ir: dict[tuple[object, ...], tuple[float, ...]] = {}
+        # Per grid slot, the robot registered there last as built, never run, and what it was
+        # built from (Robot's arguments): add_robot copies it.
+        self._templates: dict[int, tuple[tuple[object, ...], Robot]] = {}
         self.reset(seed)
 
     @property
@@ -228,7 +233,7 @@ class Simulator:
         self.seed = seed  # what the run's Generator was seeded with (a server seeded alike replays it)
         self.rng = generator(seed)  # default_rng(seed), bit for bit, at ~60 % of its cost (or less)
         self.time = 0
-        self.state = SimState.INIT
+        self.state = _INIT
         self.robots: dict[int, Robot] = {}
         self._pending: dict[int, list[Action]] = {}
         self._noise: dict[int, _Noise] = {}
@@ -236,8 +241,8 @@ class Simulator:
             self.gps_offset = (float(self._fixed_gps_offset[0]), float(self._fixed_gps_offset[1]))
         else:
             # Generator.uniform(0, R, 2) is 0 + R * random() for each: the same two numbers,
-            # without uniform's argument checks (half of its cost).
-            ux, uy = self.rng.random(2).tolist()
+            # without uniform's argument checks (half of its cost), random(2) by uniform_pair.
+            ux, uy = uniform_pair(self.rng)
             self.gps_offset = (GPS_OFFSET_RANGE * ux, GPS_OFFSET_RANGE * uy)
 
     def add_robot(
@@ -250,33 +255,44 @@ class Simulator:
         cycle); the cycle's noise draws are still taken, and the sensing is skipped unless a
         sensor latency keeps its readings for later (§5.8).
         """
-        if self.state not in (SimState.INIT, SimState.STOPPED):
+        if self.state is not _INIT and self.state is not _STOPPED:
             raise RegistrationError("registrations are locked while the run is in progress")
-        slots = len(self.grid.positions)
+        robots = self.robots
+        positions = self.grid.positions
         if robot_id == 0:
-            free = [k for k in range(1, slots + 1) if k not in self.robots]
+            free = [k for k in range(1, len(positions) + 1) if k not in robots]
             if not free:
-                raise RegistrationError(f"all {slots} grid slots are taken")
+                raise RegistrationError(f"all {len(positions)} grid slots are taken")
             robot_id = free[0]
-        if not 1 <= robot_id <= slots:
-            raise RegistrationError(f"robot Id {robot_id} is outside the grid's 1..{slots}")
-        if robot_id in self.robots:
+        if not 1 <= robot_id <= len(positions):
+            raise RegistrationError(f"robot Id {robot_id} is outside the grid's 1..{len(positions)}")
+        if robot_id in robots:
             raise RegistrationError(f"grid slot {robot_id} is taken")
         angles = default_ir_angles() if ir_angles_deg is None else _radians(tuple(ir_angles_deg))
-        pos = self.grid.positions[robot_id - 1]
-        robot = Robot(robot_id, name, self.world, self.params, pos.x, pos.y, math.radians(pos.dir_deg), angles)
-        self.robots[robot_id] = robot
+        robot = self._robot_at_start(robot_id, name, angles)
+        robots[robot_id] = robot
         self._pending[robot_id] = []
-        for noise in self._noise.values():  # they share the Generator: their blocks come first
+        noises = self._noise
+        for noise in noises.values():  # they share the Generator: their blocks come first
             noise.eager()
-        lazy = not self._noise and not self.line_sensor
-        self._noise[robot_id] = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)), lazy)
-        if self.state is SimState.INIT:
-            self.state = SimState.STOPPED
-        draws = self._noise[robot_id].next()
+        lazy = not noises and not self.line_sensor
+        noises[robot_id] = noise = _Noise(self.rng, noise_draws(len(angles), len(self.lab.beacons)), lazy)
+        self.state = _STOPPED  # from INIT, or already
+        draws = noise.next()
         if observed or robot._delays is not None:  # a latency FIFO holds the registration readings
             self._sense(robot, draws, start=True)
         return robot
+
+    def _robot_at_start(self, robot_id: int, name: str, angles: tuple[float, ...]) -> Robot:
+        """``Robot(...)`` on grid slot ``robot_id``, as a copy of the slot's template (built once
+        per slot, name and IR angles: a reset registers the same robot again), ~5 µs less."""
+        pos = self.grid.positions[robot_id - 1]
+        key = (name, angles, self.world, self.params, pos.x, pos.y, pos.dir_deg)
+        kept = self._templates.get(robot_id)
+        if kept is None or kept[0] != key:
+            template = Robot(robot_id, name, self.world, self.params, pos.x, pos.y, math.radians(pos.dir_deg), angles)
+            kept = self._templates[robot_id] = (key, template)
+        return kept[1].at_start()
 
     def remove_robot(self, robot_id: int) -> None:
         robot = self.robots.get(robot_id)
@@ -285,13 +301,14 @@ class Simulator:
 
     def start(self) -> None:
         """Start (accepted only from STOPPED); robots begin running with the next cycle."""
-        if self.state is SimState.STOPPED:
-            self.state = SimState.RUNNING
+        if self.state is _STOPPED:
+            self.state = _RUNNING
+            scorer = self._scorer
             for robot in self.robots.values():  # a STOPPED robot is active: no generator of active_robots (~1 µs)
-                if robot.state is RobotState.STOPPED:
-                    robot.state = RobotState.RUNNING
-                    if self.scorer is not None:
-                        self.scorer.on_start(self, robot)
+                if robot.state is _R_STOPPED:
+                    robot.state = _R_RUNNING
+                    if scorer is not None:
+                        scorer.on_start(self, robot)
 
     def stop(self) -> None:
         """Pause a running simulation."""

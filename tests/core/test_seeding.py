@@ -129,6 +129,29 @@ def test_child_seed_of_other_bit_generators_is_integers(bit_generator: type) -> 
     assert ours.random(5).tolist() == theirs.random(5).tolist()  # the same state after (MT19937's is an array)
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.integers(min_value=0, max_value=2**64 - 1), st.integers(min_value=0, max_value=3))
+def test_uniform_pair_is_random_2(seed: int, before: int) -> None:
+    """uniform_pair draws what random(2) draws and leaves the Generator in the same state, also
+    after a 32-bit draw left half a word buffered."""
+    ours, numpy_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    for rng in (ours, numpy_rng):
+        rng.integers(7, size=before)  # 32-bit draws: a buffered half word when `before` is odd
+    for _ in range(3):
+        pair = seeding.uniform_pair(ours)
+        assert all(type(v) is float for v in pair)
+        assert list(pair) == numpy_rng.random(2).tolist()
+    assert ours.bit_generator.state == numpy_rng.bit_generator.state
+    assert ours.integers(2**40, size=3).tolist() == numpy_rng.integers(2**40, size=3).tolist()
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.MT19937, np.random.Philox, np.random.SFC64])
+def test_uniform_pair_of_other_bit_generators_is_random_2(bit_generator: type) -> None:
+    ours, theirs = np.random.Generator(bit_generator(3)), np.random.Generator(bit_generator(3))
+    assert [seeding.uniform_pair(ours) for _ in range(4)] == [tuple(theirs.random(2).tolist()) for _ in range(4)]
+    assert ours.random(5).tolist() == theirs.random(5).tolist()
+
+
 @settings(max_examples=50, deadline=None)
 @given(st.lists(st.integers(min_value=0, max_value=2**64 - 1), min_size=1, max_size=40))
 def test_batch_words_are_the_python_words(seeds: list[int]) -> None:
