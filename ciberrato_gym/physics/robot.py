@@ -174,7 +174,7 @@ class Robot:
         """A new robot as this one was built (``Robot(...)`` with its arguments), for a robot
         never run (a template): its attributes by one dict update, then :meth:`_new_state`.
         A reset builds its robot so in ~4 µs instead of ~9."""
-        robot = _new_object(Robot)
+        robot = _new_object(type(self))
         robot.__dict__.update(self.__dict__)
         robot._new_state()
         return robot
