@@ -18,8 +18,9 @@ from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
 from ..physics.seeding import ChildSeeds, generator
-from ..physics.simulator import LoneSensing, Scorer
+from ..physics.simulator import LoneSensing, Scorer, readings_are_measures
 from ..protocol import ObsLayout, measures_to_obs
+from ..protocol.observation import readings_to_obs
 from ..resources import preset
 from ..scoring.grading import Point, grade_episode
 from . import validation as check
@@ -37,6 +38,7 @@ GPS_LOW, GPS_HIGH = -100.0, 1200.0  # positions plus an offset in [0, 1000)
 TRAIL_LENGTH = 6000  # more than SimTime: the whole run stays visible
 # Enum members read each step, as module names (a lookup through the Enum class: ~0.2 µs in 3.11).
 _FINISHED, _SIM_FINISHED = RobotState.FINISHED, SimState.FINISHED
+_degrees = math.degrees  # a global, not math's attribute: read at every step's info
 
 
 def load_lab(lab: PathOrLab) -> Lab:
@@ -352,19 +354,27 @@ class CiberRatoEnv(gym.Env):
 
     def _obs(self) -> dict[str, Any]:
         """What the server would send this robot now, as the observation space lays it out:
-        the Measures of this cycle through the one builder the UDP clients use too."""
+        the Measures of this cycle through the one builder the UDP clients use too. When the
+        Measures are the readings verbatim (no sensor requestable), that builder reads them off
+        the robot instead: the same observation without building the Measures (~2 µs a step)."""
         layout = self.__dict__.get("_obs_layout")
-        if layout is None:  # built once: the space does not change during the env's life
+        if layout is None:  # built once: the space and the parameters do not change during the env's life
             space = self.observation_space
             assert isinstance(space, spaces.Dict)
+            self._obs_verbatim = readings_are_measures(self.sim.params)
             layout = self._obs_layout = ObsLayout.from_spaces(space.spaces)
-        return measures_to_obs(self.sim.measures(self.robot.id), layout)
+        robot = self._robot
+        assert robot is not None  # reset() and step() have placed it
+        if self._obs_verbatim:
+            return readings_to_obs(robot, layout)
+        return measures_to_obs(self.sim.measures(robot.id), layout)
 
     def _info(self) -> dict[str, Any]:
-        r, sim = self.robot, self.sim
+        r, sim = self._robot, self.sim  # not the property: reset() and step() have placed the robot
+        assert r is not None
         return {
             "time": sim.time,
-            "pose": (r.x, r.y, math.degrees(r.theta)),
+            "pose": (r.x, r.y, _degrees(r.theta)),
             "collisions": r.collisions,
             "collision": r.collided,
             "gps_offset": sim.gps_offset,

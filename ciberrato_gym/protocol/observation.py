@@ -58,25 +58,51 @@ def measures_to_obs(m: Measures, layout: ObsLayout) -> dict[str, Any]:
     the beacons' one. Each key's value is the row rule :func:`measures_to_obs_batch` stacks, so
     both agree. Every array is new (an agent may keep an observation across steps).
     """
+    return _obs(m.ir, m.ground, m.collision, m.compass, m.beacons, m.beacon_sent, m.gps, m.line, layout)
+
+
+def readings_to_obs(robot: Robot, layout: ObsLayout) -> dict[str, Any]:
+    """:func:`measures_to_obs` of the robot's Measures, read off the robot itself: only when
+    ``physics.simulator.readings_are_measures`` (no sensor requestable), where
+    ``Simulator.measures`` copies each reading as the robot holds it (the env's step saves
+    building a Measures, ~2 µs), and with the layout of the env's observation space (its keys
+    are the sensors the parameters switch on, the ones those Measures carry)."""
+    r = robot
+    return _obs(r.ir, r.ground, r.collision_reading, r.compass, r.beacons, None, r.gps, r.line, layout)
+
+
+def _obs(
+    ir: Sequence[float | None],
+    ground: int | None,
+    collision: bool | None,
+    compass: int | None,
+    beacons: Sequence[int | None] | None,
+    beacon_sent: Sequence[bool] | None,
+    gps: tuple[float, float] | None,
+    line: str,
+    layout: ObsLayout,
+) -> dict[str, Any]:
+    """The observation of one robot's sent readings (Measures' fields, ``beacon_sent`` None: all)."""
     array = np.array  # positional dtypes and a local: ~0.1 µs an array, 4 to 6 arrays a step
     obs: dict[str, Any] = {
-        "ir": array(_ir(m.ir, layout.n_ir), _F32),
-        "ground": _ground(m.ground),
-        "collision": _collision(m.collision),
+        "ir": array(_ir(ir, layout.n_ir), _F32),
+        "ground": _ground(ground),
+        "collision": _collision(collision),
     }
     if layout.compass:
-        obs["compass"] = array(_compass(m.compass), _F32)
+        obs["compass"] = array(_compass(compass), _F32)
     if layout.n_beacons:
-        readings, visible = _beacons(m.beacons, m.beacon_sent, layout.n_beacons)
+        readings, visible = _beacons(beacons, beacon_sent, layout.n_beacons)
         obs["beacons"], obs["beacon_visible"] = array(readings, _F32), array(visible, _I8)
     if layout.gps:
-        obs["gps"] = array(_gps(m.gps), _F32)
+        obs["gps"] = array(_gps(gps), _F32)
     if layout.line:
-        obs["line"] = array(_line(m.line), _I8)
+        obs["line"] = array(_line(line), _I8)
     return obs
 
 
-_F32, _I8 = np.float32, np.int8
+# dtype objects, not the scalar types: np.array converts a type to its dtype at each call (~0.05 µs).
+_F32, _I8 = np.dtype(np.float32), np.dtype(np.int8)
 
 
 def measures_to_obs_batch(ms: Sequence[Measures], layout: ObsLayout) -> dict[str, np.ndarray]:
