@@ -46,8 +46,11 @@ class FastSight:
                 self._edges[b, : len(r)] = r
         self._counts = np.array([len(r) for r in rows], dtype=np.intp)
         self._beacons = np.array([(b.x, b.y) for b in beacons], dtype=float).reshape(-1, 2)
-        # The row :meth:`hidden` writes and reads back at once (an np.empty saved per call).
-        self._row = np.empty((1, len(beacons)), dtype=np.intp)
+        # The row :meth:`hidden` writes and reads back at once (an np.empty saved per call), bytes
+        # so that without an ASK (answers CLEAR = 0 or BLOCKED = 1 only) its bool view is the answer.
+        assert (fast_kernels.CLEAR, fast_kernels.BLOCKED) == (0, 1)
+        self._row = np.empty((1, len(beacons)), dtype=np.uint8)
+        self._flags = self._row[0].view(np.bool_)
 
     def hidden(self, x: float, y: float) -> list[bool]:
         """Per beacon: ``World.segment_blocked((x, y), beacon, blocking filter)`` (False: no filter)."""
@@ -55,8 +58,7 @@ class FastSight:
         asks = kernels.sight(float(x), float(y), self._beacons, self._edges, self._counts, _TOUCH, out, 0)
         if asks:
             return self._resolved(out, asks, ((x, y),))[0]
-        blocked = kernels.BLOCKED  # no ASK: the answers as they are (_resolved's first line, one row)
-        return [a == blocked for a in out[0].tolist()]
+        return self._flags.tolist()  # type: ignore[no-any-return]  # no ASK: 0/1 as bools (~0.4 µs less)
 
     def blocked(self, points: Sequence[tuple[float, float]]) -> list[list[bool]]:
         """:meth:`hidden` of each point (a robot's centre): ``BatchLOS.blocked``'s interface."""

@@ -117,6 +117,10 @@ class FastIR(BatchIR):
         # Per mounting, the angles and the output row :meth:`robot` reuses (it copies the row out
         # at once): an np.empty and a tuple() saved per call, ~0.5 µs of a lone robot's step.
         self._lone_rows: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray]] = {}
+        # The mounting last asked about, compared by identity (a robot passes its one ir_angles
+        # tuple every cycle: the dict's hash of it saved, ~0.2 µs), and its row (a placeholder before).
+        self._lone_key: tuple[float, ...] | None = None
+        self._lone_row: tuple[np.ndarray, np.ndarray] = (self._geom, self._geom)
         self._tables = (
             self._geom,
             self._grid,
@@ -160,13 +164,15 @@ class FastIR(BatchIR):
 
     def robot(self, x: float, y: float, theta: float, angles: Sequence[float]) -> list[float]:
         """One lone robot's distances: ``ir_distances(world, x, y, theta, angles)``."""
-        key = angles if type(angles) is tuple else tuple(angles)  # a robot's ir_angles are a tuple
-        row = self._lone_rows.get(key)
-        if row is None:
-            mounts = self._angles(key)
-            row = self._lone_rows[key] = (mounts, np.empty(len(mounts)))
-        mounts, out = row
-        slow = self._kernels.robot(float(x), float(y), float(theta), mounts, self._tables, out, 0)
+        if angles is not self._lone_key:
+            key = angles if type(angles) is tuple else tuple(angles)
+            row = self._lone_rows.get(key)
+            if row is None:
+                mounts = self._angles(key)
+                row = self._lone_rows[key] = (mounts, np.empty(len(mounts)))
+            self._lone_key, self._lone_row = key, row  # a list's tuple is new: never the same object again
+        mounts, out = self._lone_row
+        slow = self._kernels.robot(float(x), float(y), float(theta), mounts, *self._tables, out, 0)
         if slow:
             return self._finish(out, slow, ((x, y, theta),), mounts)
         self.last_fallbacks = 0

@@ -149,14 +149,23 @@ def robot(
     y: float,
     theta: float,
     angles: np.ndarray,
-    tables: Tables,
+    geom: np.ndarray,
+    grid: np.ndarray,
+    cell_edges: np.ndarray,
+    cell_vertices: np.ndarray,
+    cell_counts: np.ndarray,
+    all_edges: np.ndarray,
+    all_vertices: np.ndarray,
     out: np.ndarray,
     offset: int,
 ) -> int:
     """Writes the distance of each sensor of a robot at (x, y, theta) into ``out[offset:]``,
-    ``SLOW`` for a sensor that needs the per-sensor path; returns how many do."""
+    ``SLOW`` for a sensor that needs the per-sensor path; returns how many do. The tables come
+    one by one, not as one :data:`Tables` tuple: numba types a tuple argument at each call from
+    Python more slowly than its arrays (~0.4 µs a lone robot's call)."""
+    tables = (geom, grid, cell_edges, cell_vertices, cell_counts, all_edges, all_vertices)
     slow = 0
-    radius = tables[0][RADIUS]
+    radius = geom[RADIUS]
     for k in range(angles.shape[0]):
         px, py, c, s, phi = sensor(x, y, theta, angles[k], radius)
         d, fallback = cone_distance(px, py, c, s, phi, tables)
@@ -170,9 +179,11 @@ def robot(
 @numba.njit(cache=True)
 def robots(poses: np.ndarray, angles: np.ndarray, tables: Tables, out: np.ndarray) -> int:
     """:func:`robot` for each row (x, y, theta) of ``poses``, into ``out`` row-major."""
+    geom, grid, edges, vertices, counts, all_edges, all_vertices = tables
     slow = 0
     for i in range(poses.shape[0]):
-        slow += robot(poses[i, 0], poses[i, 1], poses[i, 2], angles, tables, out, i * angles.shape[0])
+        x, y, theta, offset = poses[i, 0], poses[i, 1], poses[i, 2], i * angles.shape[0]
+        slow += robot(x, y, theta, angles, geom, grid, edges, vertices, counts, all_edges, all_vertices, out, offset)
     return slow
 
 
