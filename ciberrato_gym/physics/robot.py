@@ -226,10 +226,12 @@ class Robot:
 
     def update_sensors(self, z: Sequence[float], u: Sequence[float], gps_offset: tuple[float, float],
                        others: Sequence[tuple[float, float]], compute_line: bool,
-                       dists: list[float] | None = None, blocked: Sequence[bool] | None = None) -> None:  # fmt: skip
+                       dists: list[float] | None = None, blocked: Sequence[bool] | None = None,
+                       ground: int | None = None) -> None:  # fmt: skip
         """Recompute every sensor from the committed pose (§5). ``z``: this cycle's normals;
         ``dists``: the IR cone distances of this pose if the caller already has them; ``blocked``:
-        per beacon, whether walls hide it from this position (``World.segment_blocked``), likewise."""
+        per beacon, whether walls hide it from this position (``World.segment_blocked``), and
+        ``ground``: the ground sensor's ``ground_value`` of this position, likewise."""
         p = self.params
         x, y, theta = self.x, self.y, self.theta
         n_ir = len(self.ir_angles)
@@ -254,7 +256,8 @@ class Robot:
                 S.gps_value(x, p.gps_lin_noise * z[g], gps_offset[0]),
                 S.gps_value(y, p.gps_lin_noise * z[g + 1], gps_offset[1]),
             )
-        ground = S.ground_value(x, y, self._targets)
+        if ground is None:
+            ground = S.ground_value(x, y, self._targets)
         if compute_line:
             self.line = S.line_string(self._line_truth(), u, p.line_sensor_true_prob)
         collision = self.collided

@@ -27,7 +27,7 @@ from ..formats.lab import Lab
 from ..formats.params import SimParams
 from .robot import Action, Measures, Robot, RobotState, default_ir_angles, noise_draws
 from .seeding import generator
-from .sensors import ir_distances
+from .sensors import ground_value, ir_distances
 from .world import World
 
 _BLOCK = 256  # cycles of noise drawn at once: one Generator call per 256 cycles, not per cycle
@@ -192,9 +192,9 @@ class Simulator:
         # caller that never reads it (the env in a lab without lines) may switch it off.
         self.line_sensor = line_sensor
         self._fixed_gps_offset = gps_offset
-        # IR distances at the grid's start poses: every reset senses there again, and the
-        # distances are a pure function of (world, pose, mounting angles) when alone.
-        self._start_ir: dict[tuple[object, ...], tuple[float, ...]] = {}
+        # IR distances and ground reading at the grid's start poses: every reset senses there
+        # again, and both are pure functions of (world, pose, mounting angles) when alone.
+        self._start_ir: dict[tuple[object, ...], tuple[tuple[float, ...], int]] = {}
         self.reset(seed)
 
     @property
@@ -410,15 +410,16 @@ class Simulator:
                 dists = lone.ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
             if blocked is None and not start and self.lab.beacons:  # at the start: the world's start facts
                 blocked = lone.hidden_beacons(self.world, robot.x, robot.y)
+        ground = None
         if dists is None and start and not others:
             key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
             cached = self._start_ir.get(key)
             if cached is None:
-                cached = self._start_ir[key] = tuple(
-                    ir_distances(self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
-                )
-            dists = list(cached)
-        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists, blocked)
+                world, x, y = self.world, robot.x, robot.y
+                distances = tuple(ir_distances(world, x, y, robot.theta, robot.ir_angles))
+                cached = self._start_ir[key] = distances, ground_value(x, y, world.target_discs)
+            dists, ground = list(cached[0]), cached[1]  # the ground too: ~1 µs of every reset (C4)
+        robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists, blocked, ground)
 
     def _check_collisions(self, robots: list[Robot]) -> None:
         edge_within = self.world.edge_within
