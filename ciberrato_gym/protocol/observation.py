@@ -3,10 +3,12 @@ the Gymnasium env's observation dict.
 
 The env (:class:`ciberrato_gym.envs.CiberRatoEnv`) and UDP agents (the classical client) both
 call :func:`measures_to_obs`, so an agent sees the same arrays whether it is stepped in-process
-or fed the server's datagrams. A sensor the Measures leave out (not requested, §5.1) reads as
-the value of "nothing": IR 0, compass 0, beacon not visible, ground 0 (no target), no collision.
-:func:`measures_to_obs_batch` stacks many robots' observations (the vector env's batch); both
-call the same per-key rules (``_ir``, ``_beacons``, …), one row each.
+or fed the server's datagrams (the env, where no sensor is requestable, by
+:func:`readings_to_obs`: the same builder on the readings those Measures would copy). A sensor
+the Measures leave out (not requested, §5.1) reads as the value of "nothing": IR 0, compass 0,
+beacon not visible, ground 0 (no target), no collision. :func:`measures_to_obs_batch` stacks
+many robots' observations (the vector env's batch); all call the same per-key rules (``_ir``,
+``_beacons``, …), one row each.
 """
 
 from __future__ import annotations
