@@ -14,9 +14,9 @@ costs more than its C seeding.)
 
 An env reseeds its simulator every reset with a child seed of its own Generator
 (:func:`child_seed`, ``integers(2**63)`` drawn as one raw word). Those seeds can be predicted on
-a copy of the parent, so :class:`ChildSeeds` computes the words of the next ones ahead, a
-thousand at a time, with the same steps on NumPy arrays (``_state_words_batch``, ~1 µs a seed
-instead of ~14); :func:`generator` finds them in a memo keyed by the seed. A wrong prediction
+a copy of the parent, so :class:`ChildSeeds` computes the words of the next ones ahead, up to
+a thousand at a time, with the same steps on NumPy arrays (``_state_words_batch``, ~0.5 µs a
+seed in a long batch instead of ~14); :func:`generator` finds them in a memo keyed by the seed. A wrong prediction
 (the parent reseeded or drawn from between resets) only costs time: the words are a function of
 the seed alone.
 
@@ -301,17 +301,22 @@ class ChildSeeds:
     """``child_seed`` for one env's resets, the state words of the seeds to come computed ahead.
 
     An env seeds every episode's simulator with a child seed of its own Generator, and reseeding
-    costs ~14 µs of Python arithmetic (``_state_words``) per reset. When two draws in a row come
-    from the same parent unpredicted, the next :data:`BATCH` draws are predicted on a copy of
-    the parent (its next raw words) and their words computed in one vectorised batch (~1 µs a
-    seed). A predicted draw leaves its words in :data:`_AHEAD`, where :func:`generator` finds
-    them. Nothing depends on the prediction being right: a seed not expected (a reseeded
-    parent, a parent drawn from between resets) is computed as before; only the cost differs.
-    Misses in a row predict again after 2, 4, 8, … of them, so a parent drawn from between
-    resets wastes few batches.
+    costs ~14 µs of Python arithmetic (``_state_words``) per reset. A vectorised batch of them
+    costs ~330 µs however small, then ~0.5 µs a seed: it pays only for a parent that goes on
+    drawing. So once :data:`FIRST` draws in a row came from the same parent unpredicted, the
+    next :data:`FIRST_BATCH` draws are predicted on a copy of the parent (its next raw words) and
+    their words computed at once; each batch used up is followed at once by one twice as long,
+    up to :data:`BATCH`. A predicted draw leaves its words in :data:`_AHEAD`, where
+    :func:`generator` finds them. Nothing depends on the prediction being right: a seed not
+    expected (a reseeded parent, a parent drawn from between resets) is computed as before; only
+    the cost differs. Misses in a row predict at 32, 64, 128, … of them, so a parent drawn
+    from between resets wastes few batches, and a short run (a vector env's N sub-envs reset a
+    few times each) none.
     """
 
-    BATCH = 1024
+    FIRST = 32  # unpredicted draws in a row before the first prediction (a power of two)
+    FIRST_BATCH = 64  # the first batch: ~5 µs a seed, the break-even with Python at ~26 used
+    BATCH = 1024  # the longest batch (~0.5 µs a seed)
 
     def __init__(self) -> None:
         self._parent: np.random.Generator | None = None  # the last draw's Generator
@@ -328,22 +333,24 @@ class ChildSeeds:
             if len(_AHEAD) > _AHEAD_LIMIT:
                 _AHEAD.clear()
             _AHEAD[seed] = self._words[len(self._words) - 1 - len(expected)]
-            self._misses = 1  # a miss right after the batch runs out predicts the next one
+            self._misses = 0
+            if not expected:  # the batch is used up: the parent goes on drawing, predict twice as many
+                self._predict(rng, min(2 * len(self._words), self.BATCH))
             return seed
         if rng is not self._parent:
             self._parent, self._misses = rng, 0
         self._misses += 1
         misses = self._misses
         self._expected = []
-        if misses > 1 and misses & (misses - 1) == 0 and _fast_ok and type(rng.bit_generator) is _PCG64:
-            self._predict(rng)
+        if misses >= self.FIRST and misses & (misses - 1) == 0 and _fast_ok and type(rng.bit_generator) is _PCG64:
+            self._predict(rng, self.FIRST_BATCH)
         return seed
 
-    def _predict(self, rng: np.random.Generator) -> None:
+    def _predict(self, rng: np.random.Generator, size: int) -> None:
         if not _batch_matches():
             return
         twin = copy.copy(rng.bit_generator)  # the parent's state; drawing from it leaves the parent's
-        seeds = twin.random_raw(self.BATCH) >> np.uint64(_SEED_SHIFT)
+        seeds = twin.random_raw(size) >> np.uint64(_SEED_SHIFT)
         self._words = _batch_words(seeds)
         self._expected = seeds.tolist()[::-1]
 

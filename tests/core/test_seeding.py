@@ -183,9 +183,9 @@ def test_child_seeds_draw_and_seed_as_child_seed_and_default_rng(seed: int, betw
 def test_child_seeds_predict_unseeded_resets() -> None:
     """Resets without a seed (draws in a row from one parent) find their words computed ahead."""
     children, parent = seeding.ChildSeeds(), np.random.default_rng(3)
-    drawn = [children.draw(parent) for _ in range(2)]
-    assert all(seed not in seeding._AHEAD for seed in drawn)  # the second draw predicts what follows
-    for _ in range(seeding.ChildSeeds.BATCH):
+    drawn = [children.draw(parent) for _ in range(seeding.ChildSeeds.FIRST)]
+    assert all(seed not in seeding._AHEAD for seed in drawn)  # the FIRST-th draw predicts what follows
+    for _ in range(4 * seeding.ChildSeeds.BATCH):  # across batches growing to BATCH and beyond
         seed = children.draw(parent)
         assert seed in seeding._AHEAD
         assert seeding.generator(seed).bit_generator.state == np.random.default_rng(seed).bit_generator.state
