@@ -17,7 +17,7 @@ from ..constants import IR_DEFAULT_ANGLES_DEG, MAX_POWER
 from ..formats import Grid, Lab, SimParams, check_grid_in_lab, parse_grid, parse_lab, parse_params
 from ..physics import Action, SimState, Simulator
 from ..physics.robot import Robot, RobotState
-from ..physics.seeding import ChildSeeds, generator
+from ..physics.seeding import ChildSeeds
 from ..physics.simulator import LoneSensing, Scorer, readings_are_measures
 from ..protocol import ObsLayout, measures_to_obs
 from ..protocol.observation import readings_to_obs
@@ -230,11 +230,7 @@ class CiberRatoEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        if type(seed) is int and seed >= 0:
-            # What Env.reset(seed) sets (gymnasium's seeding.np_random(seed): default_rng(seed)
-            # and the seed), by seeding.generator: the same state, ~15 µs sooner.
-            self._np_random, self._np_random_seed = generator(seed), seed
-        elif seed is not None:  # Env.reset does nothing else (a call less without a seed)
+        if seed is not None:  # Env.reset does nothing else (a call less without a seed)
             super().reset(seed=seed)
         if not self._scorer_built:  # the task's scorer hook runs here, once its task is fully built
             self.sim.scorer = self._make_scorer()

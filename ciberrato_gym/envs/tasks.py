@@ -464,9 +464,7 @@ class C4Env(ChallengeEnv):
         return {"reward_weights": {"explore": 1.0, "target": 10.0, "collision": -1.0, "map": 50.0, "path": 50.0}}
 
     def official_scores(self) -> dict[str, Any]:
-        planning = self._references.get(PLANNING)  # read at every episode's end: no property chain once built
-        if planning is None:
-            planning = self.reference_planning
+        planning = self._reference(PLANNING)
         return self._graded_files(planning, planning)
 
     def _reward_terms(self, official: dict[str, Any] | None) -> dict[str, float]:

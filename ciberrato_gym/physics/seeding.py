@@ -166,10 +166,10 @@ class _IntSeedSequence(ISpawnableSeedSequence):
         return repr(self._seed_sequence())
 
 
-def _fast_generator(seed: int, words: Callable[[int], np.ndarray] | None = None) -> np.random.Generator:
+def _fast_generator(seed: int, words: np.ndarray | None = None) -> np.random.Generator:
     """``default_rng(seed)`` for 0 <= seed < 2**64, seeding PCG64 from precomputed words
-    (``words(seed)``; by default ``_state_words``, looked up at the call)."""
-    return _Generator(_PCG64(_IntSeedSequence(seed, (words or _state_words)(seed))))
+    (``words``, the seed's ``_state_words`` computed ahead; by default computed here)."""
+    return _Generator(_PCG64(_IntSeedSequence(seed, _state_words(seed) if words is None else words)))
 
 
 def _fast_path_matches() -> bool:
@@ -191,10 +191,10 @@ def _state_words_batch(low: np.ndarray, high: np.ndarray, table: np.ndarray) -> 
     """``_state_words`` of many seeds ``high * 2**32 + low`` (int64 arrays of 32-bit words) at once,
     as the bits of the uint64 words in an int64 (seeds, 4) array; ``table``: :data:`_BATCH_TABLE`.
 
-    The same steps as ``_state_words`` (its loop form), on arrays: ~1 µs a seed in batches of
-    a thousand, where one seed in Python ints costs ~14. An int64 product wraps modulo 2**64
-    (silently, for arrays), which keeps its low 32 bits: the only ones SeedSequence's 32-bit
-    arithmetic keeps.
+    The same steps as ``_state_words`` (its loop form), on arrays: ~0.5 µs a seed in batches of
+    a thousand (a batch costs ~330 µs however small), where one seed in Python ints costs ~14.
+    An int64 product wraps modulo 2**64 (silently, for arrays), which keeps its low 32 bits:
+    the only ones SeedSequence's 32-bit arithmetic keeps.
     """
     n, mask, mult_l, mult_r, shift = table[0], table[1], table[2], table[3], table[4]
     steps = table[5:].reshape(((table.shape[0] - 5) // 2, 2))  # (xor, multiply) of each hash step
@@ -253,10 +253,7 @@ def generator(seed: int | None) -> np.random.Generator:
         if _fast_ok is None:
             _fast_ok = _fast_path_matches()
         if _fast_ok:
-            words = _AHEAD.pop(seed, None)
-            if words is None:
-                words = _state_words(seed)
-            return _Generator(_PCG64(_IntSeedSequence(seed, words)))
+            return _fast_generator(seed, _AHEAD.pop(seed, None))
     return np.random.default_rng(seed)
 
 

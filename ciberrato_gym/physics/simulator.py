@@ -209,7 +209,7 @@ class Simulator:
         self._fixed_gps_offset = gps_offset
         # IR distances and ground reading at the grid's start poses: every reset senses there
         # again, and both are pure functions of (world, pose, mounting angles) when alone.
-        self._start_ir: dict[tuple[object, ...], tuple[tuple[float, ...], int]] = {}
+        self._start_readings: dict[tuple[object, ...], tuple[tuple[float, ...], int]] = {}
         # Per grid slot, the robot registered there last as built, never run, and what it was
         # built from (Robot's arguments): add_robot copies it.
         self._templates: dict[int, tuple[tuple[object, ...], Robot]] = {}
@@ -443,11 +443,11 @@ class Simulator:
         ground = None
         if dists is None and start and not others:
             key = (self.world, robot.x, robot.y, robot.theta, robot.ir_angles)
-            cached = self._start_ir.get(key)
+            cached = self._start_readings.get(key)
             if cached is None:
                 world, x, y = self.world, robot.x, robot.y
                 distances = tuple(ir_distances(world, x, y, robot.theta, robot.ir_angles))
-                cached = self._start_ir[key] = distances, ground_value(x, y, world.target_discs)
+                cached = self._start_readings[key] = distances, ground_value(x, y, world.target_discs)
             dists, ground = list(cached[0]), cached[1]  # the ground too: ~1 µs of every reset (C4)
         robot.update_sensors(draws[0], draws[1], self.gps_offset, others, self.line_sensor, dists, blocked, ground)
 

@@ -69,7 +69,7 @@ def readings_to_obs(robot: Robot, layout: ObsLayout) -> dict[str, Any]:
     ``Simulator.measures`` copies each reading as the robot holds it (the env's step saves
     building a Measures, ~2 µs), and with the layout of the env's observation space (its keys
     are the sensors the parameters switch on, the ones those Measures carry)."""
-    r = robot
+    r = robot  # the fields of _READINGS (the batch's map), read directly: one robot a step
     return _obs(r.ir, r.ground, r.collision_reading, r.compass, r.beacons, None, r.gps, r.line, layout)
 
 

@@ -93,14 +93,14 @@ def grade_episode(
 
     The env passes the arguments by position at every episode's end (ten keywords cost ~2 µs
     more a call); elsewhere name them."""
-    if map_reference is None and path_reference is None:
-        grade: dict[str, Any] = {}
-    else:  # a copy of the kept grade of the files, its four first keys set below (~0.5 µs less than an update)
-        grade = _file_grades(map_reference, path_reference, map_text, path_text, script).copy()
-    grade["finished"] = bool(finished)
-    grade["finished_at_start"] = finished_at_start(finished, position, start)
-    grade["collisions"] = int(collisions)
-    grade["cycles"] = int(cycles)
+    grade: dict[str, Any] = {
+        "finished": bool(finished),
+        "finished_at_start": finished_at_start(finished, position, start),
+        "collisions": int(collisions),
+        "cycles": int(cycles),
+    }
+    if map_reference is not None or path_reference is not None:
+        grade.update(_file_grades(map_reference, path_reference, map_text, path_text, script))
     return grade
 
 
@@ -114,9 +114,8 @@ def _file_grades(
 ) -> dict[str, Any]:
     """:func:`grade_episode`'s file keys: a pure function of the texts, so kept for the next
     episode (a task grades the same references, mostly with nothing handed in, at every end:
-    ~3 µs an episode). It begins with :func:`grade_episode`'s four keys (placeholders it
-    overwrites, so the keys keep their order); the caller copies it, never hands it on."""
-    grade: dict[str, Any] = {"finished": False, "finished_at_start": False, "collisions": 0, "cycles": 0}
+    ~3 µs an episode); the caller merges it into a grade of its own, never hands it on."""
+    grade: dict[str, Any] = {}
     if map_reference is not None:
         grade.update(map_grade(map_reference, map_text, script))
     if path_reference is not None:

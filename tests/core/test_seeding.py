@@ -210,7 +210,7 @@ def test_env_reset_seed_sets_gymnasiums_np_random(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", [-1, True, 1.5, np.int64(3)])
 def test_env_reset_odd_seeds_behave_as_gymnasiums(seed: object) -> None:
-    """Seeds the fast path does not take reach gymnasium unchanged: refused or accepted as there."""
+    """Odd seeds reach gymnasium unchanged: refused or accepted as there."""
     import gymnasium as gym
     from gymnasium.utils import seeding as gym_seeding
 
